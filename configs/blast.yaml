@@ -1,0 +1,13 @@
+# Woodward-Colella blast wave (left half), read at t = 0.0075: the paper's
+# 7.5e-4 taken as a typo for the 7.5e-3 of Puri & Ramachandran (2014).
+case: riemann
+dimension: 1
+gamma: 1.46
+domain: [-0.5, 0.5]
+x0: 0.0
+left: {rho: 1.0, u: 0.0, p: 1000.0}
+right: {rho: 1.0, u: 0.0, p: 0.01}
+t_end: 0.0075
+particles: {n: 400}
+schemes: [mpm, gsph, psph]
+neighbours: {mpm: 6, gsph: 6, psph: 4}

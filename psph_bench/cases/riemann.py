@@ -1,0 +1,133 @@
+"""Riemann-problem shock tubes (Sod, blast wave, any left/right states), 1D.
+
+Equal-mass particles: each side gets its share of the total count by mass
+(Sod: 640 + 80), placed by inverting the cumulative mass so the two lattices
+meet at x0; mirror-ghost walls close the tube. ``smooth`` > 0 blends the
+states with a tanh over that many dense-side spacings (every scheme alike).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from psph_bench.config import ConfigError
+from psph_bench.errors import Infeasible
+from psph_bench.riemann import VacuumError, solve
+from psph_bench.solver import Particles
+
+NAME = "riemann"
+DESCRIPTION = "1D Riemann problem (Sod, blast wave, any states) against the exact solution"
+
+
+def validate(cfg: dict, source: str) -> None:
+    if cfg["dimension"] != 1:
+        raise ConfigError(source, "dimension", "the riemann case is 1D (dimension: 1)")
+    lo, hi = cfg["domain"] if len(cfg["domain"]) == 2 else (None, None)
+    if lo is None or not all(isinstance(v, (int, float)) for v in cfg["domain"]):
+        raise ConfigError(source, "domain", "must be [lo, hi], two numbers")
+    if not hi > lo:
+        raise ConfigError(source, "domain", f"inverted or empty domain [{lo}, {hi}]")
+    if not lo < cfg["x0"] < hi:
+        raise ConfigError(source, "x0", f"x0 = {cfg['x0']} lies outside the domain [{lo}, {hi}]")
+    for side in ("left", "right"):
+        st = cfg[side]
+        for key in ("rho", "u", "p"):
+            if not isinstance(st.get(key), (int, float)) or isinstance(st.get(key), bool):
+                raise ConfigError(source, f"{side}.{key}", "must be a number")
+        for key in ("rho", "p"):
+            if not st[key] > 0:
+                raise ConfigError(source, f"{side}.{key}", f"must be > 0, got {st[key]}")
+        extra = set(st) - {"rho", "u", "p"}
+        if extra:
+            raise ConfigError(source, f"{side}.{sorted(extra)[0]}", "unknown key (valid: rho, u, p)")
+    if cfg["smooth"] < 0:
+        raise ConfigError(source, "smooth", "must be >= 0")
+
+
+def states(cfg: dict):
+    L, R = cfg["left"], cfg["right"]
+    return (L["rho"], L["u"], L["p"]), (R["rho"], R["u"], R["p"])
+
+
+def exact(cfg: dict):
+    left, right = states(cfg)
+    try:
+        return solve(left, right, cfg["gamma"])
+    except VacuumError as exc:
+        raise Infeasible(f"the exact solution generates vacuum: {exc}", t=0.0) from None
+
+
+def profile(cfg: dict, x: np.ndarray):
+    """Initial rho, u, p at x (tanh blend of width smooth x dense spacing)."""
+    (rl, ul, pl), (rr, ur, pr) = states(cfg)
+    n = cfg["particles"]["n"]
+    lo, hi = cfg["domain"]
+    x0 = cfg["x0"]
+    m = (rl * (x0 - lo) + rr * (hi - x0)) / n
+    w = cfg["smooth"] * m / max(rl, rr)
+    if w > 0:
+        s = 0.5 * (1.0 - np.tanh((x - x0) / w))
+    else:
+        s = (x < x0).astype(float)
+    return rr + (rl - rr) * s, ur + (ul - ur) * s, pr + (pl - pr) * s, m
+
+
+def setup(cfg: dict, scheme: str) -> Particles:
+    sol = exact(cfg)  # infeasible on vacuum
+    lo, hi = cfg["domain"]
+    x0, n, t_end = cfg["x0"], cfg["particles"]["n"], cfg["t_end"]
+    # Cumulative mass on a grid that contains x0 (exact for a sharp jump).
+    grid = np.unique(np.concatenate([np.linspace(lo, hi, 20001), [x0]]))
+    rho_g, _, _, m = profile(cfg, grid)
+    M = np.concatenate([[0.0], np.cumsum(0.5 * (rho_g[1:] + rho_g[:-1]) * np.diff(grid))])
+    targets = (np.arange(n) + 0.5) * M[-1] / n
+    x = np.interp(targets, M, grid)
+    rho, u, p, _ = profile(cfg, x)
+    m = M[-1] / n
+    gamma = cfg["gamma"]
+    # The waves must not reach a wall before t_end (walls are not scored).
+    waves = sol.wave_positions(t_end, x0)
+    x_min = min(w["x_head"] for w in waves + [{"x_head": x0}])
+    x_max = max(max(w["x_head"], w["x_tail"]) for w in waves)
+    x_min = min(x_min, min(w["x_tail"] for w in waves))
+    if x_min <= lo or x_max >= hi:
+        raise Infeasible(f"the exact waves reach a wall before t_end = {t_end:g} "
+                         f"(they span [{x_min:.4g}, {x_max:.4g}] in [{lo}, {hi}])", t=0.0)
+    return Particles(
+        x=x[:, None].copy(), v=u[:, None].copy(), m=np.full(n, m),
+        e=p / ((gamma - 1.0) * rho), spacing=m / rho, dim=1,
+        box_lo=np.array([lo]), box_hi=np.array([hi]), periodic=(False,), walls=True,
+        energy=True, rho0=None, ids=np.arange(n, dtype=np.int64),
+        info={"n_left": int(np.count_nonzero(x < x0)), "n_right": int(np.count_nonzero(x >= x0)),
+              "dense_spacing": float(m / max(states(cfg)[0][0], states(cfg)[1][0]))},
+    )
+
+
+def window(cfg: dict) -> tuple[float, float]:
+    lo, hi = cfg["domain"]
+    f = cfg["analysis"]["window_fraction"]
+    return lo + f * (hi - lo), hi - f * (hi - lo)
+
+
+def analyse(final: dict, initial: dict, cfg: dict, history: dict) -> dict:
+    from psph_bench.analysis.metrics import shock_tube_metrics
+
+    sol = exact(cfg)
+    x = final["x"][:, 0]
+    lo, hi = cfg["domain"]
+    rl, rr = cfg["left"]["rho"], cfg["right"]["rho"]
+    spacing = float(final["m"][0] / max(rl, rr))
+    return shock_tube_metrics(
+        x, final["rho"], final["v"][:, 0], final["P"], final["e"], sol, cfg["t_end"],
+        cfg["x0"], window(cfg), cfg["gamma"], float(final["H"].max()), (lo, hi),
+        spacing=spacing, grid_points=cfg["analysis"]["grid_points"])
+
+
+def quality(metrics: dict, cfg: dict, history: dict) -> tuple[bool, str]:
+    r2 = metrics.get("r2_rho")
+    gate = cfg["stability"]["r2_min"]
+    if r2 is None or not np.isfinite(r2):
+        return False, "r2(rho) could not be computed"
+    if r2 < gate:
+        return False, f"r2(rho) = {r2:.4f} below the quality gate {gate}"
+    return True, f"r2(rho) = {r2:.4f} >= {gate}"

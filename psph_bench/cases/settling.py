@@ -1,0 +1,94 @@
+"""Settling of a random 2D particle distribution (paper section 5.1).
+
+N particles placed uniformly at random (seeded) in a periodic box, at rest,
+ideal gas with uniform e (sound speed c0) and no energy equation; velocities
+are damped with time scale ``damping_time`` (the paper does not say how its
+particles settle: a listed departure). The order parameter of the initial
+and final states measures how far each scheme orders the particles.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from psph_bench.config import ConfigError
+from psph_bench.eos import energy_for_sound_speed
+from psph_bench.solver import Particles
+
+NAME = "settling"
+DESCRIPTION = "settling of a random 2D distribution in a periodic box (order parameter)"
+
+
+def validate(cfg: dict, source: str) -> None:
+    d = cfg["dimension"]
+    box = cfg["box"]
+    if len(box) != d or not all(isinstance(b, (int, float)) for b in box):
+        raise ConfigError(source, "box", f"must list {d} side lengths (dimension {d})")
+    if not all(b > 0 for b in box):
+        raise ConfigError(source, "box", f"side lengths must be > 0, got {box}")
+    for key in ("rho0", "c0"):
+        if not cfg[key] > 0:
+            raise ConfigError(source, key, f"must be > 0, got {cfg[key]}")
+    if cfg["damping_time"] < 0:
+        raise ConfigError(source, "damping_time", "must be >= 0 (0 = no damping)")
+
+
+def raw_positions(cfg: dict) -> np.ndarray:
+    rng = np.random.default_rng(cfg["seed"])
+    box = np.asarray(cfg["box"], dtype=float)
+    return rng.random((cfg["particles"]["n"], len(box))) * box
+
+
+def setup(cfg: dict, scheme: str) -> Particles:
+    n, d = cfg["particles"]["n"], cfg["dimension"]
+    box = np.asarray(cfg["box"], dtype=float)
+    x = raw_positions(cfg)
+    if cfg["shared_start"]:
+        from psph_bench.schemes.psph import shared_start_positions
+
+        x = shared_start_positions(cfg, x)
+    vol = float(np.prod(box))
+    m = cfg["rho0"] * vol / n
+    e = energy_for_sound_speed(cfg["c0"], cfg["gamma"])
+    return Particles(
+        x=x, v=np.zeros((n, d)), m=np.full(n, m), e=np.full(n, e),
+        spacing=np.full(n, (vol / n) ** (1.0 / d)), dim=d, box_lo=np.zeros(d), box_hi=box,
+        periodic=(True,) * d, walls=False, energy=False, rho0=float(cfg["rho0"]),
+        damping_time=float(cfg["damping_time"]), ids=np.arange(n, dtype=np.int64),
+        info={"shared_start": bool(cfg["shared_start"])})
+
+
+def exact(cfg: dict):
+    return None
+
+
+def analyse(final: dict, initial: dict, cfg: dict, history: dict) -> dict:
+    from psph_bench.analysis.order import lattice_floor, order_parameter, rdf
+
+    box = np.asarray(cfg["box"], dtype=float)
+    n = final["x"].shape[0]
+    floor, floor_desc = lattice_floor(n, box)
+    r, g = rdf(final["x"], box, nbins=cfg["analysis"]["gr_bins"])
+    ek = np.asarray(history["E_kin"])
+    return {
+        "order_parameter": {
+            "raw": float(order_parameter(raw_positions(cfg), box)),
+            "initial": float(order_parameter(initial["x"], box)),
+            "final": float(order_parameter(final["x"], box)),
+            "floor": float(floor), "floor_lattice": floor_desc},
+        "ke_final": float(ek[-1]), "ke_peak": float(ek.max()),
+        "gr": {"r": [float(v) for v in r], "g": [float(v) for v in g]},
+    }
+
+
+def quality(metrics: dict, cfg: dict, history: dict) -> tuple[bool, str]:
+    op = metrics["order_parameter"]
+    ratio = metrics["ke_final"] / metrics["ke_peak"] if metrics["ke_peak"] > 0 else 0.0
+    gate = cfg["stability"]["settle_ke_ratio"]
+    if ratio > gate:
+        return False, f"not settled: final KE {ratio:.2e} of its peak (gate {gate:g})"
+    if not op["final"] < op["initial"]:
+        return False, (f"did not order: order parameter {op['final']:.2f} % "
+                       f">= initial {op['initial']:.2f} %")
+    return True, (f"settled (KE {ratio:.1e} of peak), order parameter "
+                  f"{op['initial']:.1f} -> {op['final']:.1f} %")

@@ -1,0 +1,92 @@
+"""Density and smoothing length solved together (Price 2012, section 2.4).
+
+H_i = eta_H (m_i / rho_i)^(1/d) and rho_i = sum_j m_j W(r_ij, H_i) are solved by
+Newton iteration per particle (clamped steps, bisection fallback), which also
+gives the grad-h term Omega_i = 1 - (dH_i/drho_i) sum_j m_j dW_ij/dH_i.
+The self term is included; periodic self-images arrive from the neighbour list.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from psph_bench.kernels import dWdH, w_q
+
+V_D = (0.0, 2.0, np.pi, 4.0 * np.pi / 3.0)  # volume of the unit ball in 1, 2, 3 D
+
+
+def eta_for_neighbours(n_ngb: float, dim: int) -> float:
+    """eta_H such that N_ngb = n V_d H^d for H = eta_H (m/rho)^(1/d)."""
+    return (n_ngb / V_D[dim]) ** (1.0 / dim)
+
+
+@njit(cache=True, inline="always")
+def _sums(i, H, m, start, nbr, r, dim, kid):
+    """rho_sum and d rho_sum / dH at particle i for support H (self included)."""
+    Hd = H**dim
+    rho = m[i] * w_q(0.0, dim, kid) / Hd
+    drho = m[i] * dWdH(0.0, H, dim, kid)
+    for k in range(start[i], start[i + 1]):
+        q = r[k] / H
+        if q < 1.0:
+            j = nbr[k]
+            rho += m[j] * w_q(q, dim, kid) / Hd
+            drho += m[j] * dWdH(q, H, dim, kid)
+    return rho, drho
+
+
+@njit(cache=True, parallel=True)
+def solve_density(m, H, H_search, H_lo, H_hi, start, nbr, r, n_real, dim, kid, eta, tol,
+                  max_iter, rho_out, omega_out, iters_out, flag_out):
+    """Newton solve of (rho_i, H_i) for the first n_real particles, in place on H.
+
+    flag_out[i]: 0 converged, 1 at an H bound, 2 needs a wider neighbour
+    search (H_i reached H_search_i), 3 bisection used.
+    """
+    for i in prange(n_real):
+        h = H[i]
+        hmax = min(H_hi[i], H_search[i])
+        hmin = H_lo[i]
+        flag = 0
+        it = 0
+        converged = False
+        while it < max_iter:
+            it += 1
+            rho, drho = _sums(i, h, m, start, nbr, r, dim, kid)
+            rho_h = m[i] * (eta / h) ** dim
+            f = rho - rho_h
+            df = drho + dim * rho_h / h
+            hn = h - f / df if df > 0.0 else 1.2 * h
+            hn = min(max(hn, 0.8 * h), 1.2 * h)
+            hn = min(max(hn, hmin), hmax)
+            done = abs(hn - h) < tol * h
+            h = hn
+            if done:
+                converged = True
+                break
+        if not converged:
+            # f(H) = rho_sum(H) - m (eta/H)^d increases with H: bisect.
+            lo, hi = hmin, hmax
+            for _ in range(200):
+                mid = 0.5 * (lo + hi)
+                rho, drho = _sums(i, mid, m, start, nbr, r, dim, kid)
+                if rho - m[i] * (eta / mid) ** dim > 0.0:
+                    hi = mid
+                else:
+                    lo = mid
+                it += 1
+                if hi - lo < tol * mid:
+                    break
+            h = 0.5 * (lo + hi)
+            flag = 3
+        rho, drho = _sums(i, h, m, start, nbr, r, dim, kid)
+        if h >= H_search[i] * (1.0 - 1e-12) and H_search[i] < H_hi[i]:
+            flag = 2
+        elif h <= hmin * (1.0 + 1e-9) or h >= H_hi[i] * (1.0 - 1e-9):
+            flag = 1
+        H[i] = h
+        rho_out[i] = rho
+        omega_out[i] = 1.0 + h / (dim * rho) * drho
+        iters_out[i] = it
+        flag_out[i] = flag

@@ -1,0 +1,32 @@
+"""Artificial viscosity and conductivity pair terms (paper eq. 10's second sum).
+
+Shared by MPM and by P-SPH (which keeps MPM's dissipation by default). With
+the averaged kernel-gradient magnitude Fbar_ij <= 0 and an approaching pair
+(v_ij . e_ij < 0) the viscous acceleration repels, the viscous heating is
+>= 0, and conduction carries e from hot to cold: tests check each sign.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, inline="always")
+def viscosity(vr, ci, cj, rho_bar, alpha, beta, Fbar):
+    """(acceleration magnitude along e_ij per unit m_j, heating of i per unit m_j).
+
+    v_sig = (c_i + c_j - beta v_ij.e_ij)/2 (Price's ndspmhd; PySPH).
+    """
+    if vr >= 0.0:
+        return 0.0, 0.0
+    vsig = 0.5 * (ci + cj - beta * vr)
+    k = alpha * vsig / rho_bar * Fbar  # <= 0
+    return k * vr, -0.5 * k * vr * vr
+
+
+@njit(cache=True, inline="always")
+def conduction(ei, ej, Pi, Pj, rho_bar, alpha_u, Fbar):
+    """de_i/dt per unit m_j, v_sig,u = sqrt(|P_i - P_j| / rho_bar) (Price 2008)."""
+    vsig_u = np.sqrt(abs(Pi - Pj) / rho_bar)
+    return alpha_u * vsig_u / rho_bar * (ei - ej) * Fbar

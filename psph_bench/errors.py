@@ -1,0 +1,35 @@
+"""Run outcomes the suite classifies (metrics.md, "Stability classification").
+
+A scheme or the driver raises one of these; the runner turns it into the
+run's status with its reason and time. Anything else is a bug (exit 1).
+"""
+
+from __future__ import annotations
+
+
+class RunOutcome(Exception):
+    status = "unstable"
+
+    def __init__(self, reason: str, t: float | None = None, **numbers):
+        super().__init__(reason)
+        self.reason = reason
+        self.t = t
+        self.numbers = numbers
+
+
+class Infeasible(RunOutcome):
+    """The configuration cannot be set up (stated with its numbers)."""
+
+    status = "infeasible"
+
+
+class Unstable(RunOutcome):
+    """The run broke: non-finite state, hard-core breach, energy error..."""
+
+    status = "unstable"
+
+
+class Timeout(RunOutcome):
+    """The per-run wall-clock guard ``run.max_wall_s`` was hit."""
+
+    status = "timeout"

@@ -1,0 +1,300 @@
+"""One run: a resolved configuration and a scheme -> a run directory.
+
+``results/runs/<config>/<scheme>/<hash>/`` holds config.resolved.yaml,
+snapshots, statistics.csv, log.txt, summary.json and, written last, DONE.
+Every file goes to a temporary name first and is renamed into place, so a
+directory without DONE is incomplete and is redone, never reused.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import time as _time
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+
+from psph_bench import config as config_mod
+from psph_bench import io
+from psph_bench.cases import CASES
+from psph_bench.config import ConfigError
+from psph_bench.errors import RunOutcome, Unstable
+from psph_bench.kernels import KERNEL_GAMMA, KERNEL_IDS
+from psph_bench.schemes import SCHEMES
+from psph_bench.solver import Simulation
+
+STAT_COLUMNS = ["step", "t", "dt", "E_kin", "E_int", "E_pot", "E_tot", "px", "py", "pz",
+                "n_ngb_mean"]
+
+
+def results_root(path: str | Path | None) -> Path:
+    """The results root, created and checked writable (ConfigError otherwise)."""
+    root = Path(path) if path is not None else config_mod.REPO_ROOT / "results"
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        probe = root / ".write_probe"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise ConfigError("--results", None,
+                          f"results directory '{root}' is not writable: {exc.strerror}") from None
+    return root
+
+
+def run_dir_for(cfg: dict, scheme: str, root: Path) -> tuple[Path, dict]:
+    run_cfg = config_mod.for_scheme(cfg, scheme)
+    h = config_mod.run_hash(run_cfg, io.code_version())
+    return root / "runs" / cfg["_name"] / scheme / h, run_cfg
+
+
+def load_summary(run_dir: Path) -> dict | None:
+    """The summary of a completed run (None unless DONE exists)."""
+    if not (run_dir / "DONE").exists():
+        return None
+    return json.loads((run_dir / "summary.json").read_text())
+
+
+@contextmanager
+def _compile_timer():
+    """Accumulate numba compile time (seconds) in the yielded list."""
+    from numba.core import event
+
+    acc = [0.0]
+
+    class _Listener(event.Listener):
+        def __init__(self):
+            self.t0 = {}
+
+        def on_start(self, ev):
+            self.t0[id(ev.data.get("dispatcher", ev))] = _time.perf_counter()
+
+        def on_end(self, ev):
+            t0 = self.t0.pop(id(ev.data.get("dispatcher", ev)), None)
+            if t0 is not None:
+                acc[0] += _time.perf_counter() - t0
+
+    listener = _Listener()
+    event.register("numba:compile", listener)
+    try:
+        yield acc
+    finally:
+        event.unregister("numba:compile", listener)
+
+
+def _state(sim: Simulation) -> dict:
+    return {"x": sim.x.copy(), "v": sim.v.copy(), "m": sim.m.copy(), "e": sim.e.copy(),
+            "H": sim.H.copy(), "rho": sim.rho.copy(), "P": sim.P.copy(), "t": sim.t,
+            "step": sim.step_count}
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
+
+
+def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
+            progress=None) -> dict:
+    """Run ``scheme`` on the case of ``cfg`` (or return the finished run's summary).
+
+    Returns the run's JSON summary (cli.md). Classified outcomes (unstable,
+    infeasible, timeout) are summaries too; anything else propagates (a bug).
+    """
+    run_dir, run_cfg = run_dir_for(cfg, scheme, root)
+    if not force:
+        done = load_summary(run_dir)
+        if done is not None:
+            done["reused"] = True
+            return done
+    if run_dir.exists():
+        shutil.rmtree(run_dir)  # incomplete (no DONE) or --force: start clean
+    run_dir.mkdir(parents=True)
+    log_lines: list[str] = []
+
+    def log(msg: str) -> None:
+        log_lines.append(f"[{_time.strftime('%H:%M:%S')}] {msg}")
+
+    io.atomic_write_text(run_dir / "config.resolved.yaml", config_mod.dump(run_cfg))
+    case = CASES[cfg["case"]]
+    sch = SCHEMES[scheme]
+    dim = cfg["dimension"]
+    kid = KERNEL_IDS[cfg["kernel"]]
+    history: dict[str, list] = {c: [] for c in STAT_COLUMNS}
+    snaps: list[str] = []
+    n_out = int(cfg["output"]["snapshots"])
+    t_end = float(cfg["t_end"])
+    outputs = [t_end * k / (n_out - 1) for k in range(n_out)]
+    status, reason, status_t = "stable", "", None
+    metrics: dict = {}
+    sim = None
+    initial = None
+    final = None
+    diag: dict = {}
+    loop_s = 0.0
+    wall0 = _time.perf_counter()
+    numbers: dict = {}
+
+    def write_snap(s: Simulation, index: int, status_now: str, extra_attrs=None) -> None:
+        name = io.snapshot_name(index)
+        attrs = {"case": cfg["case"], "scheme": scheme, "status": status_now,
+                 "step": s.step_count, "seed": cfg.get("seed", -1),
+                 "phase_s": dict(s.phase_s), "code_version": io.code_version()}
+        attrs.update(extra_attrs or {})
+        io.write_snapshot(
+            run_dir / name, x=s.x, v=s.v, m=s.m, H=s.H, e=s.e, rho=s.rho, P=s.P,
+            ids=s.p.ids if s.p.ids is not None else np.arange(s.n), dim=dim,
+            box_lo=s.box_lo, box_hi=s.box_hi, time=s.t, step=s.step_count,
+            kernel_name=cfg["kernel"], kernel_gamma=KERNEL_GAMMA[(kid, dim)],
+            n_ngb_target=s.n_ngb, eta=s.eta, cfl=cfg["time"]["cfl"], scheme_name=sch.LABEL,
+            scheme_params=dict(s.params._asdict()) if hasattr(s.params, "_asdict") else {},
+            config_flat=config_mod.flatten(run_cfg), run_attrs=_jsonable(attrs),
+            extra_fields=sch.snapshot_fields(s, s.params), run_name=f"{cfg['_name']}/{scheme}")
+        if name not in snaps:
+            snaps.append(name)
+
+    def on_output(s: Simulation) -> None:
+        nonlocal initial
+        idx = len(snaps)
+        if initial is None:
+            initial = _state(s)
+        if s.t < t_end * (1 - 1e-14):  # the final one waits for the status
+            write_snap(s, idx, "running")
+
+    def on_step(s: Simulation) -> None:
+        en = s.energies()
+        mom = s.momentum()
+        history["step"].append(s.step_count)
+        history["t"].append(s.t)
+        history["dt"].append(s.dt)
+        for k in ("E_kin", "E_int", "E_pot", "E_tot"):
+            history[k].append(en[k])
+        for a, key in enumerate(("px", "py", "pz")):
+            history[key].append(float(mom[a]) if a < dim else 0.0)
+        history["n_ngb_mean"].append(float(np.nan))
+        if s.energy and s.tau == 0.0:
+            err = abs(en["E_tot"] - s.E0) / max(abs(s.E0), 1e-300)
+            if err > cfg["stability"]["energy_tol"]:
+                raise Unstable(f"total energy off by {err:.2e} (stability.energy_tol "
+                               f"{cfg['stability']['energy_tol']:g})", t=s.t)
+        if cfg["case"] == "settling":
+            M = float(np.sum(s.m))
+            lim = cfg["stability"]["ke_max"] * M * cfg["c0"] ** 2
+            if en["E_kin"] > lim:
+                raise Unstable(f"kinetic energy {en['E_kin']:.3g} above stability.ke_max "
+                               f"M c0^2 = {lim:.3g}", t=s.t)
+        if progress is not None:
+            progress(s.t / t_end)
+
+    with _compile_timer() as compile_acc:
+        try:
+            particles = case.setup(cfg, scheme)
+            sim = Simulation(cfg, sch, particles)
+            c_init = compile_acc[0]
+            # First output: statistics row 0 and snapshot 0.
+            on_step_row0 = on_step
+            on_step_row0(sim)
+            t_loop = _time.perf_counter()
+            try:
+                sim.run(t_end, outputs, on_output, on_step,
+                        max_wall_s=float(cfg["run"]["max_wall_s"]) - (t_loop - wall0),
+                        max_steps=int(cfg["time"]["max_steps"]))
+            finally:
+                loop_s = _time.perf_counter() - t_loop - (compile_acc[0] - c_init)
+            final = _state(sim)
+            metrics = case.analyse(final, initial, cfg, history)
+            ok, why = case.quality(metrics, cfg, history)
+            status, reason = ("stable" if ok else "inaccurate"), why
+        except RunOutcome as out:
+            status, reason, status_t = out.status, out.reason, out.t
+            numbers = out.numbers
+            log(f"{status}: {reason}")
+        compile_s = compile_acc[0]
+    if sim is not None:
+        diag = sim.scheme.diagnostics(sim, sim.params)
+        if final is None:
+            final = _state(sim)
+        if initial is not None:
+            try:
+                if status in ("unstable", "timeout") and cfg["case"] == "settling":
+                    metrics = case.analyse(final, initial, cfg, history)
+            except Exception as exc:  # partial states may not analyse; say so
+                log(f"analysis of the last state failed: {exc}")
+        write_snap(sim, len(snaps), status, {"status_reason": reason,
+                                             "metrics": _flat_metrics(metrics)})
+    steps = sim.step_count if sim is not None else 0
+    n = sim.n if sim is not None else int(cfg["particles"]["n"])
+    ngb_mean, ngb_std = sim.neighbour_count() if sim is not None else (float("nan"),) * 2
+    summary = {
+        "case": cfg["case"], "config": cfg["_name"], "scheme": scheme, "status": status,
+        "status_reason": reason, "status_time": status_t, "run_dir": str(run_dir),
+        "n_particles": n, "dimension": dim, "neighbours_target": float(cfg["neighbours"][scheme]),
+        "neighbours_mean": ngb_mean, "neighbours_spread": ngb_std, "steps": steps,
+        "t_end": t_end, "t_reached": sim.t if sim is not None else 0.0,
+        "wall_s": loop_s, "compile_s": compile_s,
+        "total_s": _time.perf_counter() - wall0,
+        "particle_updates_per_s": n * steps / loop_s if loop_s > 0 and steps else None,
+        "pairs_per_step": int(sim.nl.nbr.size) if sim is not None else None,
+        "code_version": io.code_version(), "hash": run_dir.name,
+        "phase_s": dict(sim.phase_s) if sim is not None else {},
+        "dt_binding": dict(sim.dt_binding) if sim is not None else {},
+        "newton_iterations_per_particle_step": (sim.newton_iters / max(n * (steps + 1), 1)
+                                                if sim is not None else None),
+        "energy_error": _energy_error(history), "momentum_error": _momentum_error(history, sim),
+        "diagnostics": diag, "numbers": numbers, "snapshots": snaps,
+        "swept": cfg.get("_swept", {}),
+    }
+    if cfg["case"] == "settling":
+        summary["order_parameter"] = metrics.get("order_parameter")
+        summary["settling"] = {k: v for k, v in metrics.items() if k != "order_parameter"}
+    else:
+        summary["metrics"] = metrics or None
+    summary = _jsonable(summary)
+    _write_statistics(run_dir, history)
+    log(f"{scheme} on {cfg['_name']}: {status} ({reason}); {steps} steps, "
+        f"loop {loop_s:.3f} s, compile {compile_s:.2f} s")
+    io.atomic_write_text(run_dir / "log.txt", "\n".join(log_lines) + "\n")
+    io.atomic_write_text(run_dir / "summary.json", json.dumps(summary, indent=1))
+    io.atomic_write_text(run_dir / "DONE", json.dumps(
+        {"status": status, "reason": reason, "wall_s": loop_s, "compile_s": compile_s,
+         "code_version": io.code_version()}) + "\n")
+    return summary
+
+
+def _flat_metrics(metrics: dict) -> dict:
+    return {k: v for k, v in (metrics or {}).items() if not isinstance(v, (dict, list))}
+
+
+def _energy_error(history: dict):
+    E = history["E_tot"]
+    if len(E) < 2 or E[0] == 0:
+        return None
+    return abs(E[-1] - E[0]) / abs(E[0])
+
+
+def _momentum_error(history: dict, sim):
+    if sim is None or not history["px"]:
+        return None
+    p = np.array([history["px"], history["py"], history["pz"]]).T
+    scale = float(np.sum(sim.m * np.sqrt(np.sum(sim.v**2, axis=1)))) or 1.0
+    return float(np.max(np.abs(p - p[0]))) / scale
+
+
+def _write_statistics(run_dir: Path, history: dict) -> None:
+    rows = [",".join(STAT_COLUMNS)]
+    for i in range(len(history["t"])):
+        rows.append(",".join(repr(float(history[c][i])) for c in STAT_COLUMNS))
+    io.atomic_write_text(run_dir / "statistics.csv", "\n".join(rows) + "\n")

@@ -1,0 +1,332 @@
+"""The driver shared by every scheme: particles, ghosts, density, KDK steps.
+
+``Simulation.step()`` is the composition of named sub-steps
+(kick, drift, after-drift correction, forces, kick); a scheme module only
+supplies its force loop (and, for P-SPH, the after-drift correction).
+Velocity-dependent terms see the predictor v_hat = v^(n+1/2) + dt/2 a^n
+(Phantom's choice), so one force evaluation per step suffices.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit, prange
+
+from psph_bench import neighbours
+from psph_bench.boundaries import mirror_sources
+from psph_bench.density import eta_for_neighbours, solve_density
+from psph_bench.eos import ideal_gas
+from psph_bench.errors import Infeasible, Timeout, Unstable
+from psph_bench.kernels import KERNEL_IDS
+
+# Newton steps are clamped to +-20 %, so a neighbour search at 1.25 H_prev
+# holds every neighbour the solve can reach in one step; a particle that
+# reaches that radius triggers a rebuild.
+SEARCH_SLACK = 1.25
+
+
+@dataclass
+class Particles:
+    """What a case's setup hands to the solver (real particles only).
+
+    Arrays: x, v (N, d); m, e (N,); spacing (N,) the initial (m/rho)^(1/d)
+    used to bound H. ``rho0`` is the case's rest density (None for a gas
+    without one); ``energy`` says whether e is integrated.
+    """
+
+    x: np.ndarray
+    v: np.ndarray
+    m: np.ndarray
+    e: np.ndarray
+    spacing: np.ndarray
+    dim: int
+    box_lo: np.ndarray
+    box_hi: np.ndarray
+    periodic: tuple
+    walls: bool
+    energy: bool = True
+    rho0: float | None = None
+    damping_time: float = 0.0
+    ids: np.ndarray | None = None
+    info: dict = field(default_factory=dict)
+
+
+@njit(cache=True, parallel=True)
+def signal_speed(v, c, start, nbr, dx, r, H, n_real, kappa, beta, out):
+    """Time-step signal speed c_max,i = max_j (c_i + c_j - beta min(v_ij.e_ij, 0))."""
+    dim = v.shape[1]
+    for i in prange(n_real):
+        best = c[i]
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if r[k] <= 0.0 or r[k] >= kappa * max(H[i], H[j]):
+                continue
+            vr = 0.0
+            for a in range(dim):
+                vr += (v[i, a] - v[j, a]) * dx[k, a]
+            vr /= r[k]
+            s = c[i] + c[j] - beta * min(vr, 0.0)
+            if s > best:
+                best = s
+        out[i] = best
+
+
+class Simulation:
+    """State and step of one run of one scheme on one case.
+
+    Arrays of length N_tot = N + N_ghost hold ghosts after the real
+    particles: ``x, v, m, e, H, rho, omega, P, c``. Force outputs ``a``,
+    ``dedt`` are for the real particles. ``v`` and ``e`` of the extended
+    arrays are the *predicted* values during a force evaluation.
+    """
+
+    def __init__(self, cfg: dict, scheme, particles: Particles):
+        self.cfg = cfg
+        self.scheme = scheme
+        self.p = particles
+        self.dim = particles.dim
+        self.n = particles.x.shape[0]
+        self.gamma = float(cfg["gamma"])
+        self.kid = KERNEL_IDS[cfg["kernel"]]
+        self.n_ngb = float(cfg["neighbours"][scheme.NAME])
+        self.eta = eta_for_neighbours(self.n_ngb, self.dim)
+        self.energy = particles.energy
+        self.tau = particles.damping_time
+        self.box_lo = np.asarray(particles.box_lo, dtype=np.float64)
+        self.box_hi = np.asarray(particles.box_hi, dtype=np.float64)
+        self.periodic = tuple(bool(b) for b in particles.periodic)
+        self.x = np.ascontiguousarray(particles.x, dtype=np.float64).copy()
+        self.v = np.ascontiguousarray(particles.v, dtype=np.float64).copy()
+        self.m = np.asarray(particles.m, dtype=np.float64).copy()
+        self.e = np.asarray(particles.e, dtype=np.float64).copy()
+        hb = float(cfg["density"]["h_bound"])
+        H0 = self.eta * particles.spacing
+        self.H_lo, self.H_hi = H0 / hb, H0 * hb
+        self.H = H0.copy()
+        self.a = np.zeros((self.n, self.dim))
+        self.dedt = np.zeros(self.n)
+        self.t = 0.0
+        self.step_count = 0
+        self.dt = 0.0
+        self.dt0: float | None = None
+        self.phase_s = {"neighbours": 0.0, "density": 0.0, "force": 0.0, "integrate": 0.0}
+        self.dt_binding = {"cfl": 0, "force": 0, "scheme": 0, "fixed": 0, "output": 0}
+        self.newton_iters = 0
+        self.n_at_bound = 0
+        self.params = scheme.setup(cfg, self)
+        self.kappa = float(scheme.force_kappa(self.params))
+        self._forces()
+        self.E0 = self.energies()["E_tot"]
+
+    # --- geometry -----------------------------------------------------------
+    def _extend(self, x_real: np.ndarray, depth: float):
+        """Real positions plus mirror ghosts; sets self.src, self.parity."""
+        if not self.p.walls:
+            self.src = np.empty(0, dtype=np.int64)
+            return x_real
+        src, wall = mirror_sources(x_real, self.box_lo[0], self.box_hi[0], depth)
+        self.src = src
+        xg = x_real[src].copy()
+        xg[:, 0] = 2.0 * wall - xg[:, 0]
+        return np.concatenate([x_real, xg])
+
+    def ghost(self, q: np.ndarray, parity: float = 1.0) -> np.ndarray:
+        """Extend a real-particle array with its ghost copies (parity -1 negates)."""
+        if self.src.size == 0:
+            return q
+        g = q[self.src]
+        if parity != 1.0:
+            g = parity * g
+        return np.concatenate([q, g])
+
+    def ghost_vector(self, q: np.ndarray) -> np.ndarray:
+        """Extend an (N, d) vector field: the wall-normal component flips."""
+        if self.src.size == 0:
+            return q
+        g = q[self.src].copy()
+        g[:, 0] = -g[:, 0]
+        return np.concatenate([q, g])
+
+    def ghost_gradient_scalar(self, g: np.ndarray) -> np.ndarray:
+        """Extend the (N, d) gradient of a scalar: the normal component flips."""
+        return self.ghost_vector(g)
+
+    # --- forces ---------------------------------------------------------------
+    def _forces(self, v_hat: np.ndarray | None = None, e_hat: np.ndarray | None = None):
+        """Density, EOS and the scheme's force at the current positions."""
+        cfg = self.cfg
+        v_hat = self.v if v_hat is None else v_hat
+        e_hat = self.e if e_hat is None else e_hat
+        t0 = _time.perf_counter()
+        kappa_max = max(1.0, getattr(self, "kappa", scheme_kappa_guess(self.scheme)))
+        for _attempt in range(6):
+            H_search = np.minimum(self.H * SEARCH_SLACK, self.H_hi)
+            depth = kappa_max * float(H_search.max()) * 1.0001
+            x_ext = self._extend(self.x, depth)
+            H_ext = self.ghost(H_search)
+            nl = neighbours.build(x_ext, H_ext, kappa_max, self.box_lo, self.box_hi,
+                                  self.periodic, n_query=self.n)
+            t1 = _time.perf_counter()
+            self.phase_s["neighbours"] += t1 - t0
+            m_ext = self.ghost(self.m)
+            rho = np.empty(self.n)
+            omega = np.empty(self.n)
+            iters = np.empty(self.n, dtype=np.int64)
+            flags = np.empty(self.n, dtype=np.int64)
+            H = self.H.copy()
+            solve_density(m_ext, H, H_search, self.H_lo, self.H_hi, nl.start, nl.nbr, nl.r,
+                          self.n, self.dim, self.kid, self.eta, float(cfg["density"]["tol"]),
+                          int(cfg["density"]["max_iter"]), rho, omega, iters, flags)
+            t0 = _time.perf_counter()
+            self.phase_s["density"] += t0 - t1
+            if not np.any(flags == 2):
+                break
+            self.H = np.where(flags == 2, H * SEARCH_SLACK, H)
+        else:
+            raise Unstable("smoothing lengths kept growing past the neighbour search",
+                           t=self.t)
+        self.H = H
+        self.newton_iters += int(iters.sum())
+        self.n_at_bound = int(np.count_nonzero(flags == 1))
+        self.rho, self.omega = rho, omega
+        P = np.empty(self.n)
+        c = np.empty(self.n)
+        ideal_gas(rho, e_hat, self.gamma, P, c)
+        self.P, self.c = P, c
+        # Extended arrays the scheme's pair loops read.
+        self.xe = x_ext
+        self.ve = self.ghost_vector(np.ascontiguousarray(v_hat))
+        self.me = m_ext
+        self.ee = self.ghost(e_hat)
+        self.He = self.ghost(H)
+        self.rhoe = self.ghost(rho)
+        self.omegae = self.ghost(omega)
+        self.Pe = self.ghost(P)
+        self.ce = self.ghost(c)
+        self.nl = nl
+        self.check_state()
+        a = np.zeros((self.n, self.dim))
+        dedt = np.zeros(self.n)
+        t1 = _time.perf_counter()
+        self.dt_scheme = float(self.scheme.forces(self, nl, self.params, a, dedt))
+        self.phase_s["force"] += _time.perf_counter() - t1
+        if self.tau > 0.0:
+            a -= v_hat / self.tau
+        self.a = a
+        self.dedt = dedt if self.energy else np.zeros(self.n)
+        vsig = np.empty(self.n)
+        beta = float(cfg["mpm"]["beta"])
+        signal_speed(self.ve, self.ce, nl.start, nl.nbr, nl.dx, nl.r, self.He, self.n,
+                     self.kappa if hasattr(self, "kappa") else kappa_max, beta, vsig)
+        self.vsig = vsig
+
+    def check_state(self):
+        bad = ~np.isfinite(self.rho) | (self.rho <= 0) | ~np.isfinite(self.P) | (self.P < 0)
+        if np.any(bad):
+            i = int(np.flatnonzero(bad)[0])
+            raise Unstable(f"non-finite or negative state at particle {i} "
+                           f"(rho={self.rho[i]:.4g}, P={self.P[i]:.4g})", t=self.t)
+        frac = self.n_at_bound / self.n
+        if frac > float(self.cfg["stability"]["h_bound_fraction"]):
+            raise Unstable(f"{self.n_at_bound} particles ({100 * frac:.1f} %) at the H bound "
+                           f"(density.h_bound = {self.cfg['density']['h_bound']})", t=self.t)
+
+    # --- time step --------------------------------------------------------------
+    def timestep(self) -> float:
+        tc = self.cfg["time"]
+        h_dt = 0.5 * self.H
+        dt_cfl = float(np.min(tc["cfl"] * h_dt / np.maximum(self.vsig, 1e-300)))
+        amag = np.sqrt(np.sum(self.a**2, axis=1))
+        dt_force = float(np.min(tc["force"] * np.sqrt(h_dt / np.maximum(amag, 1e-300))))
+        limits = {"cfl": dt_cfl, "force": dt_force, "scheme": self.dt_scheme}
+        which = min(limits, key=limits.get)
+        dt = limits[which]
+        fixed = float(tc["dt"])
+        if fixed > 0:
+            if self.step_count == 0 and fixed > dt:
+                raise Infeasible(f"fixed time.dt = {fixed:.4g} exceeds the stability limit "
+                                 f"{dt:.4g} ({which} criterion) at t = 0", t=0.0)
+            dt, which = fixed, "fixed"
+        return dt, which
+
+    # --- the step ---------------------------------------------------------------
+    def step(self, t_stop: float) -> None:
+        """Advance one KDK step, landing exactly on ``t_stop`` if it is near."""
+        dt, which = self.timestep()
+        if self.dt0 is None:
+            self.dt0 = dt
+        if dt < float(self.cfg["stability"]["min_dt_fraction"]) * self.dt0:
+            raise Unstable(f"time step collapsed to {dt:.3g} ({which}), "
+                           f"{dt / self.dt0:.2g} of its initial value", t=self.t)
+        remaining = t_stop - self.t
+        if dt >= remaining * (1 - 1e-12):
+            dt, which = remaining, "output"
+        elif dt > 0.5 * remaining:
+            dt = 0.5 * remaining  # avoid a sliver of a last step
+        self.dt_binding[which] += 1
+        t0 = _time.perf_counter()
+        half = 0.5 * dt
+        self.v += half * self.a
+        if self.energy:
+            self.e += half * self.dedt
+        self.x += dt * self.v
+        self._wrap()
+        self.scheme.after_drift(self, self.params, dt)
+        v_hat = self.v + half * self.a
+        e_hat = self.e + half * self.dedt if self.energy else self.e
+        self.t = t_stop if which == "output" else self.t + dt
+        self.phase_s["integrate"] += _time.perf_counter() - t0
+        self._forces(v_hat, e_hat)
+        t0 = _time.perf_counter()
+        self.v += half * self.a
+        if self.energy:
+            self.e += half * self.dedt
+        self.dt = dt
+        self.step_count += 1
+        self.phase_s["integrate"] += _time.perf_counter() - t0
+
+    def _wrap(self):
+        for ax, per in enumerate(self.periodic):
+            if per:
+                L = self.box_hi[ax] - self.box_lo[ax]
+                self.x[:, ax] = self.box_lo[ax] + np.mod(self.x[:, ax] - self.box_lo[ax], L)
+
+    # --- diagnostics --------------------------------------------------------------
+    def energies(self) -> dict:
+        ek = 0.5 * float(np.sum(self.m[:, None] * self.v**2))
+        ei = float(np.sum(self.m * self.e))
+        extra = float(self.scheme.extra_energy(self, self.params))
+        return {"E_kin": ek, "E_int": ei, "E_pot": extra, "E_tot": ek + ei + extra}
+
+    def momentum(self) -> np.ndarray:
+        return np.sum(self.m[:, None] * self.v, axis=0)
+
+    def neighbour_count(self) -> tuple[float, float]:
+        return neighbours.count_inside(self.nl, self.He, self.n)
+
+    def run(self, t_end: float, outputs: list[float], on_output, on_step=None,
+            max_wall_s: float = np.inf, max_steps: int = 10**9) -> None:
+        """Integrate to ``t_end``, calling ``on_output(sim)`` at each output time."""
+        wall0 = _time.perf_counter()
+        pending = [t for t in outputs if t > 0]
+        on_output(self)
+        while self.t < t_end * (1 - 1e-14):
+            target = pending[0] if pending else t_end
+            self.step(target)
+            if on_step is not None:
+                on_step(self)
+            if pending and self.t >= pending[0] * (1 - 1e-14):
+                pending.pop(0)
+                on_output(self)
+            if _time.perf_counter() - wall0 > max_wall_s:
+                raise Timeout(f"wall-clock guard run.max_wall_s = {max_wall_s:g} s hit "
+                              f"after {self.step_count} steps", t=self.t)
+            if self.step_count >= max_steps:
+                raise Timeout(f"time.max_steps = {max_steps} reached", t=self.t)
+
+
+def scheme_kappa_guess(scheme) -> float:
+    return float(getattr(scheme, "KAPPA", 1.0))
