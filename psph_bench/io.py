@@ -338,7 +338,7 @@ _STANDARD_FIELDS = (
 
 def snapshot_name(index: int) -> str:
     """File name of snapshot number ``index``: ``"snapshot_%04d.hdf5"``."""
-    return "snapshot_%04d.hdf5" % index
+    return f"snapshot_{index:04d}.hdf5"
 
 
 def _unit_expression(exps: Mapping[str, float]) -> str:

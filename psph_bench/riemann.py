@@ -92,9 +92,7 @@ def _guess_pressure(rhoL, uL, pL, cL, rhoR, uR, pR, cR, gamma):
     if ppv < pmin:
         # two-rarefaction approximation (exact when both waves are rarefactions)
         z = (gamma - 1.0) / (2.0 * gamma)
-        p_tr = (
-            (cL + cR - 0.5 * (gamma - 1.0) * du) / (cL / pL**z + cR / pR**z)
-        ) ** (1.0 / z)
+        p_tr = ((cL + cR - 0.5 * (gamma - 1.0) * du) / (cL / pL**z + cR / pR**z)) ** (1.0 / z)
         return p_tr
     # two-shock approximation
     g5 = 2.0 / (gamma + 1.0)

@@ -98,7 +98,9 @@ def test_swiftsimio_opens_snapshot(tmp_path, dim):
     np.testing.assert_array_equal(np.asarray(data.gas.internal_energies), w["e"])
     np.testing.assert_array_equal(np.asarray(data.gas.pressures), w["P"])
     np.testing.assert_array_equal(np.asarray(data.gas.particle_ids), w["ids"])
-    np.testing.assert_array_equal(np.asarray(data.gas.pressure_gradients), w["extra_fields"]["PressureGradients"][0])
+    np.testing.assert_array_equal(
+        np.asarray(data.gas.pressure_gradients), w["extra_fields"]["PressureGradients"][0]
+    )
 
     assert str(data.gas.coordinates.units) == "cm"  # code units are cgs with factor 1
     assert str(data.gas.densities.units) == ("g/cm" if dim == 1 else "g/cm**2")

@@ -125,12 +125,18 @@ def test_rdf_of_poisson_set_is_one_at_large_r():
     assert np.all(np.abs(far - 1.0) < 0.1)
 
 
-def test_rdf_of_lattice_peaks_at_spacing():
+def test_rdf_of_lattice_first_shell_is_six_neighbours_at_spacing():
     a, nx, ny = 1.0, 20, 20
     box = (nx * a, ny * a * SQRT3 / 2)
-    r, g = rdf(hexagonal_lattice(nx, ny, box), box, r_max=3.0, nbins=300)
-    assert abs(r[np.argmax(g)] - a) < 0.02
-    assert np.all(g[r < 0.9 * a] == 0)
+    n = nx * ny
+    r, g = rdf(hexagonal_lattice(nx, ny, box), box, r_max=3.0, nbins=290)
+    width = r[1] - r[0]
+    first = np.flatnonzero(g)[0]
+    assert abs(r[first] - a) <= width  # nothing closer than the lattice spacing
+    # Coordination number up to between the first (a) and second (sqrt(3) a) shells.
+    edges = np.append(r - width / 2, r[-1] + width / 2)
+    shell = (n - 1) / (box[0] * box[1]) * np.pi * np.diff(edges**2)
+    assert np.sum((g * shell)[r < 1.4 * a]) == pytest.approx(6.0, rel=1e-12)
 
 
 def test_rdf_rejects_r_max_beyond_half_box():

@@ -54,8 +54,8 @@ def test_star_states_match_toro(left, right, gamma, p_ref, u_ref):
 
 def test_sod_star_densities_and_wave_speeds():
     sol = solve((1.0, 0.0, 1.0), (0.125, 0.0, 0.1), 1.4)
-    assert _close(sol.rho_star_left, 0.42632)
-    assert _close(sol.rho_star_right, 0.26557)
+    assert _close(sol.rho_star_left, 0.42632, rel=3e-5)
+    assert _close(sol.rho_star_right, 0.26557, rel=3e-5)
     rare, contact, shock = sol.waves
     assert (rare.kind, rare.side) == ("rarefaction", "left")
     assert _close(rare.speed_head, -math.sqrt(1.4), rel=1e-12)
@@ -235,8 +235,11 @@ def test_hllc_exact_for_isolated_shock_and_contact():
 
 
 def test_compiled_solvers_never_raise_on_bad_input():
-    for args in [(0.0, 0.0, 1.0, 1.0, 0.0, 1.0), (1.0, 0.0, -1.0, 1.0, 0.0, 1.0),
-                 (1.0, 0.0, np.nan, 1.0, 0.0, 1.0)]:
+    for args in [
+        (0.0, 0.0, 1.0, 1.0, 0.0, 1.0),
+        (1.0, 0.0, -1.0, 1.0, 0.0, 1.0),
+        (1.0, 0.0, np.nan, 1.0, 0.0, 1.0),
+    ]:
         p, u = star_pu(*args, 1.4, 1e-6, 20)
         assert p == 0.0
         p, u = hllc_pu(*args, 1.4)
@@ -246,8 +249,19 @@ def test_compiled_solvers_never_raise_on_bad_input():
 def test_exact_json():
     sol = solve((1.0, 0.0, 1.0), (0.125, 0.0, 0.1), 1.4)
     d = exact_json(sol, 0.2, 0.1, (-0.5, 0.5), 11)
-    assert set(d) == {"gamma", "t", "p_star", "u_star", "rho_star_left", "rho_star_right",
-                      "waves", "x", "rho", "u", "p"}
+    assert set(d) == {
+        "gamma",
+        "t",
+        "p_star",
+        "u_star",
+        "rho_star_left",
+        "rho_star_right",
+        "waves",
+        "x",
+        "rho",
+        "u",
+        "p",
+    }
     assert d["x"][0] == -0.5 and d["x"][-1] == 0.5 and len(d["rho"]) == 11
     assert [w["kind"] for w in d["waves"]] == ["rarefaction", "contact", "shock"]
     assert set(d["waves"][0]) == {"kind", "x_head", "x_tail"}

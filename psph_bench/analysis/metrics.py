@@ -351,8 +351,9 @@ def feature_widths(
 # --------------------------------------------------------------------------------------
 
 
-def precursor(x, u, sol: RiemannSolution, t: float, x0: float, lo: float, hi: float,
-              h_max: float) -> float:
+def precursor(
+    x, u, sol: RiemannSolution, t: float, x0: float, lo: float, hi: float, h_max: float
+) -> float:
     """Distance from the exact shock to the farthest spurious signal ahead of it.
 
     Parameters
@@ -400,8 +401,9 @@ def precursor(x, u, sol: RiemannSolution, t: float, x0: float, lo: float, hi: fl
     return best
 
 
-def entropy_error(x, rho, p, sol: RiemannSolution, t: float, x0: float, window, gamma: float,
-                  band: float = 0.0) -> float:
+def entropy_error(
+    x, rho, p, sol: RiemannSolution, t: float, x0: float, window, gamma: float, band: float = 0.0
+) -> float:
     """L1 error of the entropy function P/rho^gamma over the plateaus and the fan.
 
     Parameters

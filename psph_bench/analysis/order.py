@@ -240,7 +240,9 @@ def _floor_cached(n: int, lx: float, ly: float, family: str, n_verify: int) -> t
                     f"relative to the ideal hexagonal lattice of spacing d_l = {d_l:.6g}",
                 )
         if not np.isfinite(best[0]):
-            raise ValueError(f"no row-aligned hexagonal lattice of {n} sites (n has no even factor)")
+            raise ValueError(
+                f"no row-aligned hexagonal lattice of {n} sites (n has no even factor)"
+            )
         return best
 
     # family == "any": every Bravais lattice of n sites that fits the torus,
