@@ -450,7 +450,7 @@ def solve(left, right, gamma: float, tol: float = 1e-12) -> RiemannSolution:
     fR, _ = pressure_function(p_star, rhoR, pR, cR, gamma)
     resid = abs(fL + fR + du)
     scale = cL + cR + abs(uL) + abs(uR)
-    if not (p_star > 0.0 and math.isfinite(u_star)) or resid > 1e-8 * scale:
+    if not (p_star > 0.0 and math.isfinite(u_star)) or resid > max(1e-8, 10.0 * tol) * scale:
         raise RuntimeError(
             f"exact Riemann solver did not converge: p*={p_star}, residual {resid:.3g}"
         )

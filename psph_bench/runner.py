@@ -253,7 +253,11 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
         "dt_binding": dict(sim.dt_binding) if sim is not None else {},
         "newton_iterations_per_particle_step": (sim.newton_iters / max(n * (steps + 1), 1)
                                                 if sim is not None else None),
-        "energy_error": _energy_error(history), "momentum_error": _momentum_error(history, sim),
+        "energy_error": _energy_error(history),
+        # Walls push on a shock tube's gas, so momentum is conserved only
+        # without walls (periodic boxes); there the drift is reported.
+        "momentum_error": (_momentum_error(history, sim)
+                           if sim is not None and not sim.p.walls else None),
         "diagnostics": diag, "numbers": numbers, "snapshots": snaps,
         "swept": cfg.get("_swept", {}),
     }

@@ -236,3 +236,17 @@ def test_shock_tube_metrics_keys_and_smoothed_values(sod, x400):
             assert v is None or type(v) is float, k
     assert set(m["widths"]) == {"rho", "u"}
     json.dumps(m, allow_nan=False)
+
+
+def test_non_finite_particles_and_unsorted_input(sod, x400):
+    rng = np.random.default_rng(3)
+    order = rng.permutation(x400.size)
+    x = x400[order]
+    rho = smoothed(sod, x400, 0.005)[order]
+    rho[5] = np.nan
+    feats = feature_widths(x, rho, sod, T, X0, "rho", WINDOW)
+    for d in feats:
+        assert abs(d["sigma"] / 0.005 - 1.0) < 0.05
+    # a feature outside the window is reported as not measurable
+    late = feature_widths(x, rho, sod, 0.3, X0, "rho", WINDOW)
+    assert late[2]["method"] == "none" and late[2]["width"] is None

@@ -291,7 +291,7 @@ def feature_widths(
     f = _as1d(f)
     if x.shape != f.shape:
         raise ValueError(f"x and f differ in shape: {x.shape} vs {f.shape}")
-    m = in_window(x, window)
+    m = in_window(x, window) & np.isfinite(f)  # a broken run's NaNs must not stop the fit
     order = np.argsort(x[m], kind="stable")
     xw, fw = x[m][order], f[m][order]
     fex_w = sol.sample(xw, t, x0)[k]

@@ -68,6 +68,7 @@ def analyse(final: dict, initial: dict, cfg: dict, history: dict) -> dict:
     box = np.asarray(cfg["box"], dtype=float)
     n = final["x"].shape[0]
     floor, floor_desc = lattice_floor(n, box)
+    floor_rows, floor_rows_desc = lattice_floor(n, box, family="hexagonal")
     r, g = rdf(final["x"], box, nbins=cfg["analysis"]["gr_bins"])
     ek = np.asarray(history["E_kin"])
     return {
@@ -75,7 +76,8 @@ def analyse(final: dict, initial: dict, cfg: dict, history: dict) -> dict:
             "raw": float(order_parameter(raw_positions(cfg), box)),
             "initial": float(order_parameter(initial["x"], box)),
             "final": float(order_parameter(final["x"], box)),
-            "floor": float(floor), "floor_lattice": floor_desc},
+            "floor": float(floor), "floor_lattice": floor_desc,
+            "floor_row_aligned": float(floor_rows), "floor_row_aligned_lattice": floor_rows_desc},
         "ke_final": float(ek[-1]), "ke_peak": float(ek.max()),
         "gr": {"r": [float(v) for v in r], "g": [float(v) for v in g]},
     }
