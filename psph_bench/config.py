@@ -127,7 +127,9 @@ def _merge(base: dict, over: dict, source: str, prefix: str = "") -> None:
         if not _type_ok(value, default):
             raise ConfigError(source, dotted,
                               f"must be {_type_name(default)}, got {value!r}")
-        if isinstance(default, dict) and dotted not in FREE_DICTS:
+        if dotted in FREE_DICTS:
+            base[key] = {**default, **copy.deepcopy(value)}  # per-scheme entries merge
+        elif isinstance(default, dict):
             _merge(default, value, source, dotted + ".")
         elif isinstance(default, float):
             base[key] = float(value)

@@ -1,12 +1,603 @@
-"""Placeholder while the gsph scheme is being written (replaced by its module)."""
+"""GSPH: Inutsuka (2002) Godunov SPH (Perea & Cordero eq. 11).
 
-from psph_bench.errors import Infeasible
+Inutsuka, S. (2002), "Reformulation of smoothed particle hydrodynamics with
+Riemann solver", J. Comput. Phys. 179, 238. For every pair a 1D Riemann
+problem along e_ij, between j (left) and i (right), gives P*_ij and v*_ij;
+then (schemes.md, "GSPH")
+
+    dv_i/dt = - sum_j m_j P*_ij [V2_ij(H_i) grad_i W_ij(k H_i) + V2_ij(H_j) grad_i W_ij(k H_j)]
+    de_i/dt = - sum_j m_j P*_ij (v*_ij e_ij - v_i) . [same bracket]
+
+with k = sqrt(2) (the convolution of two kernels of support H has the
+variance of one of support sqrt(2) H; ``gsph.sqrt2_kernel: false`` takes
+k = 1, as PySPH does). v_i in the energy equation is the driver's predicted
+velocity v_hat = v^(n+1/2) + dt/2 a^n (Inutsuka's time-centred v^(n+1/2) is
+the velocity at the force evaluation; KDK holds only the predictor there).
+Total energy is conserved pair by pair: (v* e_ij) is the same vector for
+(i, j) and (j, i) while the bracket changes sign.
+
+Specific volume V = 1/rho along e_ij (``gsph.v2``), integrated against the
+product of the two kernels, which for a Gaussian exp(-r^2/h_G^2) is a
+Gaussian of variance h_G^2/4 centred on the pair midpoint:
+
+* ``linear`` (default, Inutsuka eq. 55): V(s) = C s + D, C = (1/rho_i -
+  1/rho_j)/r_ij, D = (1/rho_i + 1/rho_j)/2, V2(h_G) = h_G^2 C^2/4 + D^2;
+* ``cubic`` (Inutsuka's cubic spline of V): V(s) = a s^3 + b s^2 + c s + d
+  through V and dV/ds = -(grad rho . e)/rho^2 at both particles, V2 =
+  15 h_G^6 a^2/64 + 3 h_G^4 (2ac + b^2)/16 + h_G^2 (2bd + c^2)/4 + d^2;
+* ``delta`` (point interpolation, W -> delta): V2_ij(H_i) = 1/rho_i^2 and
+  V2_ij(H_j) = 1/rho_j^2, so the force is standard SPH with P* in place of
+  P_i and P_j (as PySPH's ``Delta``; not 1/(rho_i rho_j)).
+
+h_G maps the C4 (or cubic) kernel onto the Gaussian of the same variance:
+h_G = sqrt(2) sigma_K, sigma_K = H/(2 gamma_K) (``v2_length: gaussian``, h_G
+= 0.365 H in 1D) or h_G = H/2, PySPH's h (``v2_length: pysph``).
+
+Reconstruction (``gsph.order: 2``, Inutsuka section 3.3 without the
+half-time-step characteristic term, which KDK's force at t^(n+1) does not
+need): rho, P and v . e_ij at the pair midpoint from the particles' SPH
+gradients, f_R = f_i - (grad f_i . e) r/2, f_L = f_j + (grad f_j . e) r/2.
+The gradients are the linearly exact (renormalised) estimate
+
+    grad f_i = M_i^-1 sum_j m_j (f_j - f_i) grad_i W_ij(H_i),
+    M_i = sum_j m_j grad_i W_ij(H_i) (x_j - x_i)^T
+
+(on a uniform lattice M_i = rho_i I and this is (1/rho_i) sum_j m_j (f_j -
+f_i) grad_i W_ij; the matrix keeps it exact for linear fields where the
+spacing jumps 8x at the Sod contact). Monotonicity, the i02 rule: a pair
+drops to first order where min(c_i, c_j) < 3 (v_L - v_R) (a shock between
+them), and the velocity slopes are zeroed where they disagree in sign; in
+addition (documented departure, Van Leer's pair-range condition) a
+reconstructed value outside [min(f_i, f_j), max(f_i, f_j)] falls back to
+first order for that quantity, which also keeps rho and P positive.
+
+Riemann solver (``gsph.riemann``): ``exact`` (:func:`psph_bench.riemann.star_pu`,
+Newton on P*, tolerance ``gsph.riemann_tol``, at most 20 iterations) or
+``hllc`` (:func:`psph_bench.riemann.hllc_pu`). No artificial viscosity.
+Optional ADKE-style conduction (``gsph.adke``, Puri & Ramachandran 2014, as
+PySPH's GSPH): de_i/dt += sum_j m_j (D_i + D_j)(e_i - e_j) x_ij . grad W_ij /
+(rho_bar r^2), D_i = g1 h_i c_i + g2 h_i^2 (|div v_i| - div v_i), h = H/2.
+
+Pair loops. Each unordered pair is solved once: a pair pass over the rows
+computes the pair quantities in the row of its lower index (that particle is
+"left", the other "right", e from left to right), stores them at that list
+entry, and the gather pass reads them from there for both particles (the
+higher index finds its partner entry by bisection in the lower one's row), so
+the two contributions are bit-identical and opposite and both passes are
+prange loops without write races. A pair with a mirror ghost is always
+solved in the real particle's row.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit, prange
+
+from psph_bench.kernels import KERNEL_GAMMA, dw_q
+from psph_bench.riemann import hllc_pu, star_pu
 
 NAME = "gsph"
 LABEL = "GSPH"
-PAPER = ""
-KAPPA = 1.0
+PAPER = "Inutsuka (2002) Godunov SPH, pair Riemann solver, V^2 interpolation (Perea & Cordero eq. 11)"
+KAPPA = math.sqrt(2.0)  # radius factor of the force pass with the sqrt(2) H kernel
+import os
+XF = int(os.environ.get("GSPH_XF", "0"))
+MAX_ITER = 20  # iteration cap of the per-pair exact Riemann solver (schemes.md)
+
+RIEMANN_IDS = {"exact": 0, "hllc": 1}
+V2_IDS = {"delta": 0, "linear": 1, "cubic": 2}
+
+# Bits of the per-pair reconstruction flag (diagnostics).
+_FIRST_ORDER = 1  # i02 shock criterion: the pair ran first order
+_V_ZEROED = 2  # velocity slopes disagreed in sign: zeroed
+_LIMITED = 4  # some reconstructed value left the pair's range: first order for it
 
 
-def setup(cfg, sim):
-    raise Infeasible("gsph not implemented yet")
+class Params(NamedTuple):
+    gamma: float
+    rsolver: int  # RIEMANN_IDS
+    tol: float
+    max_iter: int
+    v2: int  # V2_IDS
+    hg_factor: float  # h_G = hg_factor * H
+    kk: float  # force-kernel scale: grad W(kk H), kk = sqrt(2) or 1
+    order: int
+    adke: bool
+    g1: float
+    g2: float
+    state: dict  # mutable: run totals and the last pass's arrays (diagnostics, snapshots)
+
+
+def setup(cfg: dict, sim) -> Params:
+    """Unpack ``cfg["gsph"]`` (choices are checked by the config layer)."""
+    c = cfg["gsph"]
+    order = int(c["order"])
+    if order not in (1, 2):
+        raise ValueError(f"gsph.order must be 1 or 2, got {c['order']}")
+    if c["v2_length"] == "gaussian":
+        gamma_K = KERNEL_GAMMA[(sim.kid, sim.dim)]
+        hg_factor = 1.0 / (math.sqrt(2.0) * gamma_K)  # sqrt(2) sigma_K / H, sigma_K = H/(2 gamma_K)
+    else:
+        hg_factor = 0.5
+    tol = float(c["riemann_tol"])
+    if not tol > 0.0:
+        raise ValueError(f"gsph.riemann_tol must be > 0, got {tol}")
+    state = {"pairs": 0, "first_order": 0, "v_zeroed": 0, "limited": 0, "vacuum": 0,
+             "evaluations": 0}
+    return Params(float(cfg["gamma"]), RIEMANN_IDS[c["riemann"]], tol, MAX_ITER,
+                  V2_IDS[c["v2"]], hg_factor, KAPPA if c["sqrt2_kernel"] else 1.0, order,
+                  bool(c["adke"]), float(c["g1"]), float(c["g2"]), state)
+
+
+def force_kappa(params: Params) -> float:
+    return params.kk
+
+
+# --------------------------------------------------------------------------------------
+# Small compiled helpers
+# --------------------------------------------------------------------------------------
+
+
+@njit(cache=True, inline="always")
+def _dot_e(g, i, e0, e1, e2, dim):
+    """g[i] . e for an (N, d) array."""
+    s = g[i, 0] * e0
+    if dim > 1:
+        s += g[i, 1] * e1
+    if dim > 2:
+        s += g[i, 2] * e2
+    return s
+
+
+@njit(cache=True, inline="always")
+def _ete(G, i, e0, e1, e2, dim):
+    """e . G[i] . e for an (N, d, d) velocity gradient G[i, a, b] = dv_b/dx_a."""
+    if dim == 1:
+        return G[i, 0, 0] * e0 * e0
+    s = e0 * (G[i, 0, 0] * e0 + G[i, 0, 1] * e1) + e1 * (G[i, 1, 0] * e0 + G[i, 1, 1] * e1)
+    if dim > 2:
+        s += (e0 * G[i, 0, 2] * e2 + e1 * G[i, 1, 2] * e2
+              + e2 * (G[i, 2, 0] * e0 + G[i, 2, 1] * e1 + G[i, 2, 2] * e2))
+    return s
+
+
+@njit(cache=True, inline="always")
+def _in_range(f, a, b):
+    lo = a if a < b else b
+    hi = b if a < b else a
+    return lo <= f <= hi
+
+
+@njit(cache=True, inline="always")
+def _v2(v2, hg, VL, VR, VpL, VpR, r):
+    """V2_ij(h_G) at one smoothing length; returns (V2 for the right, V2 for the left).
+
+    Left particle at s = -r/2, right at +r/2; VpL, VpR = dV/ds there.
+    """
+    if v2 == 0:
+        return VR * VR, VL * VL
+    hG2 = hg * hg
+    if v2 == 1:
+        C = (VR - VL) / r
+        D = 0.5 * (VR + VL)
+        return 0.25 * hG2 * C * C + D * D, 0.0
+    a = -2.0 * (VR - VL) / (r * r * r) + (VpR + VpL) / (r * r)
+    b = 0.5 * (VpR - VpL) / r
+    c = 1.5 * (VR - VL) / r - 0.25 * (VpR + VpL)
+    d = 0.5 * (VR + VL) - 0.125 * (VpR - VpL) * r
+    return ((15.0 / 64.0) * hG2 * hG2 * hG2 * a * a + (3.0 / 16.0) * hG2 * hG2 * (2.0 * a * c + b * b)
+            + 0.25 * hG2 * (2.0 * b * d + c * c) + d * d), 0.0
+
+
+@njit(cache=True, inline="always")
+def _owner(i, j, k, dx, dim):
+    """Does row i's entry k compute the pair (i lower index, or a self-image with dx < 0)?"""
+    if j != i:
+        return j > i
+    # periodic self-image: the entry whose dx is lexicographically negative owns it
+    for d in range(dim):
+        if dx[k, d] != 0.0:
+            return dx[k, d] < 0.0
+    return False
+
+
+@njit(cache=True, inline="always")
+def _partner(k, i, j, start, nbr, dx, dim):
+    """Entry of row j that holds pair (j, i) with dx = -dx[k] (-1 if none)."""
+    lo = start[j]
+    hi = start[j + 1]
+    while lo < hi:  # first entry with nbr >= i (rows are sorted by neighbour index)
+        mid = (lo + hi) // 2
+        if nbr[mid] < i:
+            lo = mid + 1
+        else:
+            hi = mid
+    for kk in range(lo, start[j + 1]):
+        if nbr[kk] != i:
+            break
+        same = True
+        for d in range(dim):
+            if dx[kk, d] != -dx[k, d]:
+                same = False
+        if same:
+            return kk
+    return -1
+
+
+# --------------------------------------------------------------------------------------
+# Pass 1: gradients (renormalised SPH estimate)
+# --------------------------------------------------------------------------------------
+
+
+@njit(cache=True, parallel=True)
+def _gradients(v, m, H, rho, P, start, nbr, dx, r, n_real, dim, kid, g_rho, g_P, g_v, div_v, xf=0):
+    """Fill g_rho, g_P (n, d), g_v (n, d, d) with g_v[i, a, b] = dv_b/dx_a, and div_v (n,)."""
+    for i in prange(n_real):
+        Hi = H[i]
+        Hd1 = Hi ** (dim + 1)
+        M = np.zeros((dim, dim))
+        S = np.zeros((dim, dim + 2))  # columns: rho, P, v_0..v_{d-1}
+        for k in range(start[i], start[i + 1]):
+            rij = r[k]
+            if rij <= 0.0 or rij >= Hi:
+                continue
+            j = nbr[k]
+            w = m[j] * dw_q(rij / Hi, dim, kid) / (Hd1 * rij)  # m_j grad_i W_ij = w dx
+            for a in range(dim):
+                ga = w * dx[k, a]
+                for b in range(dim):
+                    M[a, b] -= ga * dx[k, b]  # x_j - x_i = -dx
+                S[a, 0] += ga * (rho[j] - rho[i])
+                S[a, 1] += ga * (P[j] - P[i])
+                for b in range(dim):
+                    S[a, 2 + b] += ga * (v[j, b] - v[i, b])
+        # Invert M (symmetric positive definite); fall back to M = rho_i I if singular.
+        Minv = np.zeros((dim, dim))
+        ok = False
+        if dim == 1:
+            if M[0, 0] > 1e-12 * rho[i]:
+                Minv[0, 0] = 1.0 / M[0, 0]
+                ok = True
+        elif dim == 2:
+            det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
+            if det > 1e-12 * rho[i] * rho[i]:
+                Minv[0, 0] = M[1, 1] / det
+                Minv[1, 1] = M[0, 0] / det
+                Minv[0, 1] = -M[0, 1] / det
+                Minv[1, 0] = -M[1, 0] / det
+                ok = True
+        else:
+            c00 = M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1]
+            c01 = M[1, 2] * M[2, 0] - M[1, 0] * M[2, 2]
+            c02 = M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]
+            det = M[0, 0] * c00 + M[0, 1] * c01 + M[0, 2] * c02
+            if det > 1e-12 * rho[i] ** 3:
+                Minv[0, 0] = c00 / det
+                Minv[1, 0] = c01 / det
+                Minv[2, 0] = c02 / det
+                Minv[0, 1] = (M[0, 2] * M[2, 1] - M[0, 1] * M[2, 2]) / det
+                Minv[1, 1] = (M[0, 0] * M[2, 2] - M[0, 2] * M[2, 0]) / det
+                Minv[2, 1] = (M[0, 1] * M[2, 0] - M[0, 0] * M[2, 1]) / det
+                Minv[0, 2] = (M[0, 1] * M[1, 2] - M[0, 2] * M[1, 1]) / det
+                Minv[1, 2] = (M[0, 2] * M[1, 0] - M[0, 0] * M[1, 2]) / det
+                Minv[2, 2] = (M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]) / det
+                ok = True
+        if not ok or (xf & 1):
+            Minv[:, :] = 0.0
+            for a in range(dim):
+                Minv[a, a] = 1.0 / rho[i]
+        # S[a, f] = M[a, b] grad_b f  =>  grad f = M^-1 S
+        dv = 0.0
+        for a in range(dim):
+            sr = 0.0
+            sp = 0.0
+            for b in range(dim):
+                sr += Minv[a, b] * S[b, 0]
+                sp += Minv[a, b] * S[b, 1]
+            g_rho[i, a] = sr
+            g_P[i, a] = sp
+            for c in range(dim):
+                sv = 0.0
+                for b in range(dim):
+                    sv += Minv[a, b] * S[b, 2 + c]
+                g_v[i, a, c] = sv
+            dv += g_v[i, a, a]
+        div_v[i] = dv
+
+
+# --------------------------------------------------------------------------------------
+# Pass 2: one Riemann problem per unordered pair
+# --------------------------------------------------------------------------------------
+
+
+@njit(cache=True, parallel=True)
+def _pair_pass(v, m, H, rho, P, c, g_rho, g_P, g_v, dcond, start, nbr, dx, r, n_real, dim,
+               kid, gamma, rsolver, tol, max_iter, v2, hg_factor, kk, order, adke,
+               pf, pfv, kc, states, counts, xf=0):
+    """Pair quantities at the owner entry k of each unordered pair.
+
+    pf[k] = P* F, pfv[k] = P* F v* with F = V2(H_R) W'_R + V2(H_L) W'_L (the
+    bracket's magnitude along e, <= 0) for left = row particle i, right = j,
+    e = (x_j - x_i)/r; kc[k] the ADKE coefficient; states[k] the reconstructed
+    (rho_L, u_L, P_L, rho_R, u_R, P_R); counts[i] the per-row tallies
+    (pairs, first order, v slopes zeroed, limited, vacuum).
+    """
+    for i in prange(n_real):
+        n_pair = 0
+        n_first = 0
+        n_vzero = 0
+        n_lim = 0
+        n_vac = 0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if not _owner(i, j, k, dx, dim):
+                continue
+            pf[k] = 0.0
+            pfv[k] = 0.0
+            kc[k] = 0.0
+            rij = r[k]
+            HL = H[i]
+            HR = H[j]
+            if rij <= 0.0 or rij >= kk * max(HL, HR):
+                continue
+            n_pair += 1
+            inv = -1.0 / rij  # e from left (i) to right (j): -dx/r
+            e0 = dx[k, 0] * inv
+            e1 = dx[k, 1] * inv if dim > 1 else 0.0
+            e2 = dx[k, 2] * inv if dim > 2 else 0.0
+            rhoL = rho[i]
+            rhoR = rho[j]
+            uL = _dot_e(v, i, e0, e1, e2, dim)
+            uR = _dot_e(v, j, e0, e1, e2, dim)
+            PL = P[i]
+            PR = P[j]
+            if order == 2:
+                if min(c[i], c[j]) < 3.0 * (uL - uR):
+                    n_first += 1  # a shock between them: first order
+                else:
+                    half = 0.5 * rij
+                    sL = _ete(g_v, i, e0, e1, e2, dim)
+                    sR = _ete(g_v, j, e0, e1, e2, dim)
+                    if sL * sR < 0.0:
+                        n_vzero += 1
+                    else:
+                        uLs = uL + sL * half
+                        uRs = uR - sR * half
+                        if (xf & 2) or (_in_range(uLs, uL, uR) and _in_range(uRs, uL, uR)):
+                            uL = uLs
+                            uR = uRs
+                        else:
+                            n_lim += 1
+                    rLs = rhoL + _dot_e(g_rho, i, e0, e1, e2, dim) * half
+                    rRs = rhoR - _dot_e(g_rho, j, e0, e1, e2, dim) * half
+                    pLs = PL + _dot_e(g_P, i, e0, e1, e2, dim) * half
+                    pRs = PR - _dot_e(g_P, j, e0, e1, e2, dim) * half
+                    lim = False
+                    if ((xf & 2) and rLs > 0 and rRs > 0) or (_in_range(rLs, rhoL, rhoR) and _in_range(rRs, rhoL, rhoR)):
+                        rhoL = rLs
+                        rhoR = rRs
+                    else:
+                        lim = True
+                    if ((xf & 2) and pLs > 0 and pRs > 0) or (_in_range(pLs, PL, PR) and _in_range(pRs, PL, PR)):
+                        PL = pLs
+                        PR = pRs
+                    else:
+                        lim = True
+                    if lim:
+                        n_lim += 1
+            if rsolver == 0:
+                ps, us = star_pu(rhoL, uL, PL, rhoR, uR, PR, gamma, tol, max_iter)
+            else:
+                ps, us = hllc_pu(rhoL, uL, PL, rhoR, uR, PR, gamma)
+            if ps == 0.0:
+                n_vac += 1
+            states[k, 0] = rhoL
+            states[k, 1] = uL
+            states[k, 2] = PL
+            states[k, 3] = rhoR
+            states[k, 4] = uR
+            states[k, 5] = PR
+            # V2 interpolation of 1/rho (unreconstructed particle densities)
+            VL = 1.0 / rho[i]
+            VR = 1.0 / rho[j]
+            VpL = 0.0
+            VpR = 0.0
+            if v2 == 2:
+                VpL = -_dot_e(g_rho, i, e0, e1, e2, dim) * VL * VL
+                VpR = -_dot_e(g_rho, j, e0, e1, e2, dim) * VR * VR
+            if v2 == 0:
+                V2R, V2L = _v2(v2, 0.0, VL, VR, VpL, VpR, rij)
+            else:
+                V2R, _ = _v2(v2, hg_factor * HR, VL, VR, VpL, VpR, rij)
+                V2L, _ = _v2(v2, hg_factor * HL, VL, VR, VpL, VpR, rij)
+            sR_ = kk * HR
+            sL_ = kk * HL
+            F = (V2R * dw_q(rij / sR_, dim, kid) / sR_ ** (dim + 1)
+                 + V2L * dw_q(rij / sL_, dim, kid) / sL_ ** (dim + 1))
+            pf[k] = ps * F
+            pfv[k] = ps * F * us
+            if adke:
+                Fbar = 0.5 * (dw_q(rij / HL, dim, kid) / HL ** (dim + 1)
+                              + dw_q(rij / HR, dim, kid) / HR ** (dim + 1))
+                kc[k] = (dcond[i] + dcond[j]) * Fbar / (0.5 * (rho[i] + rho[j]) * rij)
+        counts[i, 0] = n_pair
+        counts[i, 1] = n_first
+        counts[i, 2] = n_vzero
+        counts[i, 3] = n_lim
+        counts[i, 4] = n_vac
+
+
+# --------------------------------------------------------------------------------------
+# Pass 3: gather
+# --------------------------------------------------------------------------------------
+
+
+@njit(cache=True, parallel=True)
+def _gather(v, m, e, start, nbr, dx, r, n_real, dim, pf, pfv, kc, adke, energy, a, dedt,
+            missing):
+    """a_i = -sum_j m_j P* F e_ij; de_i/dt = -sum_j m_j P* F (s_i v* - v_i . e_ij) (+ ADKE).
+
+    s_i = -1 where i is the pair's left particle (the owner), +1 where right.
+    """
+    for i in prange(n_real):
+        du = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if _owner(i, j, k, dx, dim):
+                kp = k
+                s = -1.0
+            else:
+                if r[k] <= 0.0:
+                    continue
+                kp = _partner(k, i, j, start, nbr, dx, dim)
+                s = 1.0
+                if kp < 0:
+                    missing[i] += 1
+                    continue
+            PF = pf[kp]
+            if PF == 0.0 and not adke:
+                continue
+            inv = 1.0 / r[k]
+            mPF = m[j] * PF
+            vie = 0.0
+            for d in range(dim):
+                ed = dx[k, d] * inv
+                a[i, d] -= mPF * ed
+                vie += v[i, d] * ed
+            if energy:
+                du -= m[j] * (s * pfv[kp] - PF * vie)
+                if adke:
+                    du += m[j] * kc[kp] * (e[i] - e[j])
+        dedt[i] = du
+
+
+# --------------------------------------------------------------------------------------
+# Diagnostics: iterations of the exact solver, replayed on the last pass's states
+# --------------------------------------------------------------------------------------
+
+
+@njit(cache=True, parallel=True)
+def _iterations(states, pf, gamma, tol, max_iter, out):
+    """Iterations star_pu took per pair: the least cap that reproduces its answer."""
+    for k in prange(states.shape[0]):
+        out[k] = -1
+        if pf[k] == 0.0 or not states[k, 0] > 0.0:
+            continue
+        s = states[k]
+        p_ref, u_ref = star_pu(s[0], s[1], s[2], s[3], s[4], s[5], gamma, tol, max_iter)
+        for n in range(1, max_iter + 1):
+            p, u = star_pu(s[0], s[1], s[2], s[3], s[4], s[5], gamma, tol, n)
+            if p == p_ref and u == u_ref:
+                out[k] = n
+                break
+
+
+# --------------------------------------------------------------------------------------
+# Scheme interface
+# --------------------------------------------------------------------------------------
+
+
+def _ghost_tensor(sim, G: np.ndarray) -> np.ndarray:
+    """Extend dv_b/dx_a to mirror ghosts: a component flips when exactly one of a, b is 0."""
+    Ge = sim.ghost(G)
+    if Ge.shape[0] > G.shape[0] and G.shape[1] > 1:
+        Ge = Ge.copy()
+        Ge[sim.n:, 0, 1:] *= -1.0
+        Ge[sim.n:, 1:, 0] *= -1.0
+    return Ge
+
+
+def forces(sim, nl, params: Params, a, dedt) -> float:
+    n, dim = sim.n, sim.dim
+    need_grad = params.order == 2 or params.v2 == 2 or params.adke
+    if need_grad:
+        g_rho = np.zeros((n, dim))
+        g_P = np.zeros((n, dim))
+        g_v = np.zeros((n, dim, dim))
+        div_v = np.zeros(n)
+        _gradients(sim.ve, sim.me, sim.He, sim.rhoe, sim.Pe, nl.start, nl.nbr, nl.dx, nl.r,
+                   n, dim, sim.kid, g_rho, g_P, g_v, div_v, XF)
+        params.state["grad_rho"] = g_rho
+        params.state["grad_P"] = g_P
+        g_rho_e = sim.ghost_vector(g_rho)
+        g_P_e = sim.ghost_vector(g_P)
+        g_v_e = _ghost_tensor(sim, g_v)
+    else:
+        g_rho_e = g_P_e = np.zeros((1, dim))
+        g_v_e = np.zeros((1, dim, dim))
+        div_v = np.zeros(n)
+    if params.adke:
+        h = 0.5 * sim.H  # PySPH's / Puri & Ramachandran's h (support 2h)
+        dcond = params.g1 * h * sim.c + params.g2 * h * h * (np.abs(div_v) - div_v)
+        dcond_e = sim.ghost(dcond)
+    else:
+        dcond_e = np.zeros(1)
+    npairs = nl.nbr.shape[0]
+    pf = np.zeros(npairs)
+    pfv = np.zeros(npairs)
+    kc = np.zeros(npairs)
+    states = np.zeros((npairs, 6))
+    counts = np.zeros((n, 5), dtype=np.int64)
+    _pair_pass(sim.ve, sim.me, sim.He, sim.rhoe, sim.Pe, sim.ce, g_rho_e, g_P_e, g_v_e, dcond_e,
+               nl.start, nl.nbr, nl.dx, nl.r, n, dim, sim.kid, params.gamma, params.rsolver,
+               params.tol, params.max_iter, params.v2, params.hg_factor, params.kk,
+               params.order, params.adke, pf, pfv, kc, states, counts, XF)
+    missing = np.zeros(n, dtype=np.int64)
+    _gather(sim.ve, sim.me, sim.ee, nl.start, nl.nbr, nl.dx, nl.r, n, dim, pf, pfv, kc,
+            params.adke, sim.energy, a, dedt, missing)
+    if missing.any():
+        raise RuntimeError(f"GSPH: {int(missing.sum())} neighbour entries without a partner "
+                           "(the neighbour list is not symmetric)")
+    tot = counts.sum(axis=0)
+    st = params.state
+    st["pairs"] += int(tot[0])
+    st["first_order"] += int(tot[1])
+    st["v_zeroed"] += int(tot[2])
+    st["limited"] += int(tot[3])
+    st["vacuum"] += int(tot[4])
+    st["evaluations"] += 1
+    st["last_states"] = states
+    st["last_pf"] = pf
+    return np.inf
+
+
+def after_drift(sim, params, dt) -> None:
+    return None
+
+
+def extra_energy(sim, params) -> float:
+    return 0.0
+
+
+def diagnostics(sim, params: Params) -> dict:
+    """Run totals of the pair loop; Riemann iterations of the last force evaluation."""
+    st = params.state
+    pairs = max(st["pairs"], 1)
+    out = {
+        "pairs_per_evaluation": st["pairs"] / max(st["evaluations"], 1),
+        "first_order_fraction": st["first_order"] / pairs,
+        "v_slope_zeroed_fraction": st["v_zeroed"] / pairs,
+        "limited_fraction": st["limited"] / pairs,
+        "vacuum_fraction": st["vacuum"] / pairs,
+    }
+    if params.rsolver == 0 and "last_states" in st:
+        it = np.empty(st["last_pf"].shape[0], dtype=np.int64)
+        _iterations(st["last_states"], st["last_pf"], params.gamma, params.tol,
+                    params.max_iter, it)
+        it = it[it > 0]
+        out["riemann_iterations_mean"] = float(it.mean()) if it.size else 0.0
+        out["riemann_iterations_max"] = int(it.max()) if it.size else 0
+    return out
+
+
+def snapshot_fields(sim, params: Params) -> dict:
+    st = params.state
+    if "grad_rho" not in st:
+        return {}
+    return {
+        "DensityGradients": (st["grad_rho"], "renormalised SPH gradient of rho (GSPH reconstruction)"),
+        "PressureGradients": (st["grad_P"], "renormalised SPH gradient of P (GSPH reconstruction)"),
+    }

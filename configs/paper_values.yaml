@@ -1,0 +1,78 @@
+# The published values of Tables 1-6 of Perea & Cordero, "A Stable Hybrid
+# Potential-SPH Technique to Enforce the Fluid Incompressibility"
+# (shared/paper/perea-cordero-psph.txt), as typed in shared/paper/tables.yaml.
+# `psph report` prints them as the "paper" column beside every measured cell;
+# each table keeps its citation (table number, caption, the figures it
+# describes). Schemes: mpm (Price 2012), gsph (Inutsuka 2002), psph (the paper).
+# `better` says which direction wins when the report checks the paper's ranking.
+source: Perea & Cordero, "A Stable Hybrid Potential-SPH Technique to Enforce the Fluid Incompressibility"
+schemes: [mpm, gsph, psph]
+
+table1:
+  cite: "Table 1 (section 5.1, settling test)"
+  caption: >-
+    Range of the number of neighbour particles. N_i refers to range that allows
+    stability and 𝒩_i is the value regarded to obtain the simulations shown in Figure 2.
+  stable_range: {mpm: [120, 375], gsph: [95, 375], psph: [15, 375]}
+  used:         {mpm: 180, gsph: 165, psph: 25}
+  better: {stable_range: wider}
+
+table2:
+  cite: "Table 2 (section 5.1, settling test, eq. 17)"
+  caption: "Obtained values of the order parameter from Figure 2."
+  order_parameter: {mpm: 21.7, gsph: 16.4, psph: 4.7}
+  better: {order_parameter: smaller}
+
+table3:
+  cite: "Table 3 (section 5.2, Sod's shock tube, density, Figs. 3a-c)"
+  caption: "The most relevant values associated with the density graphs of Sod's shock-tube test, Figs. 3a, 3b and 3c."
+  field: rho
+  r2:   {mpm: 0.9651, gsph: 0.9708, psph: 0.9891}
+  w_rt: {mpm: 0.105,  gsph: 0.073,  psph: 0.0205}
+  w_cd: {mpm: 0.078,  gsph: 0.061,  psph: 0.026}
+  w_sw: {mpm: 0.128,  gsph: 0.104,  psph: 0.051}
+  better: {r2: larger, w_rt: smaller, w_cd: smaller, w_sw: smaller}
+
+table4:
+  cite: "Table 4 (section 5.2, Sod's shock tube, velocity, Figs. 3d-f)"
+  caption: "The most relevant values associated with the velocity graphs of Sod's shock-tube test, Figs. 3d, 3e and 3f."
+  field: u
+  r2:   {mpm: 0.9651, gsph: 0.9688, psph: 0.9891}
+  w_rt: {mpm: 0.126,  gsph: 0.099,  psph: 0.039}
+  w_cd: {mpm: 0.101,  gsph: 0.075,  psph: 0.043}
+  w_sw: {mpm: 0.089,  gsph: 0.065,  psph: 0.037}
+  better: {r2: larger, w_rt: smaller, w_cd: smaller, w_sw: smaller}
+
+table5:
+  cite: "Table 5 (section 5.3, blast wave, density, Figs. 4a-c)"
+  caption: "The most relevant values associated with the density graphs of blast-wave shock test, Figs. 4a, 4b and 4c."
+  field: rho
+  r2:   {mpm: 0.9618, gsph: 0.9791, psph: 0.9903}
+  w_rt: {mpm: 0.094,  gsph: 0.081,  psph: 0.046}
+  w_cd: {mpm: 0.035,  gsph: 0.018,  psph: 0.009}
+  w_sw: {mpm: 0.094,  gsph: 0.079,  psph: 0.038}
+  better: {r2: larger, w_rt: smaller, w_cd: smaller, w_sw: smaller}
+
+table6:
+  cite: "Table 6 (section 5.3, blast wave, velocity, Figs. 4d-f)"
+  caption: "The most relevant values associated with the velocity graphs of blast-wave test, Figs. 4d, 4e and 4f."
+  field: u
+  r2:   {mpm: 0.9621, gsph: 0.9788, psph: 0.9901}
+  w_rt: {mpm: 0.0945, gsph: 0.0813, psph: 0.0585}
+  w_cd: {mpm: 0.0826, gsph: 0.0582, psph: 0.0348}
+  w_sw: {mpm: 0.087,  gsph: 0.026,  psph: 0.009}
+  better: {r2: larger, w_rt: smaller, w_cd: smaller, w_sw: smaller}
+
+# Settings the paper states (section 5): gamma 1.46 everywhere; psph epsilon
+# 0.45, zeta 1.0; Wendland C4; settling 980 particles, m = 0.00213, domain
+# [50 x 30], dt = 1.5e-4, h = 0.023; Sod on [-0.5, 0.5], t = 0.15,
+# "x_cd = 1.004"; blast (rho, p, u) = (1, 1e3, 0) | (1, 0.01, 0), dt = 8e-5,
+# t = 7.5e-4, "x_cd = 0.1081". Figure 1: h = 3, epsilon = 0.6, zeta = 1.25, sigma = 1.
+settings:
+  gamma: 1.46
+  psph: {epsilon: 0.45, zeta: 1.0}
+  kernel: wendland_c4
+  settling: {n: 980, m: 0.00213, domain: [50, 30], dt: 1.5e-4, h: 0.023}
+  sod: {domain: [-0.5, 0.5], t: 0.15, x_cd: 1.004}
+  blast: {left: {rho: 1.0, p: 1000.0, u: 0.0}, right: {rho: 1.0, p: 0.01, u: 0.0}, dt: 8.0e-5, t: 7.5e-4, x_cd: 0.1081}
+  figure1: {h: 3.0, epsilon: 0.6, zeta: 1.25, sigma: 1.0}

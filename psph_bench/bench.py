@@ -1,0 +1,130 @@
+"""Throughput benchmark (``make bench``): writes results/bench/<date>.json.
+
+Per scheme and dimension: particle updates per second (N x steps / solver
+loop seconds), pair interactions per second, steps, the per-phase time
+breakdown, and compile time measured apart (cold: an empty numba cache;
+cached: the on-disk cache), each on 1 and 2 threads. Every measurement runs
+in a fresh subprocess so thread counts and caches cannot leak between them.
+This is a benchmark, never a test: nothing here asserts a speed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+# (label, config, overrides, steps): Sod is the issue's reference set-up
+# (PySPH's: gamma 1.4, 720 particles); 2D runs use the settling box.
+CASES = {
+    "sod1d": ("configs/sod.yaml", ["gamma=1.4"], None),
+    "settle2d_1e3": ("configs/settling.yaml", ["particles.n=1000", "box=[1.0, 1.0]"], 20),
+    "settle2d_1e4": ("configs/settling.yaml", ["particles.n=10000", "box=[1.0, 1.0]"], 10),
+    "settle2d_1e5": ("configs/settling.yaml", ["particles.n=100000", "box=[1.0, 1.0]"], 4),
+}
+NGB_2D = {"mpm": 50, "gsph": 50, "psph": 18}
+
+
+def _measure(case: str, scheme: str) -> dict:
+    """Run in this process: set up (compile), then time the solver loop."""
+    from numba import get_num_threads
+
+    from psph_bench import config
+    from psph_bench.cases import CASES as CASE_MODULES
+    from psph_bench.runner import _compile_timer
+    from psph_bench.schemes import SCHEMES
+    from psph_bench.solver import Simulation
+
+    path, over, steps = CASES[case]
+    over = list(over)
+    if case.startswith("settle"):
+        over.append(f"neighbours.{scheme}={NGB_2D[scheme]}")
+    cfg = config.load(path, over)
+    with _compile_timer() as comp:
+        t0 = time.perf_counter()
+        particles = CASE_MODULES[cfg["case"]].setup(cfg, scheme)
+        sim = Simulation(cfg, SCHEMES[scheme], particles)
+        setup_s = time.perf_counter() - t0
+        compile_setup = comp[0]
+        # One step compiles whatever the loop alone uses; excluded from the timing.
+        sim.step(cfg["t_end"])
+        c1 = comp[0]
+        for k in sim.phase_s:
+            sim.phase_s[k] = 0.0
+        n0 = sim.step_count
+        t0 = time.perf_counter()
+        if steps is None:
+            while sim.t < cfg["t_end"] * (1 - 1e-14):
+                sim.step(cfg["t_end"])
+        else:
+            for _ in range(steps):
+                sim.step(cfg["t_end"])
+        loop = time.perf_counter() - t0 - (comp[0] - c1)
+    nsteps = sim.step_count - n0
+    pairs = int(sim.nl.nbr.size)
+    return {"case": case, "scheme": scheme, "dimension": sim.dim, "n_particles": sim.n,
+            "threads": get_num_threads(), "steps": nsteps, "loop_s": loop,
+            "particle_updates_per_s": sim.n * nsteps / loop,
+            "pair_interactions_per_s": pairs * nsteps / loop, "pairs_per_step": pairs,
+            "compile_s": comp[0], "compile_in_setup_s": compile_setup, "setup_s": setup_s,
+            "phase_s": dict(sim.phase_s)}
+
+
+def _subprocess(case: str, scheme: str, threads: int, cache_dir: str | None) -> dict:
+    env = dict(os.environ, NUMBA_NUM_THREADS=str(threads))
+    if cache_dir is not None:
+        env["NUMBA_CACHE_DIR"] = cache_dir
+    out = subprocess.run([sys.executable, "-m", "psph_bench.bench", "--one", case, scheme],
+                         env=env, capture_output=True, text=True, check=False)
+    if out.returncode != 0:
+        return {"case": case, "scheme": scheme, "threads": threads,
+                "error": out.stderr.strip().splitlines()[-1:]}
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--one", nargs=2, metavar=("CASE", "SCHEME"), help=argparse.SUPPRESS)
+    ap.add_argument("--cases", nargs="*", default=["sod1d", "settle2d_1e3", "settle2d_1e4"],
+                    help=f"cases among {', '.join(CASES)}")
+    ap.add_argument("--schemes", nargs="*", default=["mpm", "gsph", "psph"])
+    ap.add_argument("--threads", nargs="*", type=int, default=[1, 2])
+    ap.add_argument("--out", default="results/bench")
+    args = ap.parse_args(argv)
+    if args.one:
+        print(json.dumps(_measure(*args.one)))
+        return 0
+    rows = []
+    with tempfile.TemporaryDirectory() as cold:
+        for scheme in args.schemes:
+            # Cold compile, once per scheme: an empty cache directory.
+            r = _subprocess(args.cases[0], scheme, 1, os.path.join(cold, scheme))
+            r["cache"] = "cold"
+            rows.append(r)
+            print(json.dumps(r), flush=True)
+            for case in args.cases:
+                for th in args.threads:
+                    r = _subprocess(case, scheme, th, None)
+                    r["cache"] = "cached"
+                    rows.append(r)
+                    print(json.dumps(r), flush=True)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    stamp = _dt.datetime.now().strftime("%Y-%m-%d")
+    from psph_bench.io import atomic_write_text, code_version
+
+    doc = {"date": stamp, "code_version": code_version(), "cpu_count": os.cpu_count(),
+           "rows": rows}
+    atomic_write_text(out / f"{stamp}.json", json.dumps(doc, indent=1))
+    print(f"wrote {out / (stamp + '.json')}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

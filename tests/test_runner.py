@@ -1,0 +1,103 @@
+"""Run directories: DONE last, reuse, --force, atomic files, interrupted runs."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from psph_bench import config
+from psph_bench.runner import run_dir_for, run_one
+from tests.conftest import CONFIGS
+
+SMALL = ["particles.n=120", "t_end=0.03"]
+
+
+def test_run_writes_complete_directory(tmp_path):
+    cfg = config.load(CONFIGS / "sod.yaml", SMALL)
+    s = run_one(cfg, "mpm", tmp_path)
+    d = tmp_path / "runs" / "sod" / "mpm" / s["hash"]
+    for name in ("config.resolved.yaml", "statistics.csv", "log.txt", "summary.json", "DONE",
+                 "snapshot_0000.hdf5", "snapshot_0001.hdf5"):
+        assert (d / name).exists(), name
+    assert not list(d.glob(".*.tmp*"))
+    done = json.loads((d / "DONE").read_text())
+    assert done["status"] == s["status"] and done["code_version"] == s["code_version"]
+    for key in ("case", "scheme", "status", "run_dir", "n_particles", "neighbours_target",
+                "neighbours_mean", "steps", "t_end", "neighbours_spread", "wall_s",
+                "compile_s", "particle_updates_per_s", "status_reason", "code_version"):
+        assert key in s, key
+    for key in ("l1_rho", "l1_u", "l1_p", "l1_e", "r2_rho", "r2_u", "w_rt_rho", "w_cd_rho",
+                "w_sw_rho", "w_rt_u", "w_cd_u", "w_sw_u", "precursor"):
+        assert key in s["metrics"], key
+    resolved = config.yaml.safe_load((d / "config.resolved.yaml").read_text())
+    assert resolved["particles"]["n"] == 120 and resolved["schemes"] == ["mpm"]
+    stats = np.genfromtxt(d / "statistics.csv", delimiter=",", names=True)
+    assert stats["t"][-1] == pytest.approx(0.03, abs=0, rel=1e-12)  # lands on t_end
+
+
+def test_done_run_is_reused_and_force_reruns(tmp_path):
+    cfg = config.load(CONFIGS / "sod.yaml", SMALL)
+    first = run_one(cfg, "mpm", tmp_path)
+    again = run_one(cfg, "mpm", tmp_path)
+    assert again.get("reused") and again["hash"] == first["hash"]
+    forced = run_one(cfg, "mpm", tmp_path, force=True)
+    assert not forced.get("reused")
+
+
+def test_incomplete_directory_is_redone(tmp_path):
+    cfg = config.load(CONFIGS / "sod.yaml", SMALL)
+    run_dir, _ = run_dir_for(cfg, "mpm", tmp_path)
+    run_dir.mkdir(parents=True)
+    (run_dir / "snapshot_0000.hdf5").write_bytes(b"half written")
+    s = run_one(cfg, "mpm", tmp_path)
+    assert not s.get("reused") and (run_dir / "DONE").exists()
+
+
+def test_interrupted_run_leaves_no_done(tmp_path, monkeypatch):
+    from psph_bench import solver
+
+    cfg = config.load(CONFIGS / "sod.yaml", SMALL)
+    calls = {"n": 0}
+    real = solver.Simulation.step
+
+    def boom(self, t_stop):
+        calls["n"] += 1
+        if calls["n"] > 5:
+            raise KeyboardInterrupt
+        return real(self, t_stop)
+
+    monkeypatch.setattr(solver.Simulation, "step", boom)
+    with pytest.raises(KeyboardInterrupt):
+        run_one(cfg, "mpm", tmp_path)
+    run_dir, _ = run_dir_for(cfg, "mpm", tmp_path)
+    assert not (run_dir / "DONE").exists() and not (run_dir / "summary.json").exists()
+    monkeypatch.undo()
+    assert not run_one(cfg, "mpm", tmp_path).get("reused")
+
+
+def test_cli_run_json(cli, tmp_path):
+    res = cli("run", CONFIGS / "sod.yaml", "--scheme", "mpm", "--set", "particles.n=100",
+              "--set", "t_end=0.02", "--results", tmp_path, "--json", "--quiet")
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.output.strip().splitlines()[-1])
+    assert out["scheme"] == "mpm" and out["status"] in ("stable", "inaccurate")
+
+
+def test_fixed_dt_above_limit_is_infeasible(tmp_path):
+    cfg = config.load(CONFIGS / "sod.yaml", SMALL + ["time.dt=0.01"])
+    s = run_one(cfg, "mpm", tmp_path)
+    assert s["status"] == "infeasible" and "exceeds the stability limit" in s["status_reason"]
+
+
+def test_waves_reaching_walls_infeasible(tmp_path):
+    cfg = config.load(CONFIGS / "sod.yaml", ["particles.n=100", "t_end=0.5"])
+    s = run_one(cfg, "mpm", tmp_path)
+    assert s["status"] == "infeasible" and "wall" in s["status_reason"]
+
+
+def test_timeout_guard(tmp_path):
+    cfg = config.load(CONFIGS / "sod.yaml", ["particles.n=100", "run.max_wall_s=0.001"])
+    s = run_one(cfg, "mpm", tmp_path)
+    assert s["status"] == "timeout" and "max_wall_s" in s["status_reason"]

@@ -1,0 +1,111 @@
+"""Identities every scheme must satisfy, parametrised over the registry.
+
+A scheme added to SCHEMES is tested here automatically: bit-exact pair
+antisymmetry, total momentum conserved to round-off on a perturbed periodic
+lattice (1D and 2D), total energy conserved to the integrator's error on
+Sod, and Sod against the exact solution with a calibrated L1 bound.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from psph_bench import config
+from psph_bench.cases import riemann
+from psph_bench.schemes import SCHEMES
+from psph_bench.solver import Particles, Simulation
+from tests.conftest import CONFIGS
+
+# A feasible neighbour count per scheme and dimension (P-SPH's hard core
+# bounds it to about 3.7-4.9 in 1D and 13-22 on a 2D lattice).
+NGB = {1: {"mpm": 6, "gsph": 6, "psph": 4}, 2: {"mpm": 18, "gsph": 18, "psph": 18}}
+
+
+def _lattice(dim: int, n_side: int, seed: int, periodic: bool) -> Particles:
+    rng = np.random.default_rng(seed)
+    if dim == 1:
+        x = ((np.arange(n_side) + 0.5) / n_side)[:, None]
+        box = np.array([1.0])
+    else:
+        ny = n_side
+        nx = n_side
+        a = 1.0 / nx
+        box = np.array([1.0, ny * a * np.sqrt(3) / 2])
+        jj, ii = np.meshgrid(np.arange(ny), np.arange(nx), indexing="ij")
+        x = np.stack([(ii + 0.5 * (jj % 2) + 0.25) * a, (jj + 0.5) * a * np.sqrt(3) / 2],
+                     axis=-1).reshape(-1, 2)
+    n = x.shape[0]
+    spacing = (np.prod(box) / n) ** (1 / dim)
+    x = x + 0.08 * spacing * rng.standard_normal(x.shape)
+    x = np.mod(x, box)
+    v = 0.1 * rng.standard_normal((n, dim))
+    e = 1.0 + 0.2 * rng.random(n)
+    m = np.full(n, np.prod(box) / n)
+    return Particles(x=x, v=v, m=m, e=e, spacing=np.full(n, spacing), dim=dim,
+                     box_lo=np.zeros(dim), box_hi=box, periodic=(periodic,) * dim,
+                     walls=False, energy=True, rho0=None, ids=np.arange(n))
+
+
+def _cfg(dim: int, scheme: str) -> dict:
+    base = CONFIGS / ("sod.yaml" if dim == 1 else "settling.yaml")
+    cfg = config.load(base, [f"neighbours.{scheme}={NGB[dim][scheme]}"])
+    return cfg
+
+
+@pytest.mark.parametrize("scheme", list(SCHEMES))
+@pytest.mark.parametrize("dim,n_side", [(1, 64), (2, 16)])
+def test_momentum_conserved_to_round_off(scheme, dim, n_side):
+    cfg = _cfg(dim, scheme)
+    sim = Simulation(cfg, SCHEMES[scheme], _lattice(dim, n_side, seed=3, periodic=True))
+    F = sim.m[:, None] * sim.a
+    total = np.abs(F.sum(axis=0))
+    scale = np.abs(F).sum(axis=0)
+    assert np.all(total <= 1e-13 * scale), (total, scale)
+
+
+@pytest.mark.parametrize("scheme", list(SCHEMES))
+def test_pair_force_bitwise_antisymmetric(scheme):
+    """Two particles alone: the force of i on j is exactly minus that of j on i."""
+    cfg = _cfg(1, scheme)
+    cfg["stability"]["h_bound_fraction"] = 1.0  # an isolated pair sits at its H bound
+    x = np.array([[0.40], [0.46]])
+    p = Particles(x=x, v=np.array([[0.3], [-0.2]]), m=np.array([0.01, 0.01]),
+                  e=np.array([1.0, 1.5]), spacing=np.array([0.03, 0.03]), dim=1,
+                  box_lo=np.array([0.0]), box_hi=np.array([1.0]), periodic=(False,),
+                  walls=False, energy=True, ids=np.arange(2))
+    sim = Simulation(cfg, SCHEMES[scheme], p)
+    F = sim.m[:, None] * sim.a
+    assert F[0, 0] == -F[1, 0]
+
+
+@pytest.mark.parametrize("scheme", list(SCHEMES))
+def test_momentum_conserved_over_steps(scheme):
+    cfg = _cfg(2, scheme)
+    sim = Simulation(cfg, SCHEMES[scheme], _lattice(2, 12, seed=5, periodic=True))
+    p0 = sim.momentum()
+    scale = float(np.sum(sim.m * np.linalg.norm(sim.v, axis=1)))
+    for _ in range(10):
+        sim.step(1.0)
+    assert np.all(np.abs(sim.momentum() - p0) <= 1e-12 * scale)
+
+
+# Sod (the paper's gamma = 1.46, 720 particles, t = 0.15): L1(rho) over the
+# window [-0.4, 0.4]; bounds sit about 25 % above what the suite measured,
+# so a regression in accuracy fails.
+SOD_L1_RHO = {"mpm": 3.5e-3, "gsph": 4.0e-3, "psph": 1.5e-2}
+
+
+@pytest.mark.parametrize("scheme", list(SCHEMES))
+def test_sod_against_exact(scheme):
+    cfg = config.load(CONFIGS / "sod.yaml")
+    sim = Simulation(cfg, SCHEMES[scheme], riemann.setup(cfg, scheme))
+    sim.run(cfg["t_end"], [0.0, cfg["t_end"]], lambda s: None)
+    assert sim.t == cfg["t_end"]
+    x = sim.x[:, 0]
+    rho, u, p, e = riemann.exact(cfg).sample(x, cfg["t_end"], cfg["x0"])
+    w = (x > -0.4) & (x < 0.4)
+    l1 = float(np.mean(np.abs(sim.rho[w] - rho[w])))
+    assert l1 < SOD_L1_RHO[scheme], l1
+    E = sim.energies()["E_tot"]
+    assert abs(E - sim.E0) / sim.E0 < 2e-3
