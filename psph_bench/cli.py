@@ -168,12 +168,18 @@ def sweep(config: Path = typer.Argument(None, help="a sweep YAML (configs/sweeps
     if config is None and neighbours is None:
         raise ConfigError("psph sweep", None, "give a sweep CONFIG or --neighbours A..B")
     root = results_root(results)
-    out = run_sweep(config, neighbours=neighbours, schemes=scheme, overrides=set_,
-                    workers=workers, scheduler=scheduler, root=root, quiet=quiet)
+    try:
+        out = run_sweep(config, neighbours=neighbours, schemes=scheme, overrides=set_,
+                        workers=workers, scheduler=scheduler, root=root, quiet=quiet)
+    except KeyboardInterrupt:
+        typer.echo("interrupted: finished runs are kept; rerun the same command to finish "
+                   "the rest", err=True)
+        raise typer.Exit(130) from None
     if json_out:
         typer.echo(json.dumps(out))
     else:
-        typer.echo(f"sweep {out['name']}: {out['runs']} runs, {out['ran']} ran, "
+        state = "complete" if out.get("complete", True) else "INCOMPLETE"
+        typer.echo(f"sweep {out['name']} ({state}): {out['runs']} runs, {out['ran']} ran, "
                    f"{out['skipped']} already done, {out['failed']} failed -> {out['index']}")
     if out["failed"]:
         raise typer.Exit(1)

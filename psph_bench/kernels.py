@@ -154,9 +154,7 @@ def kernel_id(kernel: str | int) -> int:
     try:
         return KERNEL_IDS[kernel]
     except KeyError:
-        raise ValueError(
-            f"unknown kernel {kernel!r}; choose one of {sorted(KERNEL_IDS)}"
-        ) from None
+        raise ValueError(f"unknown kernel {kernel!r}; choose one of {sorted(KERNEL_IDS)}") from None
 
 
 def _check_dim(dim: int) -> int:

@@ -9,8 +9,8 @@ P-SPH forces, sqrt(2) for GSPH's force). The criterion is symmetric, so
 the list is too: every entry (i, j, shift) has a partner (j, i, -shift).
 
 Periodic axes are handled by images, not by copied particles: an entry
-carries the integer shift s (one per periodic axis) of the image of j that
-it refers to, and
+refers to one image of j, shifted by s box lengths (an integer per axis),
+and
 
     dx_ij = (x_i - x_j) + s * L
 
@@ -18,17 +18,24 @@ so that the partner entry, computed with -s, holds exactly -dx_ij (IEEE
 rounding is symmetric under negation). A support wider than half the box
 gives several images of one neighbour (and images of i itself); each is its
 own entry. Only the zero-shift self pair is left out: the density sum adds
-its self term itself.
+its self term itself. Positions outside a periodic box are first wrapped
+into it (x - floor((x - lo)/L) L); positions inside are used bit for bit.
 
 Rows are ordered by j, then by the shift vector (lexicographic), so the
 list does not depend on the cell layout and ``build`` equals
 ``brute_force`` entry for entry.
 
-The grid has cells no smaller than kappa * max(H) / 2 and each query
-visits the cells within kappa * max(H) of its own (with wrap-around, and
-more than one image of a cell, on periodic axes). Two compiled passes make
-the CSR arrays: the first counts each row, the second fills, sorts and
-completes each row independently, both in parallel over particles.
+Algorithm: a grid of cells no smaller than R = kappa * max(H), particles
+counting-sorted by cell. Each occupied cell gathers its candidates (every
+particle of every cell image within R; wrap-around and several images of
+one cell on periodic axes) into contiguous buffers, and all queries of the
+cell test the same buffer. The count pass gives the CSR offsets; the fill
+pass sorts the cell's candidates by (j, image) once, so every row of the
+cell comes out in order without a per-row sort. Both passes run in
+parallel over blocks of cells; rows are disjoint, so there are no races.
+Rows are written in cell order: particles numbered in spatial order (as a
+lattice set-up is) build faster than randomly numbered ones (about 1.8x at
+1e5 particles in 2D), because row writes then stay sequential.
 """
 
 from __future__ import annotations
@@ -37,13 +44,14 @@ import math
 from collections.abc import Sequence
 from typing import NamedTuple
 
+import numba
 import numpy as np
 from numba import njit, prange
 
-# Cells per kernel support radius along an axis: 2 visits 5^d cells of size
-# R/2 (6.25 R^2 in 2D) instead of 3^d cells of size R (9 R^2), i.e. fewer
-# distance tests for a few more cell loops; faster in 2D and 3D.
-_CELLS_PER_SUPPORT = 2
+# Cells per support radius R along an axis. 1 (3^d cells of size R) beats
+# 2 (5^d cells of size R/2, fewer distance tests) in 1D, 2D and 3D: more
+# queries share each cell's candidate buffer and its sort.
+_CELLS_PER_SUPPORT = 1
 # Relative margin on the support when sizing cells, so that a position
 # rounded into a neighbouring cell can never be missed.
 _MARGIN = 1e-6
@@ -68,10 +76,9 @@ class NeighbourList(NamedTuple):
 
 # --------------------------------------------------------------------------
 # Compiled parts. Coordinates live in three slots with the dim real axes
-# last (slot 3 - dim + a holds axis a; the leading slots are zero with one
-# cell and no images), so one compiled variant serves 1D, 2D and 3D, and
-# neighbouring cells along the last slot are adjacent in the cell-sorted
-# arrays: each query scans runs of cells, not single cells.
+# last (slot 3 - dim + a holds axis a; the leading slots are zero, with one
+# cell and no images), so one compiled variant serves 1D, 2D and 3D: the
+# zero slots cost a few flops per candidate and save two more compilations.
 
 
 @njit(cache=True)
@@ -96,27 +103,27 @@ def _wrap_positions(xp, lo, Lbox, per):
 
 @njit(cache=True)
 def _bin_sort(xw, H, lo, Lbox, nc):
-    """Cell-sort the particles (stable counting sort).
+    """Cell-sort the particles (stable counting sort, so j ascends within a cell).
 
-    Returns xs, Hs, cix (cell coordinates), all in cell order, the cell
-    offsets cstart (ncell+1,) and order (sorted position -> particle).
+    Returns xs (N, 3) and Hs (N,) in cell order, the cell offsets cstart
+    (ncell+1,) and order (sorted position -> particle index).
     """
     N = xw.shape[0]
-    cixu = np.empty((N, 3), np.int64)
     cell = np.empty(N, np.int64)
     for i in range(N):
+        c = 0
         for a in range(3):
             t = (xw[i, a] - lo[a]) / Lbox[a] * nc[a]
             # Clamping is monotone and 1-Lipschitz in cell units, so it never
             # separates two particles by more cells than their distance does.
             if t <= 0.0:
-                c = 0
+                ca = 0
             elif t >= nc[a] - 1:
-                c = nc[a] - 1
+                ca = nc[a] - 1
             else:
-                c = np.int64(t)
-            cixu[i, a] = c
-        cell[i] = (cixu[i, 0] * nc[1] + cixu[i, 1]) * nc[2] + cixu[i, 2]
+                ca = np.int64(t)
+            c = c * nc[a] + ca
+        cell[i] = c
     ncell = nc[0] * nc[1] * nc[2]
     cstart = np.zeros(ncell + 1, np.int64)
     for i in range(N):
@@ -127,139 +134,194 @@ def _bin_sort(xw, H, lo, Lbox, nc):
     order = np.empty(N, np.int64)
     xs = np.empty((N, 3))
     Hs = np.empty(N)
-    cix = np.empty((N, 3), np.int64)
     for i in range(N):
         p = pos[cell[i]]
         pos[cell[i]] += 1
         order[p] = i
         for a in range(3):
             xs[p, a] = xw[i, a]
-            cix[p, a] = cixu[i, a]
         Hs[p] = H[i]
-    return xs, Hs, cix, cstart, order
+    return xs, Hs, cstart, order
+
+
+@njit(cache=True, inline="always")
+def _cell_coords(c, nc):
+    c2 = c % nc[2]
+    c1 = (c // nc[2]) % nc[1]
+    return c // (nc[1] * nc[2]), c1, c2
 
 
 @njit(cache=True)
-def _scan(p, xs, Hs, cix, js, cstart, nc, m, tc, tk, tsh, kappa, bits, keys, off, cnt):
-    """Visit the candidates of the particle at sorted position p.
+def _max_candidates(cstart, nc, m, tc):
+    """Largest candidate set of an occupied cell (sizes the per-thread buffers)."""
+    best = 0
+    for c in range(cstart.size - 1):
+        if cstart[c + 1] == cstart[c]:
+            continue
+        c0, c1, c2 = _cell_coords(c, nc)
+        n = 0
+        for u0 in range(c0, c0 + 2 * m[0] + 1):
+            cw0 = tc[0, u0]
+            if cw0 < 0:
+                continue
+            for u1 in range(c1, c1 + 2 * m[1] + 1):
+                cw1 = tc[1, u1]
+                if cw1 < 0:
+                    continue
+                base = (cw0 * nc[1] + cw1) * nc[2]
+                for u2 in range(c2, c2 + 2 * m[2] + 1):
+                    cw2 = tc[2, u2]
+                    if cw2 >= 0:
+                        n += cstart[base + cw2 + 1] - cstart[base + cw2]
+        best = max(best, n)
+    return best
 
-    Returns the number of accepted entries. With cnt > 0 it also writes
-    their keys (j << 3 bits | image) to keys[off:off + cnt]; the writes are
-    unconditional (then kept or overwritten), which avoids a mispredicted
-    branch per candidate.
+
+@njit(cache=True)
+def _gather(c, cstart, nc, m, tc, tk, js, bits, key, qv):
+    """Candidates of cell c: every particle of every cell image within reach.
+
+    key = j << 3 bits | image code (field s + B per slot, s = -k the shift in
+    box lengths), qv = sorted position. Returns their number.
     """
-    xi0, xi1, xi2 = xs[p, 0], xs[p, 1], xs[p, 2]
-    Hi = Hs[p]
-    B = (1 << (bits - 1)) - 1  # image field = s + B, s = -k in [-B, B]
+    c0, c1, c2 = _cell_coords(c, nc)
+    B = (1 << (bits - 1)) - 1
     n = 0
-    u2lo = cix[p, 2]
-    u2hi = cix[p, 2] + 2 * m[2] + 1
-    for u0 in range(cix[p, 0], cix[p, 0] + 2 * m[0] + 1):
+    for u0 in range(c0, c0 + 2 * m[0] + 1):
         cw0 = tc[0, u0]
         if cw0 < 0:
             continue
-        sh0 = tsh[0, u0]
-        for u1 in range(cix[p, 1], cix[p, 1] + 2 * m[1] + 1):
+        for u1 in range(c1, c1 + 2 * m[1] + 1):
             cw1 = tc[1, u1]
             if cw1 < 0:
                 continue
-            sh1 = tsh[1, u1]
             base = (cw0 * nc[1] + cw1) * nc[2]
-            u2 = u2lo
-            while u2 < u2hi:
-                cfirst = tc[2, u2]
-                if cfirst < 0:
-                    u2 += 1
+            for u2 in range(c2, c2 + 2 * m[2] + 1):
+                cw2 = tc[2, u2]
+                if cw2 < 0:
                     continue
-                k2 = tk[2, u2]
-                sh2 = tsh[2, u2]
-                clast = cfirst
-                u2 += 1
-                # Extend the run over cells adjacent in memory with the same image.
-                while u2 < u2hi and tc[2, u2] == clast + 1 and tk[2, u2] == k2:
-                    clast += 1
-                    u2 += 1
-                zero = (tk[0, u0] == 0) and (tk[1, u1] == 0) and (k2 == 0)
-                img = (
-                    ((B - tk[0, u0]) << (2 * bits)) | ((B - tk[1, u1]) << bits) | (B - k2)
-                )
-                for q in range(cstart[base + cfirst], cstart[base + clast + 1]):
-                    d0 = (xi0 - xs[q, 0]) + sh0
-                    d1 = (xi1 - xs[q, 1]) + sh1
-                    d2 = (xi2 - xs[q, 2]) + sh2
-                    Hq = Hs[q]
-                    Rij = kappa * (Hq if Hq > Hi else Hi)
-                    # The exact test on r, as in brute_force and _complete_row.
-                    ok = (math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) < Rij) & ((q != p) | (not zero))
-                    if n < cnt:
-                        keys[off + n] = (js[q] << (3 * bits)) | img
-                    n += ok
+                img = ((B - tk[0, u0]) << (2 * bits)) | ((B - tk[1, u1]) << bits) | (B - tk[2, u2])
+                for q in range(cstart[base + cw2], cstart[base + cw2 + 1]):
+                    key[n] = (js[q] << (3 * bits)) | img
+                    qv[n] = q
+                    n += 1
     return n
 
 
+@njit(cache=True, inline="always")
+def _load(n, key, qv, xs, Hs, shimg, mask, sx, sh, sH):
+    """Candidate positions, image shifts and H into contiguous buffers."""
+    for t in range(n):
+        q = qv[t]
+        img = key[t] & mask
+        for a in range(3):
+            sx[a, t] = xs[q, a]
+            sh[a, t] = shimg[img, a]
+        sH[t] = Hs[q]
+
+
 @njit(cache=True, parallel=True)
-def _count(n_query, xs, Hs, cix, js, cstart, nc, m, tc, tk, tsh, kappa, bits):
-    N = xs.shape[0]
+def _count(n_query, nchunk, maxc, xs, Hs, js, cstart, nc, m, tc, tk, shimg, kappa, bits):
+    """Pass 1: row lengths. Queries are visited cell by cell and share the
+    cell's candidate buffers, which keeps the distance loop contiguous."""
+    ncell = cstart.size - 1
+    mask = (1 << (3 * bits)) - 1
+    B = (1 << (bits - 1)) - 1
+    zimg = (B << (2 * bits)) | (B << bits) | B  # the zero shift
     counts = np.zeros(n_query, np.int64)
-    dummy = np.empty(0, np.int64)
-    for p in prange(N):
-        i = js[p]
-        if i < n_query:
-            counts[i] = _scan(
-                p, xs, Hs, cix, js, cstart, nc, m, tc, tk, tsh, kappa, bits, dummy, 0, 0
-            )
+    for ch in prange(nchunk):
+        key = np.empty(maxc, np.int64)
+        qv = np.empty(maxc, np.int64)
+        sx = np.empty((3, maxc))
+        sh = np.empty((3, maxc))
+        sH = np.empty(maxc)
+        for c in range(ch * ncell // nchunk, (ch + 1) * ncell // nchunk):
+            if cstart[c + 1] == cstart[c]:
+                continue
+            nk = _gather(c, cstart, nc, m, tc, tk, js, bits, key, qv)
+            _load(nk, key, qv, xs, Hs, shimg, mask, sx, sh, sH)
+            for p in range(cstart[c], cstart[c + 1]):
+                i = js[p]
+                if i >= n_query:
+                    continue
+                xi0, xi1, xi2 = xs[p, 0], xs[p, 1], xs[p, 2]
+                Hi = Hs[p]
+                selfkey = (i << (3 * bits)) | zimg
+                n = 0
+                for t in range(nk):
+                    d0 = (xi0 - sx[0, t]) + sh[0, t]
+                    d1 = (xi1 - sx[1, t]) + sh[1, t]
+                    d2 = (xi2 - sx[2, t]) + sh[2, t]
+                    Hj = sH[t]
+                    Rij = kappa * (Hj if Hj > Hi else Hi)
+                    n += (math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) < Rij) & (key[t] != selfkey)
+                counts[i] = n
     return counts
 
 
-@njit(cache=True, inline="always")
-def _sort_row(a, lo, hi):
-    """In-place insertion sort of a[lo:hi] (rows are short and partly sorted)."""
-    for k in range(lo + 1, hi):
-        v = a[k]
-        e = k - 1
-        while e >= lo and a[e] > v:
-            a[e + 1] = a[e]
-            e -= 1
-        a[e + 1] = v
-
-
-@njit(cache=True, inline="always")
-def _complete_row(i, xw, Lsh, bits, dim, nbr, dx, r, lo, hi):
-    """Turn the sorted keys in nbr[lo:hi] into j, dx and r (the arithmetic of _scan)."""
-    B = (1 << (bits - 1)) - 1
-    mask = (1 << bits) - 1
-    first = 3 - dim
-    for e in range(lo, hi):
-        key = nbr[e]
-        j = key >> (3 * bits)
-        s0 = ((key >> (2 * bits)) & mask) - B
-        s1 = ((key >> bits) & mask) - B
-        s2 = (key & mask) - B
-        d0 = (xw[i, 0] - xw[j, 0]) + s0 * Lsh[0]
-        d1 = (xw[i, 1] - xw[j, 1]) + s1 * Lsh[1]
-        d2 = (xw[i, 2] - xw[j, 2]) + s2 * Lsh[2]
-        nbr[e] = j
-        if first == 0:
-            dx[e, 0] = d0
-        if first <= 1:
-            dx[e, 1 - first] = d1
-        dx[e, 2 - first] = d2
-        r[e] = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-
-
 @njit(cache=True, parallel=True)
-def _fill(n_query, xw, xs, Hs, cix, js, cstart, nc, m, tc, tk, tsh, kappa, bits, Lsh, start, nbr,
-          dx, r):
-    N = xs.shape[0]
+def _fill(
+    n_query, nchunk, maxc, xs, Hs, js, cstart, nc, m, tc, tk, shimg, kappa, bits, start, nbr, dx, r
+):
+    """Pass 2: rows. The cell's candidates are sorted by key once, so every
+    row of the cell comes out in (j, image) order without a per-row sort."""
+    ncell = cstart.size - 1
     dim = dx.shape[1]
-    for p in prange(N):
-        i = js[p]
-        if i < n_query:
-            lo = start[i]
-            hi = start[i + 1]
-            _scan(p, xs, Hs, cix, js, cstart, nc, m, tc, tk, tsh, kappa, bits, nbr, lo, hi - lo)
-            _sort_row(nbr, lo, hi)
-            _complete_row(i, xw, Lsh, bits, dim, nbr, dx, r, lo, hi)
+    mask = (1 << (3 * bits)) - 1
+    B = (1 << (bits - 1)) - 1
+    zimg = (B << (2 * bits)) | (B << bits) | B
+    for ch in prange(nchunk):
+        key0 = np.empty(maxc, np.int64)
+        qv0 = np.empty(maxc, np.int64)
+        key = np.empty(maxc, np.int64)
+        qv = np.empty(maxc, np.int64)
+        sj = np.empty(maxc, np.int64)
+        sx = np.empty((3, maxc))
+        sh = np.empty((3, maxc))
+        sH = np.empty(maxc)
+        for c in range(ch * ncell // nchunk, (ch + 1) * ncell // nchunk):
+            if cstart[c + 1] == cstart[c]:
+                continue
+            nk = _gather(c, cstart, nc, m, tc, tk, js, bits, key0, qv0)
+            perm = np.argsort(key0[:nk])
+            for t in range(nk):
+                key[t] = key0[perm[t]]
+                qv[t] = qv0[perm[t]]
+                sj[t] = key[t] >> (3 * bits)
+            _load(nk, key, qv, xs, Hs, shimg, mask, sx, sh, sH)
+            for p in range(cstart[c], cstart[c + 1]):
+                i = js[p]
+                if i >= n_query:
+                    continue
+                xi0, xi1, xi2 = xs[p, 0], xs[p, 1], xs[p, 2]
+                Hi = Hs[p]
+                selfkey = (i << (3 * bits)) | zimg
+                off = start[i]
+                cnt = start[i + 1] - off
+                n = 0
+                for t in range(nk):
+                    d0 = (xi0 - sx[0, t]) + sh[0, t]
+                    d1 = (xi1 - sx[1, t]) + sh[1, t]
+                    d2 = (xi2 - sx[2, t]) + sh[2, t]
+                    rr = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+                    Hj = sH[t]
+                    Rij = kappa * (Hj if Hj > Hi else Hi)
+                    # Branch-free compaction: write every candidate at slot n and
+                    # advance n only on acceptance (n < cnt keeps the row's bounds).
+                    if n < cnt:
+                        e = off + n
+                        nbr[e] = sj[t]
+                        if dim == 2:
+                            dx[e, 0] = d1
+                            dx[e, 1] = d2
+                        elif dim == 3:
+                            dx[e, 0] = d0
+                            dx[e, 1] = d1
+                            dx[e, 2] = d2
+                        else:
+                            dx[e, 0] = d2
+                        r[e] = rr
+                    n += (rr < Rij) & (key[t] != selfkey)
 
 
 @njit(cache=True)
@@ -363,21 +425,23 @@ def _prepare(x, H, kappa, box_lo, box_hi, periodic, n_query):
     return xw, H, float(kappa), lo3, Lbox, Lsh, per3, dim, n_query
 
 
-def _grid(N, R, dim, Lbox, per):
-    """Cells per slot nc, reach m (cells), and per-slot visit tables.
+def _grid(N, R, dim, Lbox, Lsh, per):
+    """Cell grid and image tables for support radius R.
 
-    Tables over u = t + m, t in [-m, nc + m) the unwrapped cell coordinate:
-    tc the cell (-1 off an open grid), tk the image count k (t = c + k nc),
-    tsh the shift -k L added to x_i - x_j.
+    Returns nc (cells per slot), m (reach in cells), the visit tables over
+    u = t + m for the unwrapped cell coordinate t in [-m, nc + m): tc (the
+    cell, -1 off an open grid) and tk (image count k, t = c + k nc), and
+    shimg (the shift s L per slot, s = -k, for every image code) and bits
+    (width of one image-code field).
     """
     nc = np.ones(3, np.int64)
     if N:
-        target = R * (1.0 + 2.0 * _MARGIN) / _CELLS_PER_SUPPORT
-        for a in range(3 - dim, 3):
-            nc[a] = max(1, int(min(Lbox[a] / target, 2**40)))
         # Bound the cell count (tiny H in a big box) so memory stays O(N).
         cap = max(64, 2 * N)
-        while np.prod(nc) > cap:
+        target = R * (1.0 + 2.0 * _MARGIN) / _CELLS_PER_SUPPORT
+        for a in range(3 - dim, 3):
+            nc[a] = max(1, int(min(Lbox[a] / target, cap)))
+        while math.prod(int(v) for v in nc) > cap:
             nc = np.maximum(1, nc // 2)
     m = np.zeros(3, np.int64)
     for a in range(3 - dim, 3):
@@ -389,7 +453,6 @@ def _grid(N, R, dim, Lbox, per):
     width = int((nc + 2 * m).max())
     tc = np.full((3, width), -1, np.int64)
     tk = np.zeros((3, width), np.int64)
-    tsh = np.zeros((3, width))
     for a in range(3):
         t = np.arange(-m[a], nc[a] + m[a])
         if per[a]:
@@ -400,8 +463,14 @@ def _grid(N, R, dim, Lbox, per):
             k = np.zeros_like(t)
         tc[a, : t.size] = c
         tk[a, : t.size] = k
-        tsh[a, : t.size] = (-k) * (Lbox[a] if per[a] else 0.0)
-    return nc, m, tc, tk, tsh
+    # Field s + B in [0, 2B] holds every shift s = -k.
+    bits = max(2, int(np.abs(tk).max()).bit_length() + 1)
+    B = (1 << (bits - 1)) - 1
+    f = np.arange(1 << bits) - B
+    s0, s1, s2 = np.meshgrid(f, f, f, indexing="ij")
+    # The same product s * L as in brute_force, so that dx agrees bit for bit.
+    shimg = np.stack([s0.ravel() * Lsh[0], s1.ravel() * Lsh[1], s2.ravel() * Lsh[2]], axis=1)
+    return nc, m, tc, tk, np.ascontiguousarray(shimg), bits
 
 
 def build(
@@ -440,13 +509,13 @@ def build(
         return NeighbourList(
             np.zeros(1, np.int64), np.empty(0, np.int64), np.empty((0, dim)), np.empty(0)
         )
-    nc, m, tc, tk, tsh = _grid(N, kappa * float(H.max()), dim, Lbox, per)
-    xs, Hs, cix, cstart, order = _bin_sort(xw, H, lo, Lbox, nc)
-    # Key bits per image field: the field s + B must hold s = -k in [-B, B].
-    bits = max(2, int(np.abs(tk).max()).bit_length() + 1)
-    if (N << (3 * bits)) >= 2**63:
+    nc, m, tc, tk, shimg, bits = _grid(N, kappa * float(H.max()), dim, Lbox, Lsh, per)
+    if (N << (3 * bits)) >= 2**62:
         raise ValueError("too many particles or periodic images for the neighbour key")
-    args = (xs, Hs, cix, order, cstart, nc, m, tc, tk, tsh, kappa, bits)
+    xs, Hs, cstart, order = _bin_sort(xw, H, lo, Lbox, nc)
+    maxc = _max_candidates(cstart, nc, m, tc)
+    nchunk = min(cstart.size - 1, 16 * numba.get_num_threads())
+    args = (nchunk, maxc, xs, Hs, order, cstart, nc, m, tc, tk, shimg, kappa, bits)
     counts = _count(n_query, *args)
     start = np.zeros(n_query + 1, np.int64)
     np.cumsum(counts, out=start[1:])
@@ -454,7 +523,7 @@ def build(
     nbr = np.empty(npairs, np.int64)
     dx = np.empty((npairs, dim))
     r = np.empty(npairs)
-    _fill(n_query, xw, *args, Lsh, start, nbr, dx, r)
+    _fill(n_query, *args, start, nbr, dx, r)
     return NeighbourList(start, nbr, dx, r)
 
 

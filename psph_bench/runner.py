@@ -160,7 +160,7 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
             box_lo=s.box_lo, box_hi=s.box_hi, time=s.t, step=s.step_count,
             kernel_name=cfg["kernel"], kernel_gamma=KERNEL_GAMMA[(kid, dim)],
             n_ngb_target=s.n_ngb, eta=s.eta, cfl=cfg["time"]["cfl"], scheme_name=sch.LABEL,
-            scheme_params=dict(s.params._asdict()) if hasattr(s.params, "_asdict") else {},
+            scheme_params=_scalar_params(s.params),
             config_flat=config_mod.flatten(run_cfg), run_attrs=_jsonable(attrs),
             extra_fields=sch.snapshot_fields(s, s.params), run_name=f"{cfg['_name']}/{scheme}")
         if name not in snaps:
@@ -276,6 +276,13 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
         {"status": status, "reason": reason, "wall_s": loop_s, "compile_s": compile_s,
          "code_version": io.code_version()}) + "\n")
     return summary
+
+
+def _scalar_params(params) -> dict:
+    """The scheme's scalar parameters (arrays it precomputes stay out of attributes)."""
+    items = params._asdict().items() if hasattr(params, "_asdict") else ()
+    return {k: (v.item() if isinstance(v, np.generic) else v) for k, v in items
+            if isinstance(v, (bool, int, float, str, np.generic))}
 
 
 def _flat_metrics(metrics: dict) -> dict:

@@ -172,6 +172,13 @@ def _in_range(f, a, b):
 
 
 @njit(cache=True, inline="always")
+def _clamp(f, a, b):
+    lo = a if a < b else b
+    hi = b if a < b else a
+    return min(max(f, lo), hi)
+
+
+@njit(cache=True, inline="always")
 def _v2(v2, hg, VL, VR, VpL, VpR, r):
     """V2_ij(h_G) at one smoothing length; returns (V2 for the right, V2 for the left).
 
@@ -366,7 +373,9 @@ def _pair_pass(v, m, H, rho, P, c, g_rho, g_P, g_v, dcond, start, nbr, dx, r, n_
                     else:
                         uLs = uL + sL * half
                         uRs = uR - sR * half
-                        if (xf & 2) or (_in_range(uLs, uL, uR) and _in_range(uRs, uL, uR)):
+                        if (xf & 4):
+                            uL, uR = _clamp(uLs, uL, uR), _clamp(uRs, uL, uR)
+                        elif (xf & 2) or (_in_range(uLs, uL, uR) and _in_range(uRs, uL, uR)):
                             uL = uLs
                             uR = uRs
                         else:
@@ -376,6 +385,9 @@ def _pair_pass(v, m, H, rho, P, c, g_rho, g_P, g_v, dcond, start, nbr, dx, r, n_
                     pLs = PL + _dot_e(g_P, i, e0, e1, e2, dim) * half
                     pRs = PR - _dot_e(g_P, j, e0, e1, e2, dim) * half
                     lim = False
+                    if xf & 4:
+                        rLs, rRs = _clamp(rLs, rhoL, rhoR), _clamp(rRs, rhoL, rhoR)
+                        pLs, pRs = _clamp(pLs, PL, PR), _clamp(pRs, PL, PR)
                     if ((xf & 2) and rLs > 0 and rRs > 0) or (_in_range(rLs, rhoL, rhoR) and _in_range(rRs, rhoL, rhoR)):
                         rhoL = rLs
                         rhoR = rRs

@@ -1,0 +1,340 @@
+"""psph report: tables, figures and REPORT.md from a small results tree.
+
+The tree mixes small real runs (Sod with 80 particles to t = 0.02, settling
+with 120 particles) with synthetic summaries for outcomes the test must
+control (an infeasible GSPH run, an infeasible P-SPH settling run and its
+stand-in, a neighbour sweep with known statuses), so every path of the
+report is exercised in well under a minute.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from psph_bench import config as config_mod
+from psph_bench import io, report
+from psph_bench.cli import app
+from psph_bench.runner import run_dir_for, run_one
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def _write_yaml(path: Path, base: str, **changes) -> Path:
+    data = yaml.safe_load((config_mod.CONFIG_DIR / base).read_text())
+    data.update(changes)
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def _synthetic(cfg: dict, scheme: str, root: Path, status: str, reason: str, **extra) -> Path:
+    """Write a finished run directory with a made-up summary where the runner would put it."""
+    run_dir, _ = run_dir_for(cfg, scheme, root)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    summary = {"case": cfg["case"], "config": cfg["_name"], "scheme": scheme, "status": status,
+               "status_reason": reason, "run_dir": str(run_dir),
+               "n_particles": cfg["particles"]["n"],
+               "neighbours_target": float(cfg["neighbours"][scheme]), "neighbours_mean": None,
+               "steps": 0, "t_end": cfg["t_end"], "wall_s": 0.0, "compile_s": 0.0,
+               "particle_updates_per_s": None, "code_version": io.code_version(),
+               "hash": run_dir.name, "snapshots": []}
+    summary.update(extra)
+    (run_dir / "summary.json").write_text(json.dumps(summary))
+    (run_dir / "DONE").write_text(json.dumps({"status": status}))
+    return run_dir
+
+
+#: Statuses and final order parameters of the synthetic neighbour sweep.
+SWEEP = {
+    ("mpm", "default"): {10: ("unstable", None), 15: ("stable", 12.0), 40: ("stable", 8.0),
+                         80: ("inaccurate", 9.0)},
+    ("psph", "support"): {10: ("stable", 5.0), 15: ("stable", 4.0), 40: ("infeasible", None),
+                          80: ("infeasible", None)},
+    ("psph", "spacing"): {10: ("stable", 6.0), 15: ("stable", 5.5), 40: ("stable", 5.0),
+                          80: ("stable", 7.0)},
+}
+
+
+def _sweep_runs(sweep_yaml: Path, root: Path) -> None:
+    from psph_bench import sweep as sweep_mod
+
+    sw = sweep_mod.load_sweep(sweep_yaml)
+    for p in sweep_mod.expand(sw, root):
+        variant = p.swept.get("variant", "default")
+        n = int(p.swept["neighbours"])
+        status, final = SWEEP[(p.scheme, variant)][n]
+        op = {"raw": 30.0, "initial": 30.0, "final": final, "floor": 1.5,
+              "floor_row_aligned": 5.0} if final is not None else None
+        _synthetic(p.cfg, p.scheme, root, status, f"synthetic {status}", order_parameter=op,
+                   settling={"ke_final": 1e-6, "ke_peak": 1.0}, wall_s=0.1 * n)
+
+
+@pytest.fixture(scope="module")
+def tree(tmp_path_factory):
+    base = tmp_path_factory.mktemp("report")
+    root = base / "results"
+    root.mkdir()
+    sod = _write_yaml(base / "sod_small.yaml", "sod.yaml", particles={"n": 80}, t_end=0.02,
+                      schemes=["mpm", "gsph"])
+    settle = _write_yaml(base / "settling_small.yaml", "settling.yaml", particles={"n": 120},
+                         t_end=0.1, schemes=["mpm", "psph"],
+                         neighbours={"mpm": 20, "psph": 25})
+    sweep_yaml = base / "nb_test.yaml"
+    sweep_yaml.write_text(yaml.safe_dump({
+        "name": "nb_test", "base": str(settle), "schemes": ["mpm", "psph"],
+        "grid": {"neighbours": [10, 15, 40, 80]},  # none a suite run's count
+        "variants": {"psph": {"support": {"psph.eps_unit": "support"},
+                              "spacing": {"psph.eps_unit": "spacing"}}}}))
+    plan = report.Plan(
+        runs=(report.RunSpec("sod", str(sod), "mpm"),
+              report.RunSpec("sod", str(sod), "gsph"),
+              report.RunSpec("settling", str(settle), "mpm"),
+              report.RunSpec("settling", str(settle), "psph"),
+              report.RunSpec("settling", str(settle), "psph", ("psph.eps_unit=spacing",),
+                             label="eps_unit: spacing", fallback_for="settling/psph")),
+        sweeps=(report.SweepSpec("table1", str(sweep_yaml)),))
+    # Outcomes the test controls.
+    sod_cfg = config_mod.load(sod)
+    _synthetic(sod_cfg, "gsph", root, "infeasible", "synthetic: cannot be set up")
+    set_cfg = config_mod.load(settle)
+    _synthetic(set_cfg, "psph", root, "infeasible", "synthetic: lattice neighbour in the core")
+    # A real settling run, and a stand-in made from its snapshots.
+    s = run_one(set_cfg, "mpm", root)
+    alt_cfg = config_mod.load(settle, ["psph.eps_unit=spacing"])
+    alt_dir, _ = run_dir_for(alt_cfg, "psph", root)
+    shutil.copytree(s["run_dir"], alt_dir)
+    alt = json.loads((alt_dir / "summary.json").read_text())
+    alt.update(scheme="psph", status="stable", run_dir=str(alt_dir), hash=alt_dir.name,
+               neighbours_target=25.0)
+    (alt_dir / "summary.json").write_text(json.dumps(alt))
+    _sweep_runs(sweep_yaml, root)
+
+    runner = CliRunner()
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(report, "default_plan", lambda: plan)
+        first = runner.invoke(app, ["report", "--results", str(root), "--quiet"])
+        written_before = sorted(p.relative_to(root).as_posix() for p in root.rglob("*")
+                                if p.is_file() and not p.relative_to(root).as_posix()
+                                .startswith(("runs/", "sweeps/")))
+        second = runner.invoke(app, ["report", "--results", str(root), "--run-missing",
+                                     "--workers", "1", "--quiet"])
+    return {"root": root, "plan": plan, "first": first, "second": second,
+            "written_before": written_before, "sod": sod, "settle": settle}
+
+
+def _csv(root: Path, name: str) -> pd.DataFrame:
+    return pd.read_csv(root / "tables" / f"{name}.csv", keep_default_na=False)
+
+
+def test_missing_run_is_reported_and_nothing_written(tree):
+    first = tree["first"]
+    assert first.exit_code == 2, first.output
+    out = first.output
+    assert "missing" in out and "--run-missing" in out
+    assert "sod_small.yaml --scheme mpm" in out  # the one real run not made yet
+    assert "--scheme gsph" not in out  # done (infeasible), so not missing
+    assert tree["written_before"] == []  # no tables, figures, REPORT.md or summaries
+
+
+def test_run_missing_writes_the_report(tree):
+    second, root = tree["second"], tree["root"]
+    assert second.exit_code == 0, second.output
+    for n in (1, 2, 3, 4):
+        for ext in ("md", "csv", "tex"):
+            assert (root / "tables" / f"table{n}.{ext}").stat().st_size > 0
+    assert not (root / "tables" / "table5.md").exists()  # no blast wave in this plan
+    for name in ("extra_l1", "extra_cost", "extra_features", "extra_settling",
+                 "extra_sweep_nb_test"):
+        assert (root / "tables" / f"{name}.md").exists()
+        assert (root / "tables" / f"{name}.csv").exists()
+    for fig in ("fig2_settling.png", "fig3_sod.png", "fig_gr.png", "fig_table1.png"):
+        assert (root / "figures" / fig).read_bytes().startswith(PNG), fig
+    text = (root / "REPORT.md").read_text()
+    for part in ("Table 1", "Table 2", "Table 3", "Table 4", "Departures from the paper",
+                 "Metric definitions", "Findings", "figures/fig3_sod.png", "4.58", "0.48"):
+        if part in ("4.58", "0.48"):
+            continue  # floors for N = 980 only; this tree has 120 particles
+        assert part in text, part
+    assert "Tait" in text and "7.5e-3" in text  # the mission's departures are listed
+
+
+def test_cell_traces_to_summary_and_snapshot(tree):
+    from psph_bench.analysis.metrics import in_window, r2
+    from psph_bench.cases import riemann
+
+    root = tree["root"]
+    t3 = _csv(root, "table3")
+    row = t3[(t3["quantity"] == "r2") & (t3["scheme"] == "mpm")].iloc[0]
+    summary = json.loads((root / row["summary"]).read_text())
+    assert summary["code_version"] == row["code_version"]
+    assert float(row["measured"]) == pytest.approx(summary["metrics"]["r2_rho"], rel=1e-12)
+    assert f"{summary['metrics']['r2_rho']:.4f}" in row["cell"]
+    # ... and the summary's number is what the final snapshot gives.
+    snap = io.read_snapshot(Path(row["run_dir"]) / summary["snapshots"][-1])
+    cfg = config_mod.load(tree["sod"])
+    x = snap["x"][:, 0]
+    m = in_window(x, riemann.window(cfg))
+    rho_ex = riemann.exact(cfg).sample(x[m], cfg["t_end"], cfg["x0"])[0]
+    assert r2(snap["rho"][m], rho_ex) == pytest.approx(float(row["measured"]), rel=1e-9)
+    # The paper's value sits beside it, from configs/paper_values.yaml.
+    assert float(row["paper"]) == 0.9651
+
+
+def test_status_and_stand_in_cells(tree):
+    root = tree["root"]
+    t3 = _csv(root, "table3")
+    g = t3[t3["scheme"] == "gsph"]
+    assert set(g["cell"]) == {"infeasible"} and set(g["status"]) == {"infeasible"}
+    md = (root / "tables" / "table3.md").read_text()
+    assert "| r² |" in md and "infeasible" in md
+    assert "cannot be judged" in md  # GSPH has no value: ranking only partly judged
+    t2 = _csv(root, "table2")
+    cell = t2[(t2["quantity"] == "order_parameter") & (t2["scheme"] == "psph")].iloc[0]
+    assert cell["cell"].startswith("infeasible; ") and "[eps_unit: spacing]" in cell["cell"]
+    assert cell["stand_in"] == "eps_unit: spacing"
+    alt = json.loads((root / cell["summary"]).read_text())
+    assert float(cell["measured"]) == pytest.approx(alt["order_parameter"]["final"])
+
+
+def test_table1_from_the_sweep(tree):
+    root = tree["root"]
+    t1 = _csv(root, "table1")
+    rng = t1[t1["quantity"] == "stable_range"].set_index("scheme")
+    assert rng.loc["mpm", "cell"] == "15–40"
+    assert "10–15 (support)" in rng.loc["psph", "cell"]
+    assert "10–80 (spacing)" in rng.loc["psph", "cell"]
+    assert rng.loc["mpm", "paper_cell"] == "120–375"
+    width = t1[t1["quantity"] == "range_width"].set_index("scheme")
+    assert float(width.loc["mpm", "measured"]) == 25 and float(width.loc["mpm", "paper"]) == 255
+    best = t1[t1["quantity"] == "best"].set_index("scheme")
+    assert best.loc["mpm", "cell"] == "40"
+    md = (root / "tables" / "table1.md").read_text()
+    assert "does not cover the paper's 120–375" in md
+
+
+def test_summaries_copied(tree):
+    root = tree["root"]
+    copied = list((root / "summaries").rglob("*.json"))
+    # 5 suite runs (mpm + gsph sod, mpm + psph + stand-in settling) and 12 sweep runs
+    assert len(copied) == 5 + 12
+    for p in copied:
+        s = json.loads(p.read_text())
+        assert p.relative_to(root).as_posix() == report.summary_relpath(s)
+
+
+def test_failure_leaves_outputs_untouched(tree, monkeypatch):
+    from psph_bench import figures
+
+    root = tree["root"]
+    before = {p: p.read_bytes() for p in (root / "tables").iterdir()}
+    (root / "REPORT.md").write_text("sentinel")
+
+    def boom(*a, **k):
+        raise RuntimeError("figure failed")
+
+    monkeypatch.setattr(figures, "fig_shock", boom)
+    with pytest.raises(RuntimeError, match="figure failed"):
+        report.build_report(root, plan=tree["plan"], quiet=True)
+    assert (root / "REPORT.md").read_text() == "sentinel"
+    assert {p: p.read_bytes() for p in (root / "tables").iterdir()} == before
+    assert not [p for p in root.rglob(".*.tmp*")]  # no temporary file left behind
+
+
+def test_default_plan_lists_the_suite():
+    plan = report.default_plan()
+    ids = [r.id for r in plan.runs]
+    for case in ("sod", "blast", "settling"):
+        for s in ("mpm", "gsph", "psph"):
+            assert f"{case}/{s}" in ids
+    assert all("shared_start=true" in r.overrides for r in plan.runs if r.role == "settling")
+    assert any(r.fallback_for == "settling/psph" for r in plan.runs)
+    roles = {s.role: s.full_only for s in plan.sweeps}
+    assert roles == {"table1": False, "fine": True, "tradeoff": True, "extremes": True}
+    for s in plan.sweeps:
+        assert s.path().exists(), s.config
+
+
+def test_fallback_needed_only_without_result(tmp_path):
+    cfg = tmp_path / "sod_tiny.yaml"
+    _write_yaml(cfg, "sod.yaml", particles={"n": 40}, t_end=0.01, schemes=["mpm"])
+    plan = report.Plan((report.RunSpec("sod", str(cfg), "mpm"),
+                        report.RunSpec("sod", str(cfg), "mpm", ("time.cfl=0.2",), label="cfl 0.2",
+                                       fallback_for="sod/mpm")))
+    g = report.gather(plan, tmp_path, False)
+    assert len(g.missing) == 1 and "cfl" not in g.missing[0]  # only the primary
+    _synthetic(config_mod.load(cfg), "mpm", tmp_path, "unstable", "synthetic")
+    g = report.gather(plan, tmp_path, False)
+    assert len(g.missing) == 1 and "time.cfl=0.2" in g.missing[0]  # now the stand-in
+
+
+def test_ranking_and_verdict():
+    assert report.ranking({"mpm": 0.9, "gsph": 0.95, "psph": 0.99}, "larger") == \
+        ["psph", "gsph", "mpm"]
+    assert report.ranking({"mpm": 0.1, "gsph": None, "psph": 0.05}, "smaller") == ["psph", "mpm"]
+    cells = {s: {"text": f"{v}", "value": v, "paper": p, "paper_text": f"{p}"}
+             for s, v, p in (("mpm", 0.02, 0.1), ("gsph", 0.03, 0.07), ("psph", 0.01, 0.02))}
+    t = report.Table("t", "T", "cite", "cap", ["mpm", "gsph", "psph"],
+                     [report.Row("w", "W", "W", "smaller", cells)])
+    report.judge(t, {})
+    assert "does **not** hold" in t.verdicts[0]
+    assert "holds in none" in t.verdict and "P-SPH is best in 1" in t.verdict
+
+
+def test_pareto_and_markdown():
+    mask = report.pareto_mask(np.array([1.0, 2.0, 3.0, 2.5]), np.array([3.0, 1.0, 0.5, 2.0]))
+    assert mask.tolist() == [True, True, True, False]
+    md = report.markdown_table(["a", "b"], [["x|y", 1.5]])
+    assert "x\\|y" in md and md.count("\n") == 3
+
+
+def test_full_studies_from_synthetic_sweeps(tmp_path):
+    """Trade-off (Pareto front, convergence slopes) and stability maps from sweep rows."""
+    from psph_bench import sweep as sweep_mod
+
+    root = tmp_path / "results"
+    root.mkdir()
+    sod = _write_yaml(tmp_path / "sod_small.yaml", "sod.yaml", particles={"n": 80},
+                      t_end=0.02, schemes=["mpm", "psph"])
+    trade = tmp_path / "trade_test.yaml"
+    trade.write_text(yaml.safe_dump({
+        "name": "trade_test", "base": str(sod), "schemes": ["mpm", "psph"],
+        "grid": {"particles.n": [40, 80, 160], "neighbours": {"mpm": [6], "psph": [4]}}}))
+    ext = tmp_path / "ext_test.yaml"
+    ext.write_text(yaml.safe_dump({
+        "name": "ext_test", "base": str(sod), "schemes": ["mpm", "psph"],
+        "parts": [{"label": "cfl", "grid": {"time.cfl": [0.1, 0.3, 1.5]}},
+                  {"label": "res", "grid": {"particles.n": [40, 80],
+                                            "time.cfl": [0.2, 0.4]}}]}))
+    for path in (trade, ext):
+        for p in sweep_mod.expand(sweep_mod.load_sweep(path), root):
+            n = p.cfg["particles"]["n"]
+            k = 1.0 if p.scheme == "mpm" else 2.0
+            cfl = p.cfg["time"]["cfl"]
+            status = "unstable" if cfl > 1 and p.scheme == "psph" else "stable"
+            metrics = {"l1_rho": k / n, "l1_u": k / n, "l1_p": k / n ** 2, "l1_e": k / n,
+                       "r2_rho": 1 - k / n}
+            _synthetic(p.cfg, p.scheme, root, status, "synthetic", metrics=metrics,
+                       wall_s=k * n / 100.0)
+    plan = report.Plan((), (report.SweepSpec("tradeoff", str(trade), full_only=True),
+                            report.SweepSpec("extremes", str(ext), full_only=True)))
+    assert report.build_report(root, plan=plan, full=False, quiet=True) == []
+    assert not (root / "tables" / "extra_tradeoff.csv").exists()  # full_only sweeps skipped
+    assert report.build_report(root, plan=plan, full=True, quiet=True) == []
+    tr = pd.read_csv(root / "tables" / "extra_tradeoff.csv")
+    assert len(tr) == 6 and tr["pareto"].any()
+    # mpm is both cheaper and more accurate at equal N: every mpm run is on the front
+    assert tr[tr["scheme"] == "mpm"]["pareto"].all()
+    conv = pd.read_csv(root / "tables" / "extra_convergence.csv")
+    assert conv["slope l1_rho"].to_numpy() == pytest.approx([-1.0, -1.0])
+    assert conv["slope l1_p"].to_numpy() == pytest.approx([-2.0, -2.0])
+    figs = sorted(p.name for p in (root / "figures").glob("*.png"))
+    assert "tradeoff_sod_small.png" in figs
+    assert "stability_ext_test_sod_small_cfl.png" in figs
+    assert "stability_ext_test_sod_small_res.png" in figs
