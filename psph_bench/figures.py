@@ -34,8 +34,14 @@ SCHEME_COLOURS = {"mpm": "#0072B2", "gsph": "#E69F00", "psph": "#CC79A7"}
 SCHEME_MARKERS = {"mpm": "o", "gsph": "s", "psph": "D"}
 EXACT_COLOUR = "#222222"
 STATUS_ORDER = ("stable", "inaccurate", "unstable", "infeasible", "timeout", "missing")
-STATUS_COLOURS = {"stable": "#009E73", "inaccurate": "#F0C400", "unstable": "#D55E00",
-                  "infeasible": "#8C8C8C", "timeout": "#6A3D9A", "missing": "#FFFFFF"}
+STATUS_COLOURS = {
+    "stable": "#009E73",
+    "inaccurate": "#F0C400",
+    "unstable": "#D55E00",
+    "infeasible": "#8C8C8C",
+    "timeout": "#6A3D9A",
+    "missing": "#FFFFFF",
+}
 LABELS = {"mpm": "MPM", "gsph": "GSPH", "psph": "P-SPH"}
 
 
@@ -69,9 +75,18 @@ def png_bytes(fig: Figure) -> bytes:
 
 
 def _no_data(ax, text: str) -> None:
-    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", fontsize=10,
-            color="#444444", wrap=True,
-            bbox={"boxstyle": "round,pad=0.5", "fc": "white", "ec": "#bbbbbb"})
+    ax.text(
+        0.5,
+        0.5,
+        text,
+        transform=ax.transAxes,
+        ha="center",
+        va="center",
+        fontsize=10,
+        color="#444444",
+        wrap=True,
+        bbox={"boxstyle": "round,pad=0.5", "fc": "white", "ec": "#bbbbbb"},
+    )
 
 
 def _wrap(text: str, width: int = 38) -> str:
@@ -92,8 +107,10 @@ def _psph_functions():
     lacking = [n for n in need if not callable(getattr(psph, n, None))]
     if lacking:
         raise FigureUnavailable(
-            "psph_bench.schemes.psph does not provide " + ", ".join(lacking)
-            + " (phi(q, eps, zeta, sigma), force_shape(q, eps, zeta), Phi(q, eps, zeta), q0) yet")
+            "psph_bench.schemes.psph does not provide "
+            + ", ".join(lacking)
+            + " (phi(q, eps, zeta, sigma), force_shape(q, eps, zeta), Phi(q, eps, zeta), q0) yet"
+        )
     return psph
 
 
@@ -119,9 +136,16 @@ def fig_potential(paper_fig1: dict | None = None) -> Figure:
     """φ, Φ (top) and f (bottom) against q for the paper's Figure 1 and the defaults."""
     psph = _psph_functions()
     p1 = paper_fig1 or {"h": 3.0, "epsilon": 0.6, "zeta": 1.25, "sigma": 1.0}
-    sets = [("Paper's Figure 1", float(p1["epsilon"]), float(p1["zeta"]), float(p1["sigma"]),
-             float(p1.get("h", 3.0))),
-            ("Suite defaults", 0.45, 1.0, 1.0, None)]
+    sets = [
+        (
+            "Paper's Figure 1",
+            float(p1["epsilon"]),
+            float(p1["zeta"]),
+            float(p1["sigma"]),
+            float(p1.get("h", 3.0)),
+        ),
+        ("Suite defaults", 0.45, 1.0, 1.0, None),
+    ]
     with style():
         fig, axes = plt.subplots(2, 2, figsize=(10.5, 7.2), sharex="col")
         for j, (title, eps, zeta, sigma, h) in enumerate(sets):
@@ -144,19 +168,48 @@ def fig_potential(paper_fig1: dict | None = None) -> Figure:
                 ax.axhline(0, color="#888888", lw=0.7)
                 ax.axvspan(0, core, color="#bbbbbb", alpha=0.45, lw=0)
                 ax.axvline(core, color="#555555", lw=1.0)
-                ax.text(core - 0.012, 0.5, f"hard core  q ≤ 0.9ε = {core:.3g}", rotation=90,
-                        transform=ax.get_xaxis_transform(), ha="right", va="center",
-                        fontsize=8.5, color="#333333")
+                ax.text(
+                    core - 0.012,
+                    0.5,
+                    f"hard core  q ≤ 0.9ε = {core:.3g}",
+                    rotation=90,
+                    transform=ax.get_xaxis_transform(),
+                    ha="right",
+                    va="center",
+                    fontsize=8.5,
+                    color="#333333",
+                )
                 if math.isfinite(q0):
                     ax.axvline(q0, color="#555555", lw=1.0, ls=":")
             if math.isfinite(q0):
-                bot.text(q0 + 0.008, 0.04, f"q0 = {q0:.3f} (f = 0)",
-                         transform=bot.get_xaxis_transform(), ha="left", va="bottom",
-                         fontsize=8.5, color="#333333")
-                bot.text(0.5 * (core + q0), -1.2 * fmin, "repulsive", ha="center",
-                         va="bottom", fontsize=9, color="#009E73")
-                bot.text(0.5 * (q0 + 1.0), 1.3 * fmin, "attractive", ha="center", va="top",
-                         fontsize=9, color="#009E73")
+                bot.text(
+                    q0 + 0.008,
+                    0.04,
+                    f"q0 = {q0:.3f} (f = 0)",
+                    transform=bot.get_xaxis_transform(),
+                    ha="left",
+                    va="bottom",
+                    fontsize=8.5,
+                    color="#333333",
+                )
+                bot.text(
+                    0.5 * (core + q0),
+                    -1.2 * fmin,
+                    "repulsive",
+                    ha="center",
+                    va="bottom",
+                    fontsize=9,
+                    color="#009E73",
+                )
+                bot.text(
+                    0.5 * (q0 + 1.0),
+                    1.3 * fmin,
+                    "attractive",
+                    ha="center",
+                    va="top",
+                    fontsize=9,
+                    color="#009E73",
+                )
             top.set_title(f"{title}: ε = {eps:g}, ζ = {zeta:g}, σ = {sigma:g}")
             top.set_ylabel("potential (dimensionless)")
             bot.set_ylabel("force shape f(q)")
@@ -165,8 +218,9 @@ def fig_potential(paper_fig1: dict | None = None) -> Figure:
                 ax.set_xlim(max(0.0, core - 0.12), 1.0)
                 ax.legend(loc="upper right", fontsize=8.5)
             if h is not None:
-                sec = top.secondary_xaxis("top", functions=(lambda x, h=h: x * h,
-                                                            lambda x, h=h: x / h))
+                sec = top.secondary_xaxis(
+                    "top", functions=(lambda x, h=h: x * h, lambda x, h=h: x / h)
+                )
                 sec.set_xlabel(f"R = q h  (h = {h:g}, as in the paper)")
         fig.suptitle("P-SPH pair potential and force (Figure 1)")
     return fig
@@ -193,15 +247,17 @@ def _draw_particles(ax, x, box, c, size) -> None:
     ax.set_yticks(np.linspace(0, box[1], 3))
 
 
-def fig_settling(panels: list[dict]) -> Figure:
+def fig_settling(
+    panels: list[dict],
+    title: str = "Settling of a random distribution in the periodic box (Figure 2)",
+) -> Figure:
     """Start (top) and settled state (bottom) per scheme, ς in the titles."""
     n = max(len(panels), 1)
     box = panels[0]["box"] if panels else (1.0, 0.6)
     w = 4.1
     with style():
         panel_h = (w - 0.5) * box[1] / box[0]
-        fig, axes = plt.subplots(2, n, figsize=(w * n, 2 * panel_h + 2.1),
-                                 squeeze=False)
+        fig, axes = plt.subplots(2, n, figsize=(w * n, 2 * panel_h + 2.1), squeeze=False)
         for j, p in enumerate(panels):
             c = colour(p["scheme"])
             npart = p.get("n") or 1000
@@ -229,7 +285,7 @@ def fig_settling(panels: list[dict]) -> Figure:
             ax.set_xlabel("x")
         for ax in axes[:, 0]:
             ax.set_ylabel("y")
-        fig.suptitle("Settling of a random distribution in the periodic box (Figure 2)")
+        fig.suptitle(title)
     return fig
 
 
@@ -253,15 +309,28 @@ def fig_gr(panels: list[dict]) -> Figure:
             d_l = hex_spacing(int(n), float(box[0] * box[1]))
             r = np.asarray(gr["r"], float) / d_l
             g = np.asarray(gr["g"], float)
-            ax.plot(r, g, color=colour(p["scheme"]), label=f"{p['title']} (ς {_pct(p.get('sig1'))})")
+            ax.plot(
+                r, g, color=colour(p["scheme"]), label=f"{p['title']} (ς {_pct(p.get('sig1'))})"
+            )
             if not ref_drawn and p.get("x0") is not None:
                 r0, g0 = rdf(np.asarray(p["x0"])[:, :2], box, nbins=len(r))
-                ax.plot(r0 / d_l, g0, color="#999999", lw=1.0, ls="--",
-                        label=f"{p['title']} start (ς {_pct(p.get('sig0'))})")
+                ax.plot(
+                    r0 / d_l,
+                    g0,
+                    color="#999999",
+                    lw=1.0,
+                    ls="--",
+                    label=f"{p['title']} start (ς {_pct(p.get('sig0'))})",
+                )
                 ref_drawn = True
         for k, shell in enumerate((1.0, math.sqrt(3), 2.0, math.sqrt(7), 3.0)):
-            ax.axvline(shell, color="#777777", lw=0.7, ls=":",
-                       label="hexagonal lattice shells" if k == 0 else None)
+            ax.axvline(
+                shell,
+                color="#777777",
+                lw=0.7,
+                ls=":",
+                label="hexagonal lattice shells" if k == 0 else None,
+            )
         ax.axhline(1.0, color="#555555", lw=0.7)
         ax.set_xlabel("r / d_l  (d_l: hexagonal spacing at the same density)")
         ax.set_ylabel("g(r)")
@@ -289,11 +358,13 @@ def fig_shock(panels: list[dict], info: dict, title: str) -> Figure:
     rho_e, u_e, _, _ = sol.sample(xe, t, x0)
     waves = sol.wave_positions(t, x0)
     with style():
-        fig, axes = plt.subplots(2, n, figsize=(4.3 * n, 6.6), sharex=True, sharey="row",
-                                 squeeze=False)
+        fig, axes = plt.subplots(
+            2, n, figsize=(4.3 * n, 6.6), sharex=True, sharey="row", squeeze=False
+        )
         for j, p in enumerate(panels):
-            for i, (fld, ye, name) in enumerate((("rho", rho_e, "density ρ"),
-                                                 ("u", u_e, "velocity u"))):
+            for i, (fld, ye, name) in enumerate(
+                (("rho", rho_e, "density ρ"), ("u", u_e, "velocity u"))
+            ):
                 ax = axes[i, j]
                 ax.axvspan(lo, wlo, color="#cccccc", alpha=0.45, lw=0)
                 ax.axvspan(whi, hi, color="#cccccc", alpha=0.45, lw=0)
@@ -303,24 +374,40 @@ def fig_shock(panels: list[dict], info: dict, title: str) -> Figure:
                         ax.axvline(xv, color="#555555", lw=0.8, ls=(0, (2, 2)), zorder=1)
                 ax.grid(axis="x", visible=False)
                 if p.get("x") is not None:
-                    ax.plot(p["x"], p[fld], ls="none", marker=".", ms=3.2,
-                            color=colour(p["scheme"]), label=f"{label(p['scheme'])} particles",
-                            zorder=2)
-                ax.plot(xe, ye, color=EXACT_COLOUR, lw=1.2, label="exact", zorder=3)
+                    ax.plot(
+                        p["x"],
+                        p[fld],
+                        ls="none",
+                        marker=".",
+                        ms=3.2,
+                        color=colour(p["scheme"]),
+                        label=f"{label(p['scheme'])} particles",
+                        zorder=2,
+                    )
+                ax.plot(xe, ye, color=EXACT_COLOUR, lw=1.0, label="exact", zorder=3)
                 if i == 0:
                     m = p.get("metrics") or {}
                     r2 = m.get("r2_rho")
                     head = p["title"] + (f"\n{p['subtitle']}" if p.get("subtitle") else "")
                     st = p.get("used_status")
                     tag = f", {st}" if st and st != "stable" else ""
-                    ax.set_title(head + (f"\nr²(ρ) = {r2:.4f}{tag}" if r2 is not None
-                                         else f"\n{p['status']}"), pad=20)
+                    ax.set_title(
+                        head
+                        + (f"\nr²(ρ) = {r2:.4f}{tag}" if r2 is not None else f"\n{p['status']}"),
+                        pad=8 + 10 * (1 + max(lv for *_, lv in _wave_tags(waves, lo, hi))),
+                    )
                 else:
                     r2 = (p.get("metrics") or {}).get("r2_u")
                     if r2 is not None:
-                        ax.text(0.03, 0.95, f"r²(u) = {r2:.4f}", transform=ax.transAxes,
-                                va="top", fontsize=9,
-                                bbox={"fc": "white", "ec": "none", "alpha": 0.8})
+                        ax.text(
+                            0.03,
+                            0.95,
+                            f"r²(u) = {r2:.4f}",
+                            transform=ax.transAxes,
+                            va="top",
+                            fontsize=9,
+                            bbox={"fc": "white", "ec": "none", "alpha": 0.8},
+                        )
                 if p.get("x") is None:
                     _no_data(ax, _wrap(f"{p['status']}: {p.get('reason', '')}", 34))
                 if j == 0:
@@ -328,26 +415,20 @@ def fig_shock(panels: list[dict], info: dict, title: str) -> Figure:
                 if i == 1:
                     ax.set_xlabel("x")
         # wave labels on the top row, above the axes
+        tagged = _wave_tags(waves, lo, hi)
         for ax in axes[0, :]:
             trans = ax.get_xaxis_transform()
-            tags: list[tuple[float, str]] = []
-            for w in waves:
-                if w["kind"] == "rarefaction":
-                    pts = [(w["x_head"], "RH"), (w["x_tail"], "RT")]
-                else:
-                    pts = [(w["x_head"], "CD" if w["kind"] == "contact" else "SW")]
-                for xv, tag in pts:
-                    tags.append((xv, tag))
-            tags.sort()
-            ends: list[float] = []  # per text level, the x of its last tag
-            gap = 0.045 * (hi - lo)
-            for xv, tag in tags:
-                level = next((k for k, e in enumerate(ends) if xv - e >= gap), len(ends))
-                if level == len(ends):
-                    ends.append(xv)
-                ends[level] = xv
-                ax.text(xv, 1.01 + 0.045 * level, tag, transform=trans, ha="center",
-                        va="bottom", fontsize=7.5, color="#444444")
+            for xv, tag, level in tagged:
+                ax.text(
+                    xv,
+                    1.01 + 0.045 * level,
+                    tag,
+                    transform=trans,
+                    ha="center",
+                    va="bottom",
+                    fontsize=7.5,
+                    color="#444444",
+                )
         for ax in axes.ravel():
             ax.set_xlim(lo, hi)
         xs_c = [w["x_head"] for w in waves if w["kind"] == "contact"]
@@ -359,20 +440,57 @@ def fig_shock(panels: list[dict], info: dict, title: str) -> Figure:
             for j, p in enumerate(panels):
                 if p.get("x") is not None:
                     _zoom_inset(axes[0, j], p, xe, rho_e, (a - pad, b + pad), waves)
-        handles = [Line2D([], [], color=EXACT_COLOUR, lw=1.2, label="exact solution"),
-                   Line2D([], [], color="#555555", lw=0.8, ls=(0, (2, 2)),
-                          label="exact wave positions (RH, RT, CD, SW)"),
-                   Patch(color="#cccccc", alpha=0.45, label="outside the evaluation window")]
+        handles = [
+            Line2D([], [], color=EXACT_COLOUR, lw=1.2, label="exact solution"),
+            Line2D(
+                [],
+                [],
+                color="#555555",
+                lw=0.8,
+                ls=(0, (2, 2)),
+                label="exact wave positions (RH, RT, CD, SW)",
+            ),
+            Patch(color="#cccccc", alpha=0.45, label="outside the evaluation window"),
+        ]
         for p in panels:
             if p.get("x") is not None:
-                handles.append(Line2D([], [], ls="none", marker=".", ms=8,
-                                      color=colour(p["scheme"]),
-                                      label=f"{label(p['scheme'])} particles"))
-        fig.legend(handles=handles, loc="lower center", ncol=3, bbox_to_anchor=(0.5, -0.005),
-                   fontsize=8.5)
+                handles.append(
+                    Line2D(
+                        [],
+                        [],
+                        ls="none",
+                        marker=".",
+                        ms=8,
+                        color=colour(p["scheme"]),
+                        label=f"{label(p['scheme'])} particles",
+                    )
+                )
+        fig.legend(
+            handles=handles, loc="lower center", ncol=3, bbox_to_anchor=(0.5, -0.005), fontsize=8.5
+        )
         fig.get_layout_engine().set(rect=(0, 0.075, 1, 0.93))
         fig.suptitle(f"{title} at t = {t:g} (γ = {info['gamma']:g})")
     return fig
+
+
+def _wave_tags(waves: list[dict], lo: float, hi: float) -> list[tuple[float, str, int]]:
+    """(x, tag, text level) of every wave position; close tags go on higher levels."""
+    tags: list[tuple[float, str]] = []
+    for w in waves:
+        if w["kind"] == "rarefaction":
+            tags += [(w["x_head"], "RH"), (w["x_tail"], "RT")]
+        else:
+            tags.append((w["x_head"], "CD" if w["kind"] == "contact" else "SW"))
+    out = []
+    ends: list[float] = []  # per text level, the x of its last tag
+    gap = 0.045 * (hi - lo)
+    for xv, tag in sorted(tags):
+        level = next((k for k, e in enumerate(ends) if xv - e >= gap), len(ends))
+        if level == len(ends):
+            ends.append(xv)
+        ends[level] = xv
+        out.append((xv, tag, level))
+    return out
 
 
 def _zoom_inset(ax, p: dict, xe, ye, xr: tuple[float, float], waves) -> None:
@@ -382,8 +500,15 @@ def _zoom_inset(ax, p: dict, xe, ye, xr: tuple[float, float], waves) -> None:
     ins.plot(xe[sel], ye[sel], color=EXACT_COLOUR, lw=1.0, zorder=3)
     if p.get("x") is not None:
         m = (p["x"] >= xr[0]) & (p["x"] <= xr[1])
-        ins.plot(p["x"][m], p["rho"][m], ls="none", marker=".", ms=3.5,
-                 color=colour(p["scheme"]), zorder=2)
+        ins.plot(
+            p["x"][m],
+            p["rho"][m],
+            ls="none",
+            marker=".",
+            ms=3.5,
+            color=colour(p["scheme"]),
+            zorder=2,
+        )
     for w in waves:
         for xv in {w["x_head"], w["x_tail"]}:
             if xr[0] <= xv <= xr[1]:
@@ -423,17 +548,40 @@ def fig_neighbour_sweep(rows, paper_ranges: dict, ranges: dict, title: str) -> F
             st = [_status_of(s) for s in sub["status"]]
             lo, hi, best = ranges[(scheme, variant)]
             if lo is not None:
-                ax.plot([lo, hi], [y + 0.18, y + 0.18], color=colour(scheme), lw=5, alpha=0.55,
-                        solid_capstyle="butt")
+                ax.plot(
+                    [lo, hi],
+                    [y + 0.18, y + 0.18],
+                    color=colour(scheme),
+                    lw=5,
+                    alpha=0.55,
+                    solid_capstyle="butt",
+                )
                 if best is not None:
-                    ax.plot([best], [y + 0.18], marker="*", ms=11, color=colour(scheme), mec="k",
-                            mew=0.5, zorder=5)
+                    ax.plot(
+                        [best],
+                        [y + 0.18],
+                        marker="*",
+                        ms=11,
+                        color=colour(scheme),
+                        mec="k",
+                        mew=0.5,
+                        zorder=5,
+                    )
             pr = paper_ranges.get(scheme)
             if pr:
                 ax.plot(pr, [y - 0.2, y - 0.2], color="#999999", lw=3, solid_capstyle="butt")
-            ax.scatter(xs, np.full(xs.shape, y), c=[STATUS_COLOURS[s] for s in st], s=46,
-                       edgecolors="#333333", linewidths=0.6, zorder=4)
-            ylabels.append(label(scheme) + (f"\n{variant}" if variant not in ("", "default") else ""))
+            ax.scatter(
+                xs,
+                np.full(xs.shape, y),
+                c=[STATUS_COLOURS[s] for s in st],
+                s=46,
+                edgecolors="#333333",
+                linewidths=0.6,
+                zorder=4,
+            )
+            ylabels.append(
+                label(scheme) + (f"\n{variant}" if variant not in ("", "default") else "")
+            )
         ax.set_yticks(range(len(keys)))
         ax.set_yticklabels(ylabels[::-1])
         ax.set_ylim(-0.7, len(keys) - 0.3)
@@ -441,39 +589,121 @@ def fig_neighbour_sweep(rows, paper_ranges: dict, ranges: dict, title: str) -> F
         ax.set_xlabel("target neighbour count N_ngb")
         ax.grid(axis="y", visible=False)
         present = [s for s in STATUS_ORDER if s in {_status_of(x) for x in df["status"]}]
-        handles = [Line2D([], [], ls="none", marker="o", ms=7, mfc=STATUS_COLOURS[s],
-                          mec="#333333", label=s) for s in present]
-        handles += [Line2D([], [], color="#777777", lw=5, alpha=0.55, label="measured stable range"),
-                    Line2D([], [], ls="none", marker="*", ms=10, color="#777777", mec="k",
-                           label="best count (lowest ς)"),
-                    Line2D([], [], color="#999999", lw=3, label="paper's range (Table 1)")]
-        ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=4,
-                  fontsize=8.5)
+        handles = [
+            Line2D(
+                [], [], ls="none", marker="o", ms=7, mfc=STATUS_COLOURS[s], mec="#333333", label=s
+            )
+            for s in present
+        ]
+        handles += [
+            Line2D([], [], color="#777777", lw=5, alpha=0.55, label="measured stable range"),
+            Line2D(
+                [],
+                [],
+                ls="none",
+                marker="*",
+                ms=10,
+                color="#777777",
+                mec="k",
+                label="best count (lowest ς)",
+            ),
+            Line2D([], [], color="#999999", lw=3, label="paper's range (Table 1)"),
+        ]
+        ax.legend(
+            handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=4, fontsize=8.5
+        )
         ax.set_title(title)
     return fig
+
+
+def _plain_log_ticks(ax) -> None:
+    from matplotlib.ticker import FuncFormatter, NullFormatter
+
+    fmt = FuncFormatter(lambda v, _pos: f"{v:g}")
+    for axis, lim in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
+        axis.set_major_formatter(fmt)
+        few = lim[0] > 0 and np.log10(lim[1] / lim[0]) < 1.3
+        axis.set_minor_formatter(fmt if few else NullFormatter())
+    ax.tick_params(which="minor", labelsize=8)
 
 
 def fig_tradeoff(df, case: str) -> Figure:
     """L1(ρ) against loop wall time, log-log, one line per scheme, Pareto front marked."""
     with style():
-        fig, ax = plt.subplots(figsize=(7.2, 5.0))
-        for scheme, sub in df.groupby("scheme"):
+        fig, ax = plt.subplots(figsize=(7.6, 5.2))
+        groups = [
+            c
+            for c in ("variant", "neighbours")
+            if c in df.columns and df[c].astype(str).nunique() > 1
+        ]
+        for keys, sub in df.groupby(["scheme"] + groups):
+            keys = keys if isinstance(keys, tuple) else (keys,)
+            scheme = keys[0]
+            extra = ", ".join(
+                f"{c} {_short(str(v))}" for c, v in zip(groups, keys[1:], strict=True)
+            )
             sub = sub.sort_values("wall_s")
-            ax.plot(sub["wall_s"], sub["l1_rho"], marker=SCHEME_MARKERS.get(scheme, "o"),
-                    color=colour(scheme), label=label(scheme))
+            mine = df[df["scheme"] == scheme]
+            rank = 0
+            if groups:
+                vals = sorted(mine[groups[0]].astype(str).unique(), key=_num_key)
+                rank = vals.index(str(keys[1]))
+            ax.plot(
+                sub["wall_s"],
+                sub["l1_rho"],
+                marker=SCHEME_MARKERS.get(scheme, "o"),
+                ms=6,
+                ls=["-", "--", "-.", ":"][rank % 4],
+                color=colour(scheme),
+                label=label(scheme) + (f" ({extra})" if extra else ""),
+            )
+            if "N" in sub.columns:
+                for _, r in sub.iterrows():
+                    if np.isfinite(r["wall_s"]) and np.isfinite(r["l1_rho"]):
+                        ax.annotate(
+                            f"{int(r['N'])}",
+                            (r["wall_s"], r["l1_rho"]),
+                            textcoords="offset points",
+                            xytext=(5, 4),
+                            fontsize=7,
+                            color=colour(scheme),
+                        )
         front = df[df["pareto"]].sort_values("wall_s")
         if not front.empty:
-            ax.step(front["wall_s"], front["l1_rho"], where="post", color="k", lw=1.0, ls="--",
-                    label="Pareto front")
-            ax.scatter(front["wall_s"], front["l1_rho"], s=120, facecolors="none",
-                       edgecolors="k", lw=1.0, zorder=5)
+            ax.step(
+                front["wall_s"],
+                front["l1_rho"],
+                where="post",
+                color="k",
+                lw=1.0,
+                ls=":",
+                label="Pareto front (no run both faster and more accurate)",
+            )
+            ax.scatter(
+                front["wall_s"],
+                front["l1_rho"],
+                s=140,
+                facecolors="none",
+                edgecolors="k",
+                lw=1.0,
+                zorder=5,
+            )
         ax.set_xscale("log")
         ax.set_yscale("log")
+        ax.autoscale_view()
+        _plain_log_ticks(ax)
         ax.set_xlabel("solver loop wall time (s)")
         ax.set_ylabel("L1(ρ) in the evaluation window")
-        ax.set_title(f"Speed–accuracy trade-off: {case}")
-        ax.legend()
+        ax.set_title(f"Speed–accuracy trade-off: {case} (labels: particle count N)")
+        ax.legend(fontsize=8)
     return fig
+
+
+def _num_key(v: str):
+    try:
+        return (0, float(v), "")
+    except ValueError:
+        return (1, 0.0, v)
 
 
 def fig_stability_maps(df, swept: list[str], sweep_name: str) -> list[tuple[str, Figure]]:
@@ -490,8 +720,13 @@ def fig_stability_maps(df, swept: list[str], sweep_name: str) -> list[tuple[str,
     keys = ["config"] + (["part"] if "part" in df.columns else [])
     for key, sub in df.groupby(keys, dropna=False):
         key = key if isinstance(key, tuple) else (key,)
-        cand = [c for c in swept if c in sub.columns and c not in ("part", "variant")
-                and sub[c].dropna().astype(str).nunique() > 1]
+        cand = [
+            c
+            for c in swept
+            if c in sub.columns
+            and c not in ("part", "variant")
+            and sub[c].dropna().astype(str).nunique() > 1
+        ]
         if not cand:
             continue
         xcol = cand[0]
@@ -503,9 +738,15 @@ def fig_stability_maps(df, swept: list[str], sweep_name: str) -> list[tuple[str,
         nx = max(len(_sorted_values(sub[xcol].dropna())), 1)
         ny = max(len(_sorted_values(sub[ycol].dropna())), 1) if ycol else 1
         with style():
-            fig, axes = plt.subplots(1, len(schemes),
-                                     figsize=(max(3.6, 0.42 * nx + 1.6) * len(schemes),
-                                              2.3 + 0.42 * ny), squeeze=False)
+            fig, axes = plt.subplots(
+                1,
+                len(schemes),
+                figsize=(
+                    max(3.6, 0.42 * nx + 1.6) * len(schemes),
+                    (2.3 if ycol else 1.75) + 0.42 * ny,
+                ),
+                squeeze=False,
+            )
             for j, s in enumerate(schemes):
                 ax = axes[0, j]
                 ss = sub[sub["scheme"] == s]
@@ -521,8 +762,15 @@ def fig_stability_maps(df, swept: list[str], sweep_name: str) -> list[tuple[str,
                     code = STATUS_ORDER.index(_status_of(r["status"]))
                     grid[iy, ix] = code if not seen[iy, ix] else max(grid[iy, ix], code)
                     seen[iy, ix] = True
-                ax.imshow(grid, cmap=cmap, vmin=-0.5, vmax=len(STATUS_ORDER) - 0.5,
-                          aspect="auto", origin="lower", interpolation="nearest")
+                ax.imshow(
+                    grid,
+                    cmap=cmap,
+                    vmin=-0.5,
+                    vmax=len(STATUS_ORDER) - 0.5,
+                    aspect="auto",
+                    origin="lower",
+                    interpolation="nearest",
+                )
                 ax.set_xticks(np.arange(len(xv) + 1) - 0.5, minor=True)
                 ax.set_yticks(np.arange(len(yv) + 1) - 0.5, minor=True)
                 ax.grid(which="minor", color="white", lw=1.5)
@@ -530,10 +778,14 @@ def fig_stability_maps(df, swept: list[str], sweep_name: str) -> list[tuple[str,
                 ax.tick_params(which="minor", length=0)
                 rot = len(xv) > 5
                 ax.set_xticks(range(len(xv)))
-                ax.set_xticklabels([_short(v) for v in xv], rotation=45 if rot else 0,
-                                   ha="right" if rot else "center")
-                ax.set_yticks(range(len(yv)))
-                ax.set_yticklabels([_short(v) for v in yv])
+                ax.set_xticklabels(
+                    [_short(v) for v in xv],
+                    rotation=45 if rot else 0,
+                    ha="right" if rot else "center",
+                )
+                ax.set_yticks(range(len(yv)) if ycol else [])
+                if ycol:
+                    ax.set_yticklabels([_short(v) for v in yv])
                 ax.set_xlabel(xcol)
                 if ycol:
                     ax.set_ylabel(ycol)
@@ -541,8 +793,11 @@ def fig_stability_maps(df, swept: list[str], sweep_name: str) -> list[tuple[str,
                 for sp in ax.spines.values():
                     sp.set_visible(False)
             present = [s for s in STATUS_ORDER if s in {_status_of(x) for x in sub["status"]}]
-            fig.legend(handles=[Patch(fc=STATUS_COLOURS[s], ec="#333333", label=s)
-                                for s in present], loc="outside lower center", ncol=len(present))
+            fig.legend(
+                handles=[Patch(fc=STATUS_COLOURS[s], ec="#333333", label=s) for s in present],
+                loc="outside lower center",
+                ncol=len(present),
+            )
             where = ", ".join(str(k) for k in key if isinstance(k, str) and k)
             fig.suptitle(f"Stability map: sweep {sweep_name} ({where})")
         tag = "_".join(_slug(str(k)) for k in key if isinstance(k, str) and k)

@@ -140,7 +140,7 @@ def dWdH(q, H, dim, kid):
     """Partial derivative of W(r, H) with respect to H at fixed r.
 
     W = w_q(r/H) / H^d, so dW/dH = -(d w_q + q dw_q) / H^(d+1); this is the
-    grad-h term's ingredient (Price 2012, eq. 28, with H in place of h).
+    ingredient of the grad-h term Omega (Price 2012, section 2.4, with H for h).
     """
     return -(dim * w_q(q, dim, kid) + q * dw_q(q, dim, kid)) / (_hpow(H, dim) * H)
 
@@ -188,7 +188,7 @@ def dWdr(r, H, dim: int, kernel: str | int = "wendland_c4") -> np.ndarray:
 
 
 def _lattice(dim: int, H: float) -> tuple[np.ndarray, float]:
-    """Sites within at least H of the origin (origin included) and the number density.
+    """Lattice sites covering the ball of radius H about the origin site, and n.
 
     Unit nearest-neighbour spacing: 1D uniform, 2D hexagonal, 3D fcc (the
     reference lattices of schemes.md, "Coupling").

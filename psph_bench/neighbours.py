@@ -15,7 +15,8 @@ and
     dx_ij = (x_i - x_j) + s * L
 
 so that the partner entry, computed with -s, holds exactly -dx_ij (IEEE
-rounding is symmetric under negation). A support wider than half the box
+rounding is symmetric under negation; a component that is exactly zero is
++0.0 in both entries, equal to -0.0 as a number but not as a bit pattern). A support wider than half the box
 gives several images of one neighbour (and images of i itself); each is its
 own entry. Only the zero-shift self pair is left out: the density sum adds
 its self term itself. Positions outside a periodic box are first wrapped
@@ -384,6 +385,134 @@ def _brute(n_query, xw, H, kappa, Lsh, per, dim):
 
 
 # --------------------------------------------------------------------------
+# 1D open axis: a sorted sweep instead of cells. A shock tube's H varies
+# eightfold across the contact, so cells sized by max(H) make every dense
+# particle test ~8x too many candidates; here blocks of _BLOCK sorted
+# particles carry their max H, a block too far for max(H_i, H_block) is
+# skipped whole, and the scan stops once no later block can reach i.
+_BLOCK = 8
+
+
+@njit(cache=True)
+def _sorted_prep(xs, Hs):
+    n = xs.shape[0]
+    nb = (n + _BLOCK - 1) // _BLOCK
+    bmax = np.zeros(nb)
+    for k in range(n):
+        b = k // _BLOCK
+        if Hs[k] > bmax[b]:
+            bmax[b] = Hs[k]
+    right = bmax.copy()  # max over blocks b..end
+    for b in range(nb - 2, -1, -1):
+        right[b] = max(right[b], right[b + 1])
+    left = bmax.copy()  # max over blocks 0..b
+    for b in range(1, nb):
+        left[b] = max(left[b], left[b - 1])
+    return bmax, right, left
+
+
+@njit(cache=True, inline="always")
+def _sorted_scan(p, xs, Hs, order, bmax, right, left, kappa, fill, off, step, nbr, dx, r):
+    """Scan one side of sorted position p (step +1 right, -1 left).
+
+    Entries go to off, off + step, ... so that the left side can be written
+    backwards: a row then runs in increasing x, which is increasing j when
+    particles are numbered along the tube (the insertion sort is then linear).
+    """
+    n = xs.shape[0]
+    xi = xs[p]
+    Hi = Hs[p]
+    c = 0
+    k = p + step
+    edge = 0 if step > 0 else _BLOCK - 1  # the block element nearest to p
+    while 0 <= k < n:
+        b = k // _BLOCK
+        d = (xs[k] - xi) * step
+        reach = right[b] if step > 0 else left[b]
+        if d >= kappa * max(Hi, reach):
+            break  # no later block can reach i
+        if k % _BLOCK == edge and d >= kappa * max(Hi, bmax[b]):
+            k += step * _BLOCK  # this whole block is out of reach
+            continue
+        if d < kappa * max(Hi, Hs[k]):
+            if fill:
+                a = off + step * c
+                nbr[a] = order[k]
+                dx[a, 0] = xi - xs[k]
+                r[a] = d
+            c += 1
+        k += step
+    return c
+
+
+@njit(cache=True)
+def _sorted_build(x, H, kappa, n_query, cap):
+    """One pass into buffers of ``cap`` entries; npairs = -1 if they overflow."""
+    order = np.argsort(x, kind="mergesort")
+    xs = x[order]
+    Hs = H[order]
+    rank = np.empty(x.shape[0], np.int64)
+    for k in range(order.shape[0]):
+        rank[order[k]] = k
+    bmax, right, left = _sorted_prep(xs, Hs)
+    start = np.zeros(n_query + 1, np.int64)
+    nbr = np.empty(cap, np.int64)
+    dx = np.empty((cap, 1))
+    r = np.empty(cap)
+    e_i = np.empty(0, np.int64)
+    e_f = np.empty((0, 1))
+    e_r = np.empty(0)
+    lo = 0
+    for i in range(n_query):
+        p = rank[i]
+        # Count first (cheap, cache-hot) so both sides can be written in place.
+        nl = _sorted_scan(p, xs, Hs, order, bmax, right, left, kappa, False, 0, -1,
+                          e_i, e_f, e_r)
+        if lo + nl >= cap:
+            return start, nbr, dx, r, -1
+        _sorted_scan(p, xs, Hs, order, bmax, right, left, kappa, True, lo + nl - 1, -1,
+                     nbr, dx, r)
+        # Right side: bounded by the remaining capacity.
+        nr = _sorted_scan(p, xs, Hs, order, bmax, right, left, kappa, False, 0, 1,
+                          e_i, e_f, e_r)
+        if lo + nl + nr > cap:
+            return start, nbr, dx, r, -1
+        _sorted_scan(p, xs, Hs, order, bmax, right, left, kappa, True, lo + nl, 1, nbr, dx, r)
+        hi = lo + nl + nr
+        start[i + 1] = hi
+        if hi - lo > 48:
+            # Long rows of randomly numbered particles: a real sort.
+            perm = np.argsort(nbr[lo:hi], kind="mergesort") + lo
+            nbr[lo:hi] = nbr[perm]
+            dx[lo:hi, 0] = dx[perm, 0]
+            r[lo:hi] = r[perm]
+        else:
+            # Order the row by j (the list's contract): linear for ordered input.
+            for a in range(lo + 1, hi):
+                jn, dn, rn = nbr[a], dx[a, 0], r[a]
+                b = a - 1
+                while b >= lo and nbr[b] > jn:
+                    nbr[b + 1], dx[b + 1, 0], r[b + 1] = nbr[b], dx[b, 0], r[b]
+                    b -= 1
+                nbr[b + 1], dx[b + 1, 0], r[b + 1] = jn, dn, rn
+        lo = hi
+    return start, nbr, dx, r, lo
+
+
+_SORTED_CAP = [0]
+
+
+def _build_sorted(x: np.ndarray, H: np.ndarray, kappa: float, n_query: int) -> NeighbourList:
+    cap = max(_SORTED_CAP[0], 16 * n_query + 64)
+    while True:
+        start, nbr, dx, r, npairs = _sorted_build(x, H, kappa, n_query, cap)
+        if npairs >= 0:
+            _SORTED_CAP[0] = max(_SORTED_CAP[0], int(1.3 * npairs) + 64)
+            return NeighbourList(start, nbr[:npairs], dx[:npairs], r[:npairs])
+        cap *= 4
+
+
+# --------------------------------------------------------------------------
 # Python-level API.
 
 
@@ -499,8 +628,21 @@ def build(
     -------
     NeighbourList
         Rows ordered by j, then by image shift; self pair (zero shift) excluded;
-        every periodic image within the support is its own entry.
+        every periodic image within the support is its own entry, with
+        dx = (x_i - x_j) + s L (positions outside a periodic box wrapped first).
     """
+    if (
+        isinstance(x, np.ndarray) and x.ndim == 2 and x.shape[1] == 1 and x.shape[0] > 0
+        and not bool(np.asarray(periodic).reshape(-1)[0])
+    ):
+        # 1D open tube (every shock-tube step): the sorted sweep, with only
+        # the cheap checks, since this runs once per step.
+        nq = x.shape[0] if n_query is None else int(n_query)
+        if not 0 <= nq <= x.shape[0] or not kappa > 0.0:
+            raise ValueError("n_query out of range or kappa <= 0")
+        xc = np.ascontiguousarray(x[:, 0], dtype=np.float64)
+        Hc = np.ascontiguousarray(H, dtype=np.float64)
+        return _build_sorted(xc, Hc, float(kappa), nq)
     xw, H, kappa, lo, Lbox, Lsh, per, dim, n_query = _prepare(
         x, H, kappa, box_lo, box_hi, periodic, n_query
     )

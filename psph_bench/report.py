@@ -119,24 +119,40 @@ class Plan:
 def default_plan() -> Plan:
     """The default suite: every scheme on sod, blast and settling, and the sweeps.
 
-    Settling runs at Table 1's counts (the settling config's ``neighbours``)
-    with ``shared_start: true``, so the three schemes start from the same
-    positions. P-SPH's 25 neighbours is infeasible with ``eps_unit: support``
-    (the hard core at 0.9 eps H takes in lattice neighbours): two stand-ins
-    follow, the same count with ``eps_unit: spacing``, and the nearest count
-    the lattice check admits with the default ``eps_unit``.
+    Settling runs at Table 1's counts (the settling config's ``neighbours``),
+    twice: from the raw random start (role ``settling``: Tables 1-2, Figure 2)
+    and with ``shared_start: true`` (role ``settling_shared``: every scheme from
+    P-SPH's pre-passed positions, the controlled comparison schemes.md asks the
+    report to show beside it). P-SPH's 25 neighbours is infeasible with
+    ``eps_unit: support`` (the lattice check admits about 12.3-22.3 in 2D at
+    eps = 0.45: ``schemes.psph.feasible_range(2)``), so two stand-ins follow:
+    the same count with ``eps_unit: spacing`` and the nearest admitted count,
+    22, with the default reading.
     """
     runs: list[RunSpec] = []
     for case in ("sod", "blast"):
         runs += [RunSpec(case, f"{case}.yaml", s) for s in SCHEME_ORDER]
-    shared = ("shared_start=true",)
-    runs += [RunSpec("settling", "settling.yaml", s, shared) for s in SCHEME_ORDER]
+    runs += [RunSpec("settling", "settling.yaml", s) for s in SCHEME_ORDER]
     runs += [
-        RunSpec("settling", "settling.yaml", "psph", shared + ("psph.eps_unit=spacing",),
-                label="eps_unit: spacing", fallback_for="settling/psph"),
-        RunSpec("settling", "settling.yaml", "psph",
-                shared + ("schemes=[psph]", "neighbours={psph: 20}"),
-                label="N_ngb 20, nearest feasible count", fallback_for="settling/psph"),
+        RunSpec(
+            "settling",
+            "settling.yaml",
+            "psph",
+            ("psph.eps_unit=spacing",),
+            label="eps_unit: spacing",
+            fallback_for="settling/psph",
+        ),
+        RunSpec(
+            "settling",
+            "settling.yaml",
+            "psph",
+            ("schemes=[psph]", "neighbours={psph: 22}"),
+            label="N_ngb 22, nearest count the lattice check admits",
+            fallback_for="settling/psph",
+        ),
+    ]
+    runs += [
+        RunSpec("settling_shared", "settling.yaml", s, ("shared_start=true",)) for s in SCHEME_ORDER
     ]
     sweeps = (
         SweepSpec("table1", "sweeps/neighbours.yaml"),
@@ -296,8 +312,9 @@ def _load_index(spec: SweepSpec, root: Path) -> tuple[SweepData | None, str | No
         from psph_bench import sweep as sweep_mod
     except ImportError:
         sweep_mod = None
-    if sweep_mod is not None and all(hasattr(sweep_mod, n) for n in ("load_sweep", "expand",
-                                                                      "collect")):
+    if sweep_mod is not None and all(
+        hasattr(sweep_mod, n) for n in ("load_sweep", "expand", "collect")
+    ):
         sw = sweep_mod.load_sweep(path)
         name = sw.name
         index = root / "sweeps" / name / "index.csv"
@@ -305,8 +322,10 @@ def _load_index(spec: SweepSpec, root: Path) -> tuple[SweepData | None, str | No
         dirs = list(dict.fromkeys(p.run_dir for p in points))
         undone = [d for d in dirs if not (Path(d) / "DONE").exists()]
         if undone:
-            return None, (f"{spec.command()}  ({len(undone)} of {len(dirs)} runs not done for "
-                          f"code version {current})")
+            return None, (
+                f"{spec.command()}  ({len(undone)} of {len(dirs)} runs not done for "
+                f"code version {current})"
+            )
         if any(getattr(p, "refine", None) for p in sw.parts):
             info_path = index.parent / "sweep.json"
             try:
@@ -364,8 +383,9 @@ def gather(plan: Plan, root: Path, full: bool) -> Gathered:
     for spec in plan.runs:
         cfg = config_mod.load(spec.path(), list(spec.overrides))
         if spec.scheme not in cfg["neighbours"]:
-            raise ConfigError(str(spec.path()), "neighbours",
-                              f"no target neighbour count for '{spec.scheme}'")
+            raise ConfigError(
+                str(spec.path()), "neighbours", f"no target neighbour count for '{spec.scheme}'"
+            )
         run_dir, run_cfg = run_dir_for(cfg, spec.scheme, root)
         entries[spec.id] = Entry(spec, cfg, run_cfg, run_dir, _load_done(run_dir))
     missing: list[str] = []
@@ -395,8 +415,11 @@ def _fallback_needed(e: Entry, plan: Plan, entries: dict[str, Entry]) -> bool:
     """A stand-in is needed when its primary and every earlier stand-in ran without result."""
     primary = entries.get(e.spec.fallback_for or "")
     if primary is None:
-        raise ConfigError("report plan", e.spec.id,
-                          f"stands in for '{e.spec.fallback_for}', which the plan does not list")
+        raise ConfigError(
+            "report plan",
+            e.spec.id,
+            f"stands in for '{e.spec.fallback_for}', which the plan does not list",
+        )
     if primary.summary is None or primary.has_result:
         return False
     for other in plan.runs:
@@ -439,9 +462,11 @@ def _run_missing(g: Gathered, workers: int | None, quiet: bool) -> None:
         from concurrent.futures import ProcessPoolExecutor
 
         _say(f"running {len(todo)} missing runs on {min(n_workers, len(todo))} workers", quiet)
-        with ProcessPoolExecutor(max_workers=min(n_workers, len(todo)),
-                                 mp_context=mp.get_context("spawn"),
-                                 initializer=_init_worker) as pool:
+        with ProcessPoolExecutor(
+            max_workers=min(n_workers, len(todo)),
+            mp_context=mp.get_context("spawn"),
+            initializer=_init_worker,
+        ) as pool:
             futs = {pool.submit(_run_task, e.cfg, e.spec.scheme, str(g.root)): e for e in todo}
             errors = []
             for fut, e in futs.items():
@@ -450,8 +475,9 @@ def _run_missing(g: Gathered, workers: int | None, quiet: bool) -> None:
                 except Exception as exc:  # a bug in a run: finish the others, then report
                     errors.append(f"{e.spec.command()}: {type(exc).__name__}: {exc}")
             if errors:
-                raise RuntimeError("runs crashed (not a stability outcome):\n  "
-                                   + "\n  ".join(errors))
+                raise RuntimeError(
+                    "runs crashed (not a stability outcome):\n  " + "\n  ".join(errors)
+                )
     else:
         for e in todo:
             _say(f"running {e.spec.command()}", quiet)
@@ -461,16 +487,22 @@ def _run_missing(g: Gathered, workers: int | None, quiet: bool) -> None:
         try:
             from psph_bench.sweep import run_sweep
         except ImportError as exc:
-            raise ConfigError("psph report", None,
-                              f"the sweep module is not available ({exc}); cannot run "
-                              + ", ".join(s.config for s in g.sweeps_to_do)) from None
+            raise ConfigError(
+                "psph report",
+                None,
+                f"the sweep module is not available ({exc}); cannot run "
+                + ", ".join(s.config for s in g.sweeps_to_do),
+            ) from None
         for spec in g.sweeps_to_do:
             if not spec.path().exists():
                 raise ConfigError(str(spec.path()), None, "sweep file not found")
             _say(f"running {spec.command()}", quiet)
             out = run_sweep(spec.path(), root=g.root, workers=workers, quiet=quiet)
-            _say(f"sweep {out.get('name')}: {out.get('runs')} runs, {out.get('ran')} ran, "
-                 f"{out.get('failed')} failed", quiet)
+            _say(
+                f"sweep {out.get('name')}: {out.get('runs')} runs, {out.get('ran')} ran, "
+                f"{out.get('failed')} failed",
+                quiet,
+            )
 
 
 # ---------------------------------------------------------------------------
@@ -480,8 +512,9 @@ def _run_missing(g: Gathered, workers: int | None, quiet: bool) -> None:
 
 def _source(e: Entry) -> Source:
     assert e.summary is not None
-    return Source(e.summary, e.run_dir, e.spec.label if e.spec.fallback_for else "",
-                  e.spec.command())
+    return Source(
+        e.summary, e.run_dir, e.spec.label if e.spec.fallback_for else "", e.spec.command()
+    )
 
 
 def schemes_in(g: Gathered, role: str) -> list[str]:
@@ -500,8 +533,9 @@ def pick(g: Gathered, role: str, scheme: str) -> Pick:
             if e.has_result:
                 return Pick(scheme, primary, _source(e))
     if role == "settling" and "table1" in g.sweeps:
-        sub = _nearest_sweep_run(g.sweeps["table1"], scheme,
-                                 float(primary.cfg["neighbours"][scheme]), g.root)
+        sub = _nearest_sweep_run(
+            g.sweeps["table1"], scheme, float(primary.cfg["neighbours"][scheme]), g.root
+        )
         if sub is not None:
             return Pick(scheme, primary, sub)
     return Pick(scheme, primary, None)
@@ -517,8 +551,11 @@ def _nearest_sweep_run(sw: SweepData, scheme: str, target: float, root: Path) ->
         rows = same if not same.empty else rows
     dist = (rows["neighbours"].astype(float) - target).abs()
     row = rows.loc[dist.idxmin()]
-    variant = (f", {row['variant']}" if isinstance(row.get("variant"), str)
-               and row["variant"] not in ("", "default") else "")
+    variant = (
+        f", {row['variant']}"
+        if isinstance(row.get("variant"), str) and row["variant"] not in ("", "default")
+        else ""
+    )
     label = f"N_ngb {_fmt_num(row['neighbours'])}{variant}, nearest stable count in the sweep"
     s = row["_summary"]
     return Source(s, _resolve_run_dir(row["run_dir"], root), label, sw.spec.command())
@@ -564,12 +601,16 @@ def _md_escape(s: str) -> str:
     return str(s).replace("|", "\\|").replace("\n", " ")
 
 
-def markdown_table(header: list[str], rows: Iterable[list[Any]], align: list[str] | None = None) -> str:
+def markdown_table(
+    header: list[str], rows: Iterable[list[Any]], align: list[str] | None = None
+) -> str:
     """A GitHub-flavoured markdown table (no dependency on tabulate)."""
     align = align or ["l"] + ["r"] * (len(header) - 1)
     sep = {"l": ":---", "r": "---:", "c": ":---:"}
-    out = ["| " + " | ".join(_md_escape(h) for h in header) + " |",
-           "| " + " | ".join(sep[a] for a in align) + " |"]
+    out = [
+        "| " + " | ".join(_md_escape(h) for h in header) + " |",
+        "| " + " | ".join(sep[a] for a in align) + " |",
+    ]
     for r in rows:
         out.append("| " + " | ".join(_md_escape(_cell_str(c)) for c in r) + " |")
     return "\n".join(out) + "\n"
@@ -585,12 +626,34 @@ def _cell_str(c: Any) -> str:
     return str(c)
 
 
-_TEX_REPL = [("\\", r"\textbackslash{}"), ("&", r"\&"), ("%", r"\%"), ("$", r"\$"),
-             ("#", r"\#"), ("_", r"\_"), ("{", r"\{"), ("}", r"\}"), ("~", r"\textasciitilde{}"),
-             ("^", r"\^{}")]
-_TEX_UNICODE = {"–": "--", "—": "---", "×": r"$\times$", "≥": r"$\geq$", "≤": r"$\leq$",
-                "ς": r"$\varsigma$", "ρ": r"$\rho$", "²": r"$^2$", "→": r"$\to$", "σ": r"$\sigma$",
-                "δ": r"$\delta$", "ε": r"$\varepsilon$", "·": r"$\cdot$", "𝒩": r"$\mathcal{N}$"}
+_TEX_REPL = [
+    ("\\", r"\textbackslash{}"),
+    ("&", r"\&"),
+    ("%", r"\%"),
+    ("$", r"\$"),
+    ("#", r"\#"),
+    ("_", r"\_"),
+    ("{", r"\{"),
+    ("}", r"\}"),
+    ("~", r"\textasciitilde{}"),
+    ("^", r"\^{}"),
+]
+_TEX_UNICODE = {
+    "–": "--",
+    "—": "---",
+    "×": r"$\times$",
+    "≥": r"$\geq$",
+    "≤": r"$\leq$",
+    "ς": r"$\varsigma$",
+    "ρ": r"$\rho$",
+    "²": r"$^2$",
+    "→": r"$\to$",
+    "σ": r"$\sigma$",
+    "δ": r"$\delta$",
+    "ε": r"$\varepsilon$",
+    "·": r"$\cdot$",
+    "𝒩": r"$\mathcal{N}$",
+}
 
 
 def tex_escape(s: str) -> str:
@@ -607,12 +670,22 @@ def tex_escape(s: str) -> str:
 
 def latex_table(t: Table) -> str:
     cols = "l" + "rr" * len(t.schemes)
-    lines = [f"% {t.cite}: measured by psph-bench beside the paper's value",
-             "% needs \\usepackage{booktabs}",
-             r"\begin{table}[ht]", r"\centering", rf"\begin{{tabular}}{{{cols}}}", r"\toprule"]
-    lines.append(" & " + " & ".join(rf"\multicolumn{{2}}{{c}}{{{tex_escape(scheme_label(s))}}}"
-                                    for s in t.schemes) + r" \\")
-    lines.append(" ".join(rf"\cmidrule(lr){{{2 + 2 * i}-{3 + 2 * i}}}" for i in range(len(t.schemes))))
+    lines = [
+        f"% {t.cite}: measured by psph-bench beside the paper's value",
+        "% needs \\usepackage{booktabs}",
+        r"\begin{table}[ht]",
+        r"\centering",
+        rf"\begin{{tabular}}{{{cols}}}",
+        r"\toprule",
+    ]
+    lines.append(
+        " & "
+        + " & ".join(rf"\multicolumn{{2}}{{c}}{{{tex_escape(scheme_label(s))}}}" for s in t.schemes)
+        + r" \\"
+    )
+    lines.append(
+        " ".join(rf"\cmidrule(lr){{{2 + 2 * i}-{3 + 2 * i}}}" for i in range(len(t.schemes)))
+    )
     lines.append(" & " + " & ".join("measured & paper" for _ in t.schemes) + r" \\")
     lines.append(r"\midrule")
     for r in t.rows:
@@ -621,9 +694,14 @@ def latex_table(t: Table) -> str:
             c = r.cells[s]
             cells += [tex_escape(c["text"]), tex_escape(c["paper_text"])]
         lines.append(f"{r.tex} & " + " & ".join(cells) + r" \\")
-    lines += [r"\bottomrule", r"\end{tabular}",
-              rf"\caption{{{tex_escape(t.title)}. {tex_escape(t.cite)}. {tex_escape(t.verdict)}}}",
-              rf"\label{{tab:{t.name}}}", r"\end{table}", ""]
+    lines += [
+        r"\bottomrule",
+        r"\end{tabular}",
+        rf"\caption{{{tex_escape(t.title)}. {tex_escape(t.cite)}. {tex_escape(t.verdict)}}}",
+        rf"\label{{tab:{t.name}}}",
+        r"\end{table}",
+        "",
+    ]
     return "\n".join(lines)
 
 
@@ -640,18 +718,40 @@ def table_markdown(t: Table) -> str:
     return markdown_table(header, body)
 
 
-def table_csv(t: Table) -> str:
+def _rel_run_dir(p: str, root: Path | None) -> str:
+    if not p or root is None:
+        return p or ""
+    try:
+        return Path(p).resolve().relative_to(Path(root).resolve()).as_posix()
+    except ValueError:
+        return p
+
+
+def table_csv(t: Table, root: Path | None = None) -> str:
+    """The table in long form: one row per cell, with the summary and run it came from.
+
+    ``run_dir`` is relative to the results root ``root`` (given), like ``summary``.
+    """
     recs = []
     for r in t.rows:
         for s in t.schemes:
             c = r.cells[s]
-            recs.append({
-                "table": t.name, "quantity": r.key, "scheme": s, "measured": c.get("value"),
-                "paper": c.get("paper"), "cell": c["text"], "paper_cell": c.get("paper_text"),
-                "status": c.get("status"),
-                "stand_in": c.get("label") or "", "summary": c.get("summary") or "",
-                "run_dir": c.get("run_dir") or "", "code_version": c.get("code_version") or "",
-            })
+            recs.append(
+                {
+                    "table": t.name,
+                    "quantity": r.key,
+                    "scheme": s,
+                    "measured": c.get("value"),
+                    "paper": c.get("paper"),
+                    "cell": c["text"],
+                    "paper_cell": c.get("paper_text"),
+                    "status": c.get("status"),
+                    "stand_in": c.get("label") or "",
+                    "summary": c.get("summary") or "",
+                    "run_dir": _rel_run_dir(c.get("run_dir") or "", root),
+                    "code_version": c.get("code_version") or "",
+                }
+            )
     return pd.DataFrame.from_records(recs).to_csv(index=False, lineterminator="\n")
 
 
@@ -687,9 +787,14 @@ def _fmt_num(v: Any, spec: str = ".4g") -> str:
     return format(f, spec)
 
 
-def make_cell(p: Pick, getter: Callable[[dict], Any], fmt: Callable[[Any], str],
-              paper: Any = None, paper_fmt: Callable[[Any], str] | None = None,
-              tag: bool = True) -> dict:
+def make_cell(
+    p: Pick,
+    getter: Callable[[dict], Any],
+    fmt: Callable[[Any], str],
+    paper: Any = None,
+    paper_fmt: Callable[[Any], str] | None = None,
+    tag: bool = True,
+) -> dict:
     """One table cell: the measured text (status / stand-in labelled), its value and trace."""
     paper_fmt = paper_fmt or fmt
     base = {"paper": paper, "paper_text": paper_fmt(paper) if paper is not None else "—"}
@@ -697,10 +802,16 @@ def make_cell(p: Pick, getter: Callable[[dict], Any], fmt: Callable[[Any], str],
     pstatus = prim.status or "missing"
     if p.used is None:
         reason = (prim.summary or {}).get("status_reason", "")
-        return {**base, "text": pstatus, "value": None, "status": pstatus, "reason": reason,
-                "summary": summary_relpath(prim.summary) if prim.summary else "",
-                "run_dir": str(prim.run_dir),
-                "code_version": (prim.summary or {}).get("code_version")}
+        return {
+            **base,
+            "text": pstatus,
+            "value": None,
+            "status": pstatus,
+            "reason": reason,
+            "summary": summary_relpath(prim.summary) if prim.summary else "",
+            "run_dir": str(prim.run_dir),
+            "code_version": (prim.summary or {}).get("code_version"),
+        }
     s = p.used.summary
     try:
         value = getter(s)
@@ -713,9 +824,17 @@ def make_cell(p: Pick, getter: Callable[[dict], Any], fmt: Callable[[Any], str],
         text += " (inaccurate)"
     if p.substituted:
         text = f"{pstatus}; {text} [{p.used.label}]"
-    return {**base, "text": text, "value": value, "status": p.used.status,
-            "label": p.used.label, "summary": p.used.summary_ref, "run_dir": str(p.used.run_dir),
-            "code_version": s.get("code_version"), "primary_status": pstatus}
+    return {
+        **base,
+        "text": text,
+        "value": value,
+        "status": p.used.status,
+        "label": p.used.label,
+        "summary": p.used.summary_ref,
+        "run_dir": str(p.used.run_dir),
+        "code_version": s.get("code_version"),
+        "primary_status": pstatus,
+    }
 
 
 def ranking(values: dict[str, float | None], better: str) -> list[str]:
@@ -741,22 +860,28 @@ def judge(t: Table, fmts: dict[str, Callable[[Any], str]]) -> None:
         meas = {s: r.cells[s].get("value") for s in t.schemes}
         p_order = ranking(paper, r.better)
         m_order = ranking(meas, r.better)
-        word = {"larger": "larger is better", "smaller": "smaller is better",
-                "wider": "wider is better"}[r.better]
+        word = {
+            "larger": "larger is better",
+            "smaller": "smaller is better",
+            "wider": "wider is better",
+        }[r.better]
         lacking = [s for s in t.schemes if meas[s] is None]
         stand = [s for s in t.schemes if r.cells[s].get("label")]
-        tag = (f" (stand-in values for {', '.join(scheme_label(s) for s in stand)})"
-               if stand else "")
+        tag = f" (stand-in values for {', '.join(scheme_label(s) for s in stand)})" if stand else ""
         if not lacking:
             judged += 1
             if m_order == p_order:
                 holds += 1
-                lines.append(f"{r.label} ({word}): the paper's ranking holds — measured "
-                             f"{_order_text(m_order, meas, fmt)}{tag}.")
+                lines.append(
+                    f"{r.label} ({word}): the paper's ranking holds — measured "
+                    f"{_order_text(m_order, meas, fmt)}{tag}."
+                )
             else:
-                lines.append(f"{r.label} ({word}): the paper's ranking does **not** hold — paper "
-                             f"{_order_text(p_order, paper, fmt)}; measured "
-                             f"{_order_text(m_order, meas, fmt)}{tag}.")
+                lines.append(
+                    f"{r.label} ({word}): the paper's ranking does **not** hold — paper "
+                    f"{_order_text(p_order, paper, fmt)}; measured "
+                    f"{_order_text(m_order, meas, fmt)}{tag}."
+                )
             if m_order and m_order[0] == "psph":
                 psph_best += 1
         else:
@@ -764,30 +889,43 @@ def judge(t: Table, fmts: dict[str, Callable[[Any], str]]) -> None:
             sub_p = [s for s in p_order if s in m_order]
             if len(m_order) >= 2:
                 agree = "agrees" if m_order == sub_p else "disagrees"
-                lines.append(f"{r.label} ({word}): cannot be judged in full ({why}); among the "
-                             f"measured schemes the order {agree} with the paper — measured "
-                             f"{_order_text(m_order, meas, fmt)}{tag}.")
+                lines.append(
+                    f"{r.label} ({word}): cannot be judged in full ({why}); among the "
+                    f"measured schemes the order {agree} with the paper — measured "
+                    f"{_order_text(m_order, meas, fmt)}{tag}."
+                )
             else:
                 lines.append(f"{r.label} ({word}): cannot be judged ({why}).")
     ranked = [r for r in t.rows if r.better is not None]
-    p_order = ranking({s: ranked[0].cells[s].get("paper") for s in t.schemes},
-                      ranked[0].better) if ranked else []
+    p_order = (
+        ranking({s: ranked[0].cells[s].get("paper") for s in t.schemes}, ranked[0].better)
+        if ranked
+        else []
+    )
     paper_rank = ", then ".join(scheme_label(s) for s in p_order)
     if judged == 0:
-        verdict = (f"The paper's ranking ({paper_rank}) cannot be checked: not every scheme has "
-                   "a measured value (see the cells).")
+        verdict = (
+            f"The paper's ranking ({paper_rank}) cannot be checked: not every scheme has "
+            "a measured value (see the cells)."
+        )
     elif holds == judged == len(ranked):
         verdict = f"The paper's ranking ({paper_rank}) holds in every row."
     elif judged == 1:
-        verdict = (f"The paper's ranking ({paper_rank}) {'holds' if holds else 'does not hold'}"
-                   f" in the one row that can be judged"
-                   f"{'' if holds else '; P-SPH is ' + ('best there' if psph_best else 'not best there')}.")
+        verdict = (
+            f"The paper's ranking ({paper_rank}) {'holds' if holds else 'does not hold'}"
+            f" in the one row that can be judged"
+            f"{'' if holds else '; P-SPH is ' + ('best there' if psph_best else 'not best there')}."
+        )
     elif holds == 0:
-        verdict = (f"The paper's ranking ({paper_rank}) holds in none of the {judged} rows "
-                   f"that can be judged; P-SPH is best in {psph_best} of them.")
+        verdict = (
+            f"The paper's ranking ({paper_rank}) holds in none of the {judged} rows "
+            f"that can be judged; P-SPH is best in {psph_best} of them."
+        )
     else:
-        verdict = (f"The paper's ranking ({paper_rank}) holds in {holds} of the {judged} rows "
-                   f"that can be judged; P-SPH is best in {psph_best} of them.")
+        verdict = (
+            f"The paper's ranking ({paper_rank}) holds in {holds} of the {judged} rows "
+            f"that can be judged; P-SPH is best in {psph_best} of them."
+        )
     if judged < len(ranked) and judged:
         verdict += f" {len(ranked) - judged} row(s) cannot be judged."
     t.verdict = verdict
@@ -842,11 +980,20 @@ def shock_table(g: Gathered, paper: dict, name: str, role: str) -> Table:
         lab = label
         if key == "w_cd" and fld == "u":
             lab = "W_cd (contact; FWHM of the velocity blip)"
-        cells = {s: make_cell(picks[s], _metric_getter(mkey.format(f=fld)), fmt,
-                              pv.get(key, {}).get(s)) for s in schemes}
+        cells = {
+            s: make_cell(picks[s], _metric_getter(mkey.format(f=fld)), fmt, pv.get(key, {}).get(s))
+            for s in schemes
+        }
         rows.append(Row(key, lab, tex, better, cells))
-    t = Table(name, f"Table {name[-1]}: {case}, {what}", pv["cite"], pv["caption"].strip(),
-              schemes, rows, figure="fig3_sod.png" if role == "sod" else "fig4_blast.png")
+    t = Table(
+        name,
+        f"Table {name[-1]}: {case}, {what}",
+        pv["cite"],
+        pv["caption"].strip(),
+        schemes,
+        rows,
+        figure="fig3_sod.png" if role == "sod" else "fig4_blast.png",
+    )
     judge(t, {k: f for k, *_, f in _SHOCK_ROWS})
     t.settings = run_settings(g, role)
     t.notes = [
@@ -855,8 +1002,10 @@ def shock_table(g: Gathered, paper: dict, name: str, role: str) -> Table:
         f"with the exact {what}, fits the particles."
     ]
     if fld == "u":
-        t.notes.append("The exact velocity is flat across the contact, so the velocity W_cd is "
-                       "the full width at half maximum of the velocity blip there (metrics.md).")
+        t.notes.append(
+            "The exact velocity is flat across the contact, so the velocity W_cd is "
+            "the full width at half maximum of the velocity blip there (metrics.md)."
+        )
     return t
 
 
@@ -870,23 +1019,84 @@ def settling_rows_table2(g: Gathered, paper: dict) -> Table:
         return lambda s: (s.get("order_parameter") or {}).get(key)
 
     rows = [
-        Row("order_parameter", "ς final (% of d_l)", r"$\varsigma$ final (\%)", "smaller",
-            {s: make_cell(picks[s], op("final"), _f2, pv["order_parameter"].get(s), _fmt_num)
-             for s in schemes}),
-        Row("order_parameter_initial", "ς initial (% of d_l)", r"$\varsigma$ initial (\%)", None,
-            {s: make_cell(picks[s], op("initial"), _f2, tag=False) for s in schemes}),
-        Row("floor", "lattice floor ς (best lattice in the box)", r"floor $\varsigma$ (\%)", None,
-            {s: make_cell(picks[s], op("floor"), _f2, tag=False) for s in schemes}),
-        Row("floor_row_aligned", "floor ς, row-aligned hexagonal", r"floor, row-aligned (\%)",
-            None, {s: make_cell(picks[s], op("floor_row_aligned"), _f2, tag=False) for s in schemes}),
-        Row("neighbours", "N_ngb (target)", r"$N_\mathrm{ngb}$", None,
-            {s: make_cell(picks[s], lambda x: x.get("neighbours_target"), _fmt_num, used.get(s),
-                          tag=False) for s in schemes}),
+        Row(
+            "order_parameter",
+            "ς final (% of d_l)",
+            r"$\varsigma$ final (\%)",
+            "smaller",
+            {
+                s: make_cell(picks[s], op("final"), _f2, pv["order_parameter"].get(s), _fmt_num)
+                for s in schemes
+            },
+        ),
+        Row(
+            "order_parameter_initial",
+            "ς initial (% of d_l)",
+            r"$\varsigma$ initial (\%)",
+            None,
+            {s: make_cell(picks[s], op("initial"), _f2, tag=False) for s in schemes},
+        ),
+        Row(
+            "floor",
+            "lattice floor ς (best lattice in the box)",
+            r"floor $\varsigma$ (\%)",
+            None,
+            {s: make_cell(picks[s], op("floor"), _f2, tag=False) for s in schemes},
+        ),
+        Row(
+            "floor_row_aligned",
+            "floor ς, row-aligned hexagonal",
+            r"floor, row-aligned (\%)",
+            None,
+            {s: make_cell(picks[s], op("floor_row_aligned"), _f2, tag=False) for s in schemes},
+        ),
     ]
-    t = Table("table2", "Table 2: settling, order parameter ς", pv["cite"],
-              pv["caption"].strip(), schemes, rows, figure="fig2_settling.png")
+    if "settling_shared" in {r.role for r in g.plan.runs}:
+        shared = {
+            s: pick(g, "settling_shared", s) if f"settling_shared/{s}" in g.entries else None
+            for s in schemes
+        }
+        rows.append(
+            Row(
+                "order_parameter_shared",
+                "ς final, shared start (P-SPH's pre-pass)",
+                r"$\varsigma$ final, shared start (\%)",
+                None,
+                {
+                    s: (
+                        make_cell(shared[s], op("final"), _f2)
+                        if shared[s] is not None
+                        else {"text": "—", "value": None, "paper": None, "paper_text": "—"}
+                    )
+                    for s in schemes
+                },
+            )
+        )
+    rows += [
+        Row(
+            "neighbours",
+            "N_ngb (target)",
+            r"$N_\mathrm{ngb}$",
+            None,
+            {
+                s: make_cell(
+                    picks[s], lambda x: x.get("neighbours_target"), _fmt_num, used.get(s), tag=False
+                )
+                for s in schemes
+            },
+        ),
+    ]
+    t = Table(
+        "table2",
+        "Table 2: settling, order parameter ς",
+        pv["cite"],
+        pv["caption"].strip(),
+        schemes,
+        rows,
+        figure="fig2_settling.png",
+    )
     judge(t, {"order_parameter": _f2})
-    t.settings = run_settings(g, "settling")
+    t.settings = run_settings(g, "settling") + run_settings(g, "settling_shared")
     t.notes = [
         "ς = 100/(s d_l) Σ_k |d_l − d_k| over the distinct 6-nearest-neighbour pairs (periodic "
         "images included), in percent of the hexagonal spacing d_l = sqrt(2A/(√3 N)); the paper "
@@ -975,8 +1185,12 @@ def _range_text(r: tuple) -> str:
 
 def table1(g: Gathered, paper: dict) -> Table:
     pv = paper["table1"]
-    schemes = [s for s in SCHEME_ORDER if s in set(schemes_in(g, "settling"))
-               or ("table1" in g.sweeps and s in set(g.sweeps["table1"].rows["scheme"]))]
+    schemes = [
+        s
+        for s in SCHEME_ORDER
+        if s in set(schemes_in(g, "settling"))
+        or ("table1" in g.sweeps and s in set(g.sweeps["table1"].rows["scheme"]))
+    ]
     ranges, _ = _table1_sweep_cells(g, schemes)
     has_sweep = "table1" in g.sweeps
     rng_cells: dict[str, dict] = {}
@@ -1001,18 +1215,34 @@ def table1(g: Gathered, paper: dict) -> Table:
                 best = _fmt_num(main[2]) if main[2] is not None else "—"
             else:
                 txt = "; ".join(f"{_range_text(r)} ({v or 'default'})" for v, r in variants.items())
-                best = "; ".join(f"{_fmt_num(r[2]) if r[2] is not None else '—'} ({v or 'default'})"
-                                 for v, r in variants.items())
+                best = "; ".join(
+                    f"{_fmt_num(r[2]) if r[2] is not None else '—'} ({v or 'default'})"
+                    for v, r in variants.items()
+                )
         width = (float(main[1]) - float(main[0])) if main[0] is not None else None
-        common = {"status": "stable" if main[0] is not None else "none",
-                  "summary": str(ref.relative_to(g.root)) if ref is not None else "",
-                  "run_dir": "", "code_version": io.code_version()}
-        rng_cells[s] = {**common, "text": txt, "value": None, "paper": None,
-                        "paper_text": f"{p_lo}–{p_hi}", "lo": main[0], "hi": main[1]}
-        best_cells[s] = {**common, "text": best, "value": main[2], "paper": None,
-                         "paper_text": "—"}
-        width_cells[s] = {**common, "text": _fmt_num(width) if width is not None else "—",
-                          "value": width, "paper": p_hi - p_lo, "paper_text": str(p_hi - p_lo)}
+        common = {
+            "status": "stable" if main[0] is not None else "none",
+            "summary": str(ref.relative_to(g.root)) if ref is not None else "",
+            "run_dir": "",
+            "code_version": io.code_version(),
+        }
+        rng_cells[s] = {
+            **common,
+            "text": txt,
+            "value": None,
+            "paper": None,
+            "paper_text": f"{p_lo}–{p_hi}",
+            "lo": main[0],
+            "hi": main[1],
+        }
+        best_cells[s] = {**common, "text": best, "value": main[2], "paper": None, "paper_text": "—"}
+        width_cells[s] = {
+            **common,
+            "text": _fmt_num(width) if width is not None else "—",
+            "value": width,
+            "paper": p_hi - p_lo,
+            "paper_text": str(p_hi - p_lo),
+        }
     rows = [
         Row("stable_range", "stable range N_i", r"$N_i$", None, rng_cells),
         Row("range_width", "range width (max − min)", r"width", "wider", width_cells),
@@ -1022,12 +1252,17 @@ def table1(g: Gathered, paper: dict) -> Table:
         used_cells = {}
         for s in schemes:
             if f"settling/{s}" not in g.entries:
-                used_cells[s] = {"text": "—", "value": None, "paper": pv["used"].get(s),
-                                 "paper_text": _fmt_num(pv["used"].get(s))}
+                used_cells[s] = {
+                    "text": "—",
+                    "value": None,
+                    "paper": pv["used"].get(s),
+                    "paper_text": _fmt_num(pv["used"].get(s)),
+                }
                 continue
             p = pick(g, "settling", s)
-            c = make_cell(p, lambda x: x.get("neighbours_target"), _fmt_num, pv["used"].get(s),
-                          tag=False)
+            c = make_cell(
+                p, lambda x: x.get("neighbours_target"), _fmt_num, pv["used"].get(s), tag=False
+            )
             st = p.primary.status
             if not p.substituted and p.used is not None:
                 c["text"] = f"{c['text']} ({st})"
@@ -1035,39 +1270,53 @@ def table1(g: Gathered, paper: dict) -> Table:
                 c["text"] = f"{_fmt_num(p.primary.cfg['neighbours'][s])} ({st})"
             used_cells[s] = c
         rows.append(Row("used", "count used 𝒩_i (status)", r"$\mathcal{N}_i$", None, used_cells))
-    t = Table("table1", "Table 1: settling, stable neighbour range", pv["cite"],
-              pv["caption"].strip(), schemes, rows, figure="fig_table1.png" if has_sweep else None)
+    t = Table(
+        "table1",
+        "Table 1: settling, stable neighbour range",
+        pv["cite"],
+        pv["caption"].strip(),
+        schemes,
+        rows,
+        figure="fig_table1.png" if has_sweep else None,
+    )
     judge(t, {"range_width": _fmt_num})
     covers = []
     for s in schemes:
         p_lo, p_hi = pv["stable_range"].get(s, [None, None])
         variants = ranges.get(s, {})
         if not variants:
-            covers.append(f"{scheme_label(s)}: not measured ({rng_cells[s]['text']}); the paper "
-                          f"claims {p_lo}–{p_hi}.")
+            covers.append(
+                f"{scheme_label(s)}: not measured ({rng_cells[s]['text']}); the paper "
+                f"claims {p_lo}–{p_hi}."
+            )
             continue
         for v, r in variants.items():
             name = scheme_label(s) + (f" ({v})" if len(variants) > 1 else "")
             if r[0] is None:
-                covers.append(f"{name}: no stable count measured; the paper claims "
-                              f"{p_lo}–{p_hi}.")
+                covers.append(f"{name}: no stable count measured; the paper claims {p_lo}–{p_hi}.")
                 continue
-            word = ("covers" if float(r[0]) <= p_lo and float(r[1]) >= p_hi
-                    else "does not cover")
-            covers.append(f"{name}: the measured range {_range_text(r)} {word} the paper's "
-                          f"{p_lo}–{p_hi}.")
+            word = "covers" if float(r[0]) <= p_lo and float(r[1]) >= p_hi else "does not cover"
+            covers.append(
+                f"{name}: the measured range {_range_text(r)} {word} the paper's {p_lo}–{p_hi}."
+            )
     t.verdicts += covers
     if has_sweep:
         sw = g.sweeps["table1"]
-        counts = sorted({float(v) for v in sw.rows["neighbours"]}) if "neighbours" in sw.rows else []
-        t.settings = [f"sweep `{sw.spec.command()}`: {len(sw.rows)} runs, neighbour counts "
-                      f"{', '.join(_fmt_num(c) for c in counts)}; index "
-                      f"`{sw.index.relative_to(g.root)}`"] + _sweep_versions(sw)
+        counts = (
+            sorted({float(v) for v in sw.rows["neighbours"]}) if "neighbours" in sw.rows else []
+        )
+        t.settings = [
+            f"sweep `{sw.spec.command()}`: {len(sw.rows)} runs, neighbour counts "
+            f"{', '.join(_fmt_num(c) for c in counts)}; index "
+            f"`{sw.index.relative_to(g.root)}`"
+        ] + _sweep_versions(sw)
     t.settings += run_settings(g, "settling")
-    t.notes = ["The range is the contiguous run of `stable` counts around the best count "
-               "(lowest final ς); `stable` means ran to t_end, not unstable, settled "
-               "(final KE ≤ 1e-3 of its peak) and ordered (ς final < ς initial); metrics.md.",
-               "The ranking row compares range widths (max − min count)."]
+    t.notes = [
+        "The range is the contiguous run of `stable` counts around the best count "
+        "(lowest final ς); `stable` means ran to t_end, not unstable, settled "
+        "(final KE ≤ 1e-3 of its peak) and ordered (ς final < ς initial); metrics.md.",
+        "The ranking row compares range widths (max − min count).",
+    ]
     return t
 
 
@@ -1100,19 +1349,24 @@ def run_settings(g: Gathered, role: str) -> list[str]:
         s, c = e.summary, e.cfg
         extra = ""
         if c["case"] == "settling":
-            extra = (f", box {c['box'][0]:g} × {c['box'][1]:g}, damping_time "
-                     f"{c['damping_time']:g}, shared_start {c['shared_start']}, seed {c['seed']}")
+            extra = (
+                f", box {c['box'][0]:g} × {c['box'][1]:g}, damping_time "
+                f"{c['damping_time']:g}, shared_start {c['shared_start']}, seed {c['seed']}"
+            )
         elif c["case"] == "riemann":
-            extra = (f", left (ρ, u, p) = ({c['left']['rho']:g}, {c['left']['u']:g}, "
-                     f"{c['left']['p']:g}), right ({c['right']['rho']:g}, {c['right']['u']:g}, "
-                     f"{c['right']['p']:g}), window {_window(c)}")
+            extra = (
+                f", left (ρ, u, p) = ({c['left']['rho']:g}, {c['left']['u']:g}, "
+                f"{c['left']['p']:g}), right ({c['right']['rho']:g}, {c['right']['u']:g}, "
+                f"{c['right']['p']:g}), window {_window(c)}"
+            )
         tag = f" [stand-in: {spec.label}]" if spec.fallback_for else ""
         out.append(
             f"{scheme_label(spec.scheme)}{tag}: `{spec.command()}` — {s['status']}; "
             f"N = {s.get('n_particles')}, N_ngb target {_fmt_num(s.get('neighbours_target'))} "
             f"(measured mean {_fmt_num(s.get('neighbours_mean'), '.3g')}), t_end "
             f"{_fmt_num(s.get('t_end'), 'g')}, γ = {c['gamma']:g}, kernel {c['kernel']}{extra}; "
-            f"code {s.get('code_version')}; summary `{summary_relpath(s)}`")
+            f"code {s.get('code_version')}; summary `{summary_relpath(s)}`"
+        )
     return out
 
 
@@ -1136,8 +1390,9 @@ class Extra:
 
     def markdown(self, level: str = "#") -> str:
         header = list(self.df.columns)
+        align = ["r" if pd.api.types.is_numeric_dtype(self.df[c]) else "l" for c in header]
         body = [[_extra_fmt(v) for v in row] for row in self.df.itertuples(index=False)]
-        parts = [f"{level} {self.title}\n", markdown_table(header, body)]
+        parts = [f"{level} {self.title}\n", markdown_table(header, body, align or None)]
         if self.notes:
             parts.append("")
             parts += [f"* {n}" for n in self.notes]
@@ -1156,8 +1411,9 @@ def _extra_fmt(v: Any) -> str:
 
 
 def _suite_sources(g: Gathered) -> list[tuple[RunSpec, Entry]]:
-    return [(spec, g.entries[spec.id]) for spec in g.plan.runs
-            if g.entries[spec.id].summary is not None]
+    return [
+        (spec, g.entries[spec.id]) for spec in g.plan.runs if g.entries[spec.id].summary is not None
+    ]
 
 
 def extra_l1(g: Gathered) -> Extra:
@@ -1167,17 +1423,32 @@ def extra_l1(g: Gathered) -> Extra:
         if s.get("case") != "riemann":
             continue
         m = s.get("metrics") or {}
-        recs.append({"case": s["config"], "scheme": scheme_label(spec.scheme),
-                     "status": s["status"], "N": s.get("n_particles"),
-                     "L1 ρ": m.get("l1_rho"), "L1 u": m.get("l1_u"), "L1 p": m.get("l1_p"),
-                     "L1 e": m.get("l1_e"), "entropy L1 (P/ρ^γ)": m.get("entropy_error"),
-                     "precursor": m.get("precursor"), "summary": summary_relpath(s)})
-    return Extra("l1", "Extra: L1 errors, entropy error and precursor per case and scheme",
-                 pd.DataFrame.from_records(recs),
-                 ["L1(f) = mean |f_i − f_exact(x_i)| over the particles in the evaluation window; "
-                  "entropy: L1 of P/ρ^γ on the plateaus and the fan; precursor: distance from the "
-                  "exact shock to the farthest unshocked particle with |u − u_exact| > 1 % of the "
-                  "post-shock velocity (whole domain minus a strip H_max at each wall)."])
+        recs.append(
+            {
+                "case": s["config"],
+                "scheme": scheme_label(spec.scheme),
+                "status": s["status"],
+                "N": s.get("n_particles"),
+                "L1 ρ": m.get("l1_rho"),
+                "L1 u": m.get("l1_u"),
+                "L1 p": m.get("l1_p"),
+                "L1 e": m.get("l1_e"),
+                "entropy L1 (P/ρ^γ)": m.get("entropy_error"),
+                "precursor": m.get("precursor"),
+                "summary": summary_relpath(s),
+            }
+        )
+    return Extra(
+        "l1",
+        "Extra: L1 errors, entropy error and precursor per case and scheme",
+        pd.DataFrame.from_records(recs),
+        [
+            "L1(f) = mean |f_i − f_exact(x_i)| over the particles in the evaluation window; "
+            "entropy: L1 of P/ρ^γ on the plateaus and the fan; precursor: distance from the "
+            "exact shock to the farthest unshocked particle with |u − u_exact| > 1 % of the "
+            "post-shock velocity (whole domain minus a strip H_max at each wall)."
+        ],
+    )
 
 
 def extra_features(g: Gathered) -> Extra:
@@ -1189,43 +1460,84 @@ def extra_features(g: Gathered) -> Extra:
         widths = (s.get("metrics") or {}).get("widths") or {}
         for fld in ("rho", "u"):
             for w in widths.get(fld) or []:
-                recs.append({"case": s["config"], "scheme": scheme_label(spec.scheme),
-                             "field": fld, "wave": w.get("wave"), "x": w.get("x"),
-                             "W": w.get("width"), "σ": w.get("sigma"), "δ": w.get("delta"),
-                             "δ (spacings)": w.get("delta_spacings"), "method": w.get("method"),
-                             "blip amplitude": w.get("blip_amplitude"),
-                             "particles": w.get("n_points")})
-    return Extra("features", "Extra: fitted feature widths and position errors",
-                 pd.DataFrame.from_records(recs),
-                 ["W = 2.563 σ; δ is the fitted shift of the feature (its position error), also "
-                  "in dense-side particle spacings; method `blip` marks a flat exact field "
-                  "(velocity at the contact): W is then the FWHM of the blip."])
+                recs.append(
+                    {
+                        "case": s["config"],
+                        "scheme": scheme_label(spec.scheme),
+                        "field": fld,
+                        "wave": w.get("wave"),
+                        "x": w.get("x"),
+                        "W": w.get("width"),
+                        "σ": w.get("sigma"),
+                        "δ": w.get("delta"),
+                        "δ (spacings)": w.get("delta_spacings"),
+                        "method": w.get("method"),
+                        "blip amplitude": w.get("blip_amplitude"),
+                        "particles": w.get("n_points"),
+                    }
+                )
+    return Extra(
+        "features",
+        "Extra: fitted feature widths and position errors",
+        pd.DataFrame.from_records(recs),
+        [
+            "W = 2.563 σ; δ is the fitted shift of the feature (its position error), also "
+            "in dense-side particle spacings; method `blip` marks a flat exact field "
+            "(velocity at the contact): W is then the FWHM of the blip."
+        ],
+    )
 
 
 def extra_cost(g: Gathered) -> Extra:
     recs = []
     for spec, e in _suite_sources(g):
         s = e.summary
-        recs.append({"config": s["config"], "scheme": scheme_label(spec.scheme),
-                     "setting": spec.label or "", "status": s["status"],
-                     "N": s.get("n_particles"), "N_ngb": s.get("neighbours_target"),
-                     "N_ngb measured": s.get("neighbours_mean"), "steps": s.get("steps"),
-                     "wall_s": s.get("wall_s"), "compile_s": s.get("compile_s"),
-                     "particle updates/s": s.get("particle_updates_per_s"),
-                     "summary": summary_relpath(s)})
+        recs.append(
+            {
+                "config": s["config"],
+                "scheme": scheme_label(spec.scheme),
+                "setting": spec.label or "",
+                "status": s["status"],
+                "N": s.get("n_particles"),
+                "N_ngb": s.get("neighbours_target"),
+                "N_ngb measured": s.get("neighbours_mean"),
+                "steps": s.get("steps"),
+                "wall_s": s.get("wall_s"),
+                "compile_s": s.get("compile_s"),
+                "particle updates/s": s.get("particle_updates_per_s"),
+                "summary": summary_relpath(s),
+            }
+        )
     for role, sw in g.sweeps.items():
         ss = [x for x in sw.rows["_summary"] if x]
-        recs.append({"config": f"sweep {sw.name}", "scheme": "all", "setting": role,
-                     "status": ", ".join(f"{k} {v}" for k, v in
-                                         pd.Series([x["status"] for x in ss]).value_counts().items()),
-                     "N": None, "N_ngb": None, "N_ngb measured": None,
-                     "steps": sum(int(x.get("steps") or 0) for x in ss),
-                     "wall_s": sum(float(x.get("wall_s") or 0.0) for x in ss),
-                     "compile_s": sum(float(x.get("compile_s") or 0.0) for x in ss),
-                     "particle updates/s": None, "summary": str(sw.index.relative_to(g.root))})
-    return Extra("cost", "Extra: cost per run", pd.DataFrame.from_records(recs),
-                 ["wall_s is the solver loop (compile excluded); compile_s the numba compile "
-                  "time; particle updates/s = N × steps / wall_s. Sweep rows give totals."])
+        recs.append(
+            {
+                "config": f"sweep {sw.name}",
+                "scheme": "all",
+                "setting": role,
+                "status": ", ".join(
+                    f"{k} {v}"
+                    for k, v in pd.Series([x["status"] for x in ss]).value_counts().items()
+                ),
+                "N": None,
+                "N_ngb": None,
+                "N_ngb measured": None,
+                "steps": sum(int(x.get("steps") or 0) for x in ss),
+                "wall_s": sum(float(x.get("wall_s") or 0.0) for x in ss),
+                "compile_s": sum(float(x.get("compile_s") or 0.0) for x in ss),
+                "particle updates/s": None,
+                "summary": str(sw.index.relative_to(g.root)),
+            }
+        )
+    return Extra(
+        "cost",
+        "Extra: cost per run",
+        pd.DataFrame.from_records(recs),
+        [
+            "wall_s is the solver loop (compile excluded); compile_s the numba compile "
+            "time; particle updates/s = N × steps / wall_s. Sweep rows give totals."
+        ],
+    )
 
 
 def extra_settling(g: Gathered) -> Extra:
@@ -1236,20 +1548,38 @@ def extra_settling(g: Gathered) -> Extra:
             continue
         op = s.get("order_parameter") or {}
         st = s.get("settling") or {}
-        ratio = (st.get("ke_final") / st["ke_peak"]
-                 if st.get("ke_peak") and st.get("ke_final") is not None else None)
-        recs.append({"scheme": scheme_label(spec.scheme), "setting": spec.label or "planned",
-                     "status": s["status"], "N_ngb": s.get("neighbours_target"),
-                     "ς raw (%)": op.get("raw"), "ς initial (%)": op.get("initial"),
-                     "ς final (%)": op.get("final"), "floor (%)": op.get("floor"),
-                     "floor row-aligned (%)": op.get("floor_row_aligned"),
-                     "KE final/peak": ratio, "reason": s.get("status_reason"),
-                     "summary": summary_relpath(s)})
-    return Extra("settling", "Extra: every settling run, with its start and floor",
-                 pd.DataFrame.from_records(recs),
-                 ["ς raw: the seeded random positions; ς initial: the start the scheme ran from "
-                  "(after P-SPH's hard-core pre-pass with shared_start); floor: the most regular "
-                  "lattice of N sites that fits the periodic box."])
+        ratio = (
+            st.get("ke_final") / st["ke_peak"]
+            if st.get("ke_peak") and st.get("ke_final") is not None
+            else None
+        )
+        start = "shared start" if e.cfg.get("shared_start") else "raw start"
+        recs.append(
+            {
+                "scheme": scheme_label(spec.scheme),
+                "setting": start + (f", {spec.label}" if spec.label else ""),
+                "status": s["status"],
+                "N_ngb": s.get("neighbours_target"),
+                "ς raw (%)": op.get("raw"),
+                "ς initial (%)": op.get("initial"),
+                "ς final (%)": op.get("final"),
+                "floor (%)": op.get("floor"),
+                "floor row-aligned (%)": op.get("floor_row_aligned"),
+                "KE final/peak": ratio,
+                "reason": s.get("status_reason"),
+                "summary": summary_relpath(s),
+            }
+        )
+    return Extra(
+        "settling",
+        "Extra: every settling run, with its start and floor",
+        pd.DataFrame.from_records(recs),
+        [
+            "ς raw: the seeded random positions; ς initial: the start the scheme ran from "
+            "(after P-SPH's hard-core pre-pass with shared_start); floor: the most regular "
+            "lattice of N sites that fits the periodic box."
+        ],
+    )
 
 
 def extra_sweep(sw: SweepData) -> Extra:
@@ -1260,9 +1590,15 @@ def extra_sweep(sw: SweepData) -> Extra:
         op = s.get("order_parameter") or {}
         m = s.get("metrics") or {}
         rec = {c: r[c] for c in cols}
-        rec.update({"config": r.get("config"), "scheme": r.get("scheme"),
-                    "status": r.get("status"), "reason": s.get("status_reason"),
-                    "wall_s": s.get("wall_s")})
+        rec.update(
+            {
+                "config": r.get("config"),
+                "scheme": r.get("scheme"),
+                "status": r.get("status"),
+                "reason": s.get("status_reason"),
+                "wall_s": s.get("wall_s"),
+            }
+        )
         if op:
             rec["ς final (%)"] = op.get("final")
         if m:
@@ -1270,8 +1606,12 @@ def extra_sweep(sw: SweepData) -> Extra:
             rec["r² ρ"] = m.get("r2_rho")
         rec["summary"] = summary_relpath(s) if s else ""
         recs.append(rec)
-    return Extra(f"sweep_{sw.name}", f"Extra: sweep `{sw.name}` ({len(recs)} runs)",
-                 pd.DataFrame.from_records(recs), [f"From `{sw.index.name}` of `{sw.spec.command()}`."])
+    return Extra(
+        f"sweep_{sw.name}",
+        f"Extra: sweep `{sw.name}` ({len(recs)} runs)",
+        pd.DataFrame.from_records(recs),
+        [f"From `{sw.index.name}` of `{sw.spec.command()}`."],
+    )
 
 
 def sweep_frame(sw: SweepData) -> pd.DataFrame:
@@ -1281,12 +1621,22 @@ def sweep_frame(sw: SweepData) -> pd.DataFrame:
         s = r["_summary"] or {}
         m = s.get("metrics") or {}
         rec = {c: r[c] for c in sw.swept}
-        rec.update({"config": s.get("config", r.get("config")), "scheme": s.get("scheme", r.get("scheme")),
-                    "status": s.get("status", r.get("status")), "N": s.get("n_particles"),
-                    "wall_s": s.get("wall_s"), "steps": s.get("steps"),
-                    "l1_rho": m.get("l1_rho"), "l1_u": m.get("l1_u"), "l1_p": m.get("l1_p"),
-                    "l1_e": m.get("l1_e"), "r2_rho": m.get("r2_rho"),
-                    "summary": summary_relpath(s) if s else ""})
+        rec.update(
+            {
+                "config": s.get("config", r.get("config")),
+                "scheme": s.get("scheme", r.get("scheme")),
+                "status": s.get("status", r.get("status")),
+                "N": s.get("n_particles"),
+                "wall_s": s.get("wall_s"),
+                "steps": s.get("steps"),
+                "l1_rho": m.get("l1_rho"),
+                "l1_u": m.get("l1_u"),
+                "l1_p": m.get("l1_p"),
+                "l1_e": m.get("l1_e"),
+                "r2_rho": m.get("r2_rho"),
+                "summary": summary_relpath(s) if s else "",
+            }
+        )
         recs.append(rec)
     return pd.DataFrame.from_records(recs)
 
@@ -1308,11 +1658,26 @@ def extra_tradeoff(sw: SweepData) -> tuple[Extra, Extra, pd.DataFrame]:
     ran = df[df["status"].isin(["stable", "inaccurate"])].copy()
     ran["pareto"] = False
     for _cfg, sub in ran.groupby("config"):
-        ran.loc[sub.index, "pareto"] = pareto_mask(sub["wall_s"].to_numpy(float),
-                                                   sub["l1_rho"].to_numpy(float))
+        ran.loc[sub.index, "pareto"] = pareto_mask(
+            sub["wall_s"].to_numpy(float), sub["l1_rho"].to_numpy(float)
+        )
     cols = [c for c in sw.swept if c not in ("config", "scheme")]
-    trade = ran[cols + ["config", "scheme", "status", "N", "steps", "wall_s", "l1_rho", "l1_u",
-                        "r2_rho", "pareto", "summary"]]
+    trade = ran[
+        cols
+        + [
+            "config",
+            "scheme",
+            "status",
+            "N",
+            "steps",
+            "wall_s",
+            "l1_rho",
+            "l1_u",
+            "r2_rho",
+            "pareto",
+            "summary",
+        ]
+    ]
     # Convergence: slope of log L1 against log N within each group of the other swept values.
     n_like = [c for c in cols if _is_resolution(c)]
     keys = ["config", "scheme"] + [c for c in cols if c not in n_like]
@@ -1328,17 +1693,28 @@ def extra_tradeoff(sw: SweepData) -> tuple[Extra, Extra, pd.DataFrame]:
             y = sub[f].astype(float).to_numpy()
             x = sub["N"].astype(float).to_numpy()
             ok = np.isfinite(y) & (y > 0)
-            rec[f"slope {f}"] = (float(np.polyfit(np.log(x[ok]), np.log(y[ok]), 1)[0])
-                                 if np.unique(x[ok]).size >= 2 else None)
+            rec[f"slope {f}"] = (
+                float(np.polyfit(np.log(x[ok]), np.log(y[ok]), 1)[0])
+                if np.unique(x[ok]).size >= 2
+                else None
+            )
         recs.append(rec)
-    conv = Extra("convergence", "Extra: convergence slopes d log L1 / d log N",
-                 pd.DataFrame.from_records(recs),
-                 ["Least-squares slope of log L1 against log N over the runs that finished "
-                  "(stable or inaccurate) within each group of the other swept values; "
-                  "first order gives −1."])
-    tr = Extra("tradeoff", "Extra: speed–accuracy trade-off (L1 ρ against loop wall time)",
-               trade.reset_index(drop=True),
-               ["pareto: no other run of the same case is both faster and more accurate."])
+    conv = Extra(
+        "convergence",
+        "Extra: convergence slopes d log L1 / d log N",
+        pd.DataFrame.from_records(recs),
+        [
+            "Least-squares slope of log L1 against log N over the runs that finished "
+            "(stable or inaccurate) within each group of the other swept values; "
+            "first order gives −1."
+        ],
+    )
+    tr = Extra(
+        "tradeoff",
+        "Extra: speed–accuracy trade-off (L1 ρ against loop wall time)",
+        trade.reset_index(drop=True),
+        ["pareto: no other run of the same case is both faster and more accurate."],
+    )
     return tr, conv, ran
 
 
@@ -1367,31 +1743,44 @@ def _panel_title(p: Pick) -> tuple[str, str]:
     if p.used is None:
         return lab, ""
     if p.substituted:
-        return f"{lab} [{p.used.label}]", (f"stands in for N_ngb "
-                                            f"{_fmt_num(p.primary.cfg['neighbours'][p.scheme])}: "
-                                            f"{p.primary.status}")
+        return f"{lab} [{p.used.label}]", (
+            f"stands in for N_ngb "
+            f"{_fmt_num(p.primary.cfg['neighbours'][p.scheme])}: "
+            f"{p.primary.status}"
+        )
     return lab, ""
 
 
-def settling_panels(g: Gathered) -> list[dict]:
+def settling_panels(g: Gathered, role: str = "settling") -> list[dict]:
     out = []
-    for s in schemes_in(g, "settling"):
-        p = pick(g, "settling", s)
+    for s in schemes_in(g, role):
+        p = pick(g, role, s)
         title, sub = _panel_title(p)
         c = p.primary.cfg
-        d: dict[str, Any] = {"scheme": s, "title": title, "subtitle": sub,
-                             "box": tuple(float(b) for b in c["box"]),
-                             "status": p.primary.status,
-                             "reason": (p.primary.summary or {}).get("status_reason", "")}
+        d: dict[str, Any] = {
+            "scheme": s,
+            "title": title,
+            "subtitle": sub,
+            "box": tuple(float(b) for b in c["box"]),
+            "status": p.primary.status,
+            "reason": (p.primary.summary or {}).get("status_reason", ""),
+        }
         if p.used is not None:
             first, last = _snap(p.used, 0), _snap(p.used, -1)
             op = p.used.summary.get("order_parameter") or {}
             st = p.used.summary.get("settling") or {}
-            d.update({"x0": None if first is None else first["x"],
-                      "x1": None if last is None else last["x"],
-                      "sig0": op.get("initial"), "sig1": op.get("final"),
-                      "used_status": p.used.status, "n_ngb": p.used.summary.get("neighbours_target"),
-                      "gr": st.get("gr"), "n": p.used.summary.get("n_particles")})
+            d.update(
+                {
+                    "x0": None if first is None else first["x"],
+                    "x1": None if last is None else last["x"],
+                    "sig0": op.get("initial"),
+                    "sig1": op.get("final"),
+                    "used_status": p.used.status,
+                    "n_ngb": p.used.summary.get("neighbours_target"),
+                    "gr": st.get("gr"),
+                    "n": p.used.summary.get("n_particles"),
+                }
+            )
         out.append(d)
     return out
 
@@ -1402,21 +1791,37 @@ def shock_panels(g: Gathered, role: str) -> tuple[list[dict], dict]:
     schemes = schemes_in(g, role)
     cfg = g.entries[f"{role}/{schemes[0]}"].cfg
     sol = riemann_case.exact(cfg)
-    info = {"sol": sol, "t": float(cfg["t_end"]), "x0": float(cfg["x0"]),
-            "domain": tuple(cfg["domain"]), "window": riemann_case.window(cfg),
-            "gamma": cfg["gamma"], "name": cfg["_name"]}
+    info = {
+        "sol": sol,
+        "t": float(cfg["t_end"]),
+        "x0": float(cfg["x0"]),
+        "domain": tuple(cfg["domain"]),
+        "window": riemann_case.window(cfg),
+        "gamma": cfg["gamma"],
+        "name": cfg["_name"],
+    }
     panels = []
     for s in schemes:
         p = pick(g, role, s)
         title, sub = _panel_title(p)
-        d: dict[str, Any] = {"scheme": s, "title": title, "subtitle": sub,
-                             "status": p.primary.status,
-                             "reason": (p.primary.summary or {}).get("status_reason", "")}
+        d: dict[str, Any] = {
+            "scheme": s,
+            "title": title,
+            "subtitle": sub,
+            "status": p.primary.status,
+            "reason": (p.primary.summary or {}).get("status_reason", ""),
+        }
         if p.used is not None:
             last = _snap(p.used, -1)
             if last is not None:
-                d.update({"x": last["x"][:, 0], "rho": last["rho"], "u": last["v"][:, 0],
-                          "time": last["time"]})
+                d.update(
+                    {
+                        "x": last["x"][:, 0],
+                        "rho": last["rho"],
+                        "u": last["v"][:, 0],
+                        "time": last["time"],
+                    }
+                )
             d["metrics"] = p.used.summary.get("metrics") or {}
             d["used_status"] = p.used.status
         panels.append(d)
@@ -1428,90 +1833,208 @@ def shock_panels(g: Gathered, role: str) -> tuple[list[dict], dict]:
 # ---------------------------------------------------------------------------
 
 METRIC_NOTES = [
-    ("r²", "1 − Σ(f_i − f_exact(x_i))² / Σ(f_exact(x_i) − mean f_exact)² over the particles in "
-     "the evaluation window (domain minus 10 % on each side)."),
-    ("W_rt, W_cd, W_sw", "feature widths (rarefaction tail, contact, shock): inside each wave's "
-     "interval (midpoints to the neighbouring waves), the exact profile convolved with a "
-     "Gaussian of standard deviation σ and shifted by δ is fitted to the particles by least "
-     "squares; W = 2.563 σ (the 10–90 % width). Where the exact field is flat across the feature "
-     "(velocity at the contact) W is the FWHM of the error blip."),
-    ("L1", "mean |f_i − f_exact(x_i)| over the window, for ρ, u, p and e; convergence is the "
-     "slope of log L1 against log N."),
+    (
+        "r²",
+        "1 − Σ(f_i − f_exact(x_i))² / Σ(f_exact(x_i) − mean f_exact)² over the particles in "
+        "the evaluation window (domain minus 10 % on each side).",
+    ),
+    (
+        "W_rt, W_cd, W_sw",
+        "feature widths (rarefaction tail, contact, shock): inside each wave's "
+        "interval (midpoints to the neighbouring waves), the exact profile convolved with a "
+        "Gaussian of standard deviation σ and shifted by δ is fitted to the particles by least "
+        "squares; W = 2.563 σ (the 10–90 % width). Where the exact field is flat across the feature "
+        "(velocity at the contact) W is the FWHM of the error blip.",
+    ),
+    (
+        "L1",
+        "mean |f_i − f_exact(x_i)| over the window, for ρ, u, p and e; convergence is the "
+        "slope of log L1 against log N.",
+    ),
     ("entropy error", "L1 of P/ρ^γ against the exact value on the plateaus and the fan."),
-    ("precursor", "distance from the exact shock to the farthest unshocked particle with "
-     "|u − u_exact| > 1 % of the post-shock velocity, over the whole domain minus a strip H_max "
-     "at each wall."),
-    ("ς (order parameter)", "the paper's eq. 17 made well defined: ς = 100/(s d_l) Σ_k |d_l − "
-     "d_k| over the s distinct nearest-neighbour pairs (6 per particle, periodic images), in "
-     "percent of d_l = sqrt(2A/(√3 N)), the hexagonal spacing at the same density."),
-    ("lattice floor", "the lowest ς any lattice of N sites commensurate with the periodic box "
-     "reaches (the paper's 980 particles in a 5:3 box cannot form a perfect hexagonal lattice)."),
+    (
+        "precursor",
+        "distance from the exact shock to the farthest unshocked particle with "
+        "|u − u_exact| > 1 % of the post-shock velocity, over the whole domain minus a strip H_max "
+        "at each wall.",
+    ),
+    (
+        "ς (order parameter)",
+        "the paper's eq. 17 made well defined: ς = 100/(s d_l) Σ_k |d_l − "
+        "d_k| over the s distinct nearest-neighbour pairs (6 per particle, periodic images), in "
+        "percent of d_l = sqrt(2A/(√3 N)), the hexagonal spacing at the same density.",
+    ),
+    (
+        "lattice floor",
+        "the lowest ς any lattice of N sites commensurate with the periodic box "
+        "reaches (the paper's 980 particles in a 5:3 box cannot form a perfect hexagonal lattice).",
+    ),
     ("g(r)", "radial distribution function of the settled state (1 for an ideal gas)."),
-    ("N_ngb", "target neighbour count n V_d H^d (V_d = 2, π, 4π/3); the measured mean discrete "
-     "count of others within H is reported beside it."),
-    ("status", "stable (ran to t_end, not unstable, passed the case's quality gate: r²(ρ) ≥ 0.9 "
-     "for shock tubes; settled and ordered for settling), inaccurate (ran, failed the gate), "
-     "unstable (non-finite or negative state, hard-core breach, energy error, KE blow-up, H at "
-     "its bound, dt collapse), infeasible (cannot be set up), timeout."),
-    ("stable range (Table 1)", "the contiguous range of stable counts around the count with the "
-     "lowest final ς, edges refined by bisection in the sweep."),
+    (
+        "N_ngb",
+        "target neighbour count n V_d H^d (V_d = 2, π, 4π/3); the measured mean discrete "
+        "count of others within H is reported beside it.",
+    ),
+    (
+        "status",
+        "stable (ran to t_end, not unstable, passed the case's quality gate: r²(ρ) ≥ 0.9 "
+        "for shock tubes; settled and ordered for settling), inaccurate (ran, failed the gate), "
+        "unstable (non-finite or negative state, hard-core breach, energy error, KE blow-up, H at "
+        "its bound, dt collapse), infeasible (cannot be set up), timeout.",
+    ),
+    (
+        "stable range (Table 1)",
+        "the contiguous range of stable counts around the count with the "
+        "lowest final ς, edges refined by bisection in the sweep.",
+    ),
 ]
 
 MISSION_DEPARTURES = [
-    ("eq. 9", "p = (γ−1)ρ is called Tait's equation", "ideal gas p = (γ−1)ρu with an energy equation (the shock tubes need it)"),
+    (
+        "eq. 9",
+        "p = (γ−1)ρ is called Tait's equation",
+        "ideal gas p = (γ−1)ρu with an energy equation (the shock tubes need it)",
+    ),
     ("eq. 12", "mixes dimensions (1/R² beside 1/R)", "dimensionless form in q = r/H (schemes.md)"),
-    ("eq. 13", "sign as printed makes the short-range force attractive", "repulsive core, as Figure 1 and requirement 4 say"),
-    ("eq. 13 vs eq. 12", "eq. 13 is not −∇ of eq. 12 (extra (h−R) factor)", "the force is eq. 13's; its true potential Φ(q) = ∫_q^1 f is plotted beside φ (Figure 1)"),
-    ("Sod orientation", "dense gas on the right, x_cd = 1.004 outside [−0.5, 0.5]", "standard orientation (dense gas left); the exact solution decides positions"),
-    ("blast wave time", "t = 7.5e-4 with dt = 8e-5 (9.4 steps); x_cd = 0.1081 disagrees with the states", "t = 7.5e-3 (Puri & Ramachandran 2014); 0.012 and the literal 7.5e-4 are variant configs"),
-    ("blast wave states", "(ρ, p, u) with u called thermal energy, which cannot be 0", "u read as the velocity"),
-    ("settling setup", "980 particles, m = 0.00213, h = 0.023, [50 × 30] are mutually inconsistent", "N = 980, 5:3 box, ρ0 = 1, H from the target neighbour count"),
-    ("Table 1 counts", "15–375 neighbours, high for 2D", "the suite measures the counts it reaches and explains its limits"),
-    ("settling dynamics", "how the particles settle is not stated", "velocity damping (damping_time), the suite's choice"),
+    (
+        "eq. 13",
+        "sign as printed makes the short-range force attractive",
+        "repulsive core, as Figure 1 and requirement 4 say",
+    ),
+    (
+        "eq. 13 vs eq. 12",
+        "eq. 13 is not −∇ of eq. 12 (extra (h−R) factor)",
+        "the force is eq. 13's; its true potential Φ(q) = ∫_q^1 f is plotted beside φ (Figure 1)",
+    ),
+    (
+        "Sod orientation",
+        "dense gas on the right, x_cd = 1.004 outside [−0.5, 0.5]",
+        "standard orientation (dense gas left); the exact solution decides positions",
+    ),
+    (
+        "blast wave time",
+        "t = 7.5e-4 with dt = 8e-5 (9.4 steps); x_cd = 0.1081 disagrees with the states",
+        "t = 7.5e-3 (Puri & Ramachandran 2014); 0.012 and the literal 7.5e-4 are variant configs",
+    ),
+    (
+        "blast wave states",
+        "(ρ, p, u) with u called thermal energy, which cannot be 0",
+        "u read as the velocity",
+    ),
+    (
+        "settling setup",
+        "980 particles, m = 0.00213, h = 0.023, [50 × 30] are mutually inconsistent",
+        "N = 980, 5:3 box, ρ0 = 1, H from the target neighbour count",
+    ),
+    (
+        "Table 1 counts",
+        "15–375 neighbours, high for 2D",
+        "the suite measures the counts it reaches and explains its limits",
+    ),
+    (
+        "settling dynamics",
+        "how the particles settle is not stated",
+        "velocity damping (damping_time), the suite's choice",
+    ),
     ("eq. 10", "signal velocity without ½, β = 1", "Price's code: ½ and β = 2"),
     ("eq. 11", "V_ij called velocities", "specific-volume integrals (Inutsuka 2002)"),
     ("eq. 16", "corrections beyond 5 % skipped", "applied and counted"),
-    ("eq. 17", "s = (m−1)(n−1)", "s = the count of distinct nearest-neighbour pairs; ς in % of d_l"),
-    ("Tables 3/4", "identical r² for MPM (0.9651) and P-SPH (0.9891) in density and velocity", "reported as measured; possibly a copying error in the paper"),
+    (
+        "eq. 17",
+        "s = (m−1)(n−1)",
+        "s = the count of distinct nearest-neighbour pairs; ς in % of d_l",
+    ),
+    (
+        "Tables 3/4",
+        "identical r² for MPM (0.9651) and P-SPH (0.9891) in density and velocity",
+        "reported as measured; possibly a copying error in the paper",
+    ),
 ]
 
 
 def departures(g: Gathered, tables: dict[str, Table]) -> list[tuple[str, str, str]]:
     """The mission's list plus what this suite's runs found."""
     out = list(MISSION_DEPARTURES)
-    out.append(("ς units", "Table 2 gives ς without a unit", "ς in percent of the hexagonal spacing d_l"))
-    out.append(("W_cd of velocity", "the paper does not say how a width is measured",
-                "fitted Gaussian widths (metrics.md); velocity W_cd is the FWHM of the blip"))
+    out.append(
+        ("ς units", "Table 2 gives ς without a unit", "ς in percent of the hexagonal spacing d_l")
+    )
+    out.append(
+        (
+            "W_cd of velocity",
+            "the paper does not say how a width is measured",
+            "fitted Gaussian widths (metrics.md); velocity W_cd is the FWHM of the blip",
+        )
+    )
     floors = []
     for _spec, e in _suite_sources(g):
         s = e.summary
         op = s.get("order_parameter") or {}
         if op.get("floor") is not None:
-            floors.append((op.get("floor"), op.get("floor_lattice"), op.get("floor_row_aligned"),
-                           op.get("floor_row_aligned_lattice"), s.get("n_particles")))
+            floors.append(
+                (
+                    op.get("floor"),
+                    op.get("floor_lattice"),
+                    op.get("floor_row_aligned"),
+                    op.get("floor_row_aligned_lattice"),
+                    s.get("n_particles"),
+                )
+            )
     if floors:
         f, fl, fr, frl, n = floors[0]
-        out.append(("lattice floor of ς", f"ς = 0 assumed reachable for a perfect lattice of {n} particles",
-                    f"no perfect lattice of {n} sites fits the periodic box: the floor is "
-                    f"{_fmt_num(fr, '.2f')} % for row-aligned hexagonal lattices ({frl}) and "
-                    f"{_fmt_num(f, '.2f')} % for the best tilted lattice ({fl}); printed beside Table 2"))
+        out.append(
+            (
+                "lattice floor of ς",
+                f"ς = 0 assumed reachable for a perfect lattice of {n} particles",
+                f"no perfect lattice of {n} sites fits the periodic box: the floor is "
+                f"{_fmt_num(fr, '.2f')} % for row-aligned hexagonal lattices ({frl}) and "
+                f"{_fmt_num(f, '.2f')} % for the best tilted lattice ({fl}); printed beside Table 2",
+            )
+        )
+    groups: dict[tuple[str, str, str], list[str]] = {}
     for spec, e in _suite_sources(g):
         s = e.summary
         if spec.fallback_for is None and s.get("status") in NO_RESULT:
-            subs = [x.spec.label for x in g.entries.values() if x.spec.fallback_for == spec.id
-                    and x.has_result]
-            alt = (f"stand-in shown: {subs[0]}" if subs else "no stand-in ran")
-            out.append((f"{s['config']} / {scheme_label(spec.scheme)}",
-                        f"the paper runs it (N_ngb {_fmt_num(s.get('neighbours_target'))})",
-                        f"{s['status']} here: {s.get('status_reason')}; {alt}"))
+            subs = [
+                (x.spec.label, x.status, (x.summary or {}).get("status_reason", ""))
+                for x in g.entries.values()
+                if x.spec.fallback_for == spec.id and x.summary is not None
+            ]
+            alt = (
+                "; ".join(
+                    f"stand-in {lab}: {st}" + ("" if st not in NO_RESULT else f" ({why})")
+                    for lab, st, why in subs
+                )
+                or "no stand-in in the plan"
+            )
+            where = spec.role.replace("_", ", ").replace("shared", "shared start")
+            key = (
+                f"{where} (N_ngb {_fmt_num(s.get('neighbours_target'))})"
+                if spec.role.startswith("settling")
+                else where,
+                s["status"],
+                f"{s.get('status_reason')}; {alt}",
+            )
+            groups.setdefault(key, []).append(scheme_label(spec.scheme))
+    for (where, status, why), names in groups.items():
+        paper = (
+            "no shared start (the suite's controlled comparison)"
+            if "shared" in where
+            else "the paper runs it"
+        )
+        out.append((f"{where} / {', '.join(names)}", paper, f"{status} here: {why}"))
     t1 = tables.get("table1")
     if t1 is not None:
         for r in t1.rows:
             if r.key == "stable_range":
                 for sch, c in r.cells.items():
                     if c.get("lo") is not None and (c.get("paper_text") != c.get("text")):
-                        out.append((f"Table 1 range, {scheme_label(sch)}", f"{c['paper_text']}",
-                                    f"measured {c['text']}"))
+                        out.append(
+                            (
+                                f"Table 1 range, {scheme_label(sch)}",
+                                f"{c['paper_text']}",
+                                f"measured {c['text']}",
+                            )
+                        )
     return out
 
 
@@ -1532,48 +2055,74 @@ def findings(tables: dict[str, Table]) -> list[str]:
                 if r.key == "r2":
                     a, b = 1 - v, 1 - pv
                     if b > 0 and a >= 0 and (a > 2 * b or a < b / 2):
-                        out.append(f"{t.name}, {r.label}, {scheme_label(s)}: measured {v:.4f} "
-                                   f"(1 − r² = {a:.2g}) against the paper's {pv:.4f} "
-                                   f"(1 − r² = {b:.2g}).")
-                elif pv > 0 and v >= 0 and (v > 1.5 * pv or v < pv / 1.5):
-                    ratio = v / pv if pv else float("inf")
-                    word = (f"{ratio:.2g} × the paper's" if ratio >= 1
-                            else f"{1 / ratio:.2g} × smaller than the paper's") if v > 0 else "vs"
-                    out.append(f"{t.name}, {r.label}, {scheme_label(s)}: measured "
-                               f"{_fmt_num(v, '.4g')}, {word} {_fmt_num(pv, '.4g')}.")
+                        out.append(
+                            f"{t.name}, {r.label}, {scheme_label(s)}: measured {v:.4f} "
+                            f"(1 − r² = {a:.2g}) against the paper's {pv:.4f} "
+                            f"(1 − r² = {b:.2g})."
+                        )
+                elif pv > 0 and v > 0 and (v > 1.5 * pv or v < pv / 1.5):
+                    ratio = v / pv
+                    big, small = (
+                        ("wider", "narrower") if r.key.startswith("w_") else ("larger", "smaller")
+                    )
+                    word = f"{ratio:.2g} × {big}" if ratio >= 1 else f"{1 / ratio:.2g} × {small}"
+                    out.append(
+                        f"{t.name}, {r.label}, {scheme_label(s)}: measured "
+                        f"{_fmt_num(v, '.4g')} against the paper's "
+                        f"{_fmt_num(pv, '.4g')} ({word})."
+                    )
     return out
 
 
-def report_markdown(g: Gathered, tables: dict[str, Table], extras: list[Extra],
-                    figures: dict[str, str], notes: list[str]) -> str:
-    versions = sorted({str(e.summary.get("code_version")) for e in g.entries.values() if e.summary}
-                      | {str(s.get("code_version")) for sw in g.sweeps.values()
-                         for s in sw.rows["_summary"] if s})
-    L = ["# psph-bench report: MPM, GSPH and P-SPH against the paper",
-         "",
-         "Regenerated by `psph report` from the completed runs under `results/runs/` "
-         f"({'with the full studies' if g.full else 'default suite'}). Every measured cell "
-         "traces to a run summary copied to `results/summaries/<config>/<scheme>/<hash>.json` "
-         "(named in each table's CSV), which records its code version. "
-         f"Code version(s): {', '.join(versions) or 'none'}.",
-         "",
-         "Paper: Perea & Cordero, \"A Stable Hybrid Potential–SPH Technique to Enforce the Fluid "
-         "Incompressibility\"; its values are in `configs/paper_values.yaml`, cited by table.",
-         ""]
+def report_markdown(
+    g: Gathered,
+    tables: dict[str, Table],
+    extras: list[Extra],
+    figures: dict[str, str],
+    notes: list[str],
+) -> str:
+    versions = sorted(
+        {str(e.summary.get("code_version")) for e in g.entries.values() if e.summary}
+        | {str(s.get("code_version")) for sw in g.sweeps.values() for s in sw.rows["_summary"] if s}
+    )
+    L = [
+        "# psph-bench report: MPM, GSPH and P-SPH against the paper",
+        "",
+        "Regenerated by `psph report` from the completed runs under `results/runs/` "
+        f"({'with the full studies' if g.full else 'default suite'}). Every measured cell "
+        "traces to a run summary copied to `results/summaries/<config>/<scheme>/<hash>.json` "
+        "(named in each table's CSV), which records its code version. "
+        f"Code version(s): {', '.join(versions) or 'none'}.",
+        "",
+        'Paper: Perea & Cordero, "A Stable Hybrid Potential–SPH Technique to Enforce the Fluid '
+        'Incompressibility"; its values are in `configs/paper_values.yaml`, cited by table.',
+        "",
+    ]
     L += ["## Verdicts at a glance", ""]
     for t in tables.values():
         L.append(f"* **{t.title}** — {t.verdict}")
     L.append("")
     if notes:
         L += ["## Notes on this build", ""] + [f"* {n}" for n in notes] + [""]
-    L += ["## Paper tables", "",
-          "Each cell: the measured value beside the paper's. A run without a result shows its "
-          "status; where a stand-in setting was run instead its value follows, labelled in "
-          "brackets.", ""]
+    L += [
+        "## Paper tables",
+        "",
+        "Each cell: the measured value beside the paper's. A run without a result shows its "
+        "status; where a stand-in setting was run instead its value follows, labelled in "
+        "brackets.",
+        "",
+    ]
     embedded: set[str] = set()
     for t in tables.values():
-        L += [f"### {t.title}", "", f"{t.cite}: *{t.caption}*", "", table_markdown(t),
-              f"**Verdict.** {t.verdict}", ""]
+        L += [
+            f"### {t.title}",
+            "",
+            f"{t.cite}: *{t.caption}*",
+            "",
+            table_markdown(t),
+            f"**Verdict.** {t.verdict}",
+            "",
+        ]
         L += [f"* {v}" for v in t.verdicts] + [""]
         if t.notes:
             L += [f"* *Note:* {n}" for n in t.notes] + [""]
@@ -1600,9 +2149,12 @@ def report_markdown(g: Gathered, tables: dict[str, Table], extras: list[Extra],
         L.append(f"File: `tables/extra_{x.name}.md`, `tables/extra_{x.name}.csv`.\n")
     L += ["## Findings: where the measurement disagrees with the paper", ""]
     L += [f"* {f}" for f in findings(tables)] + [""]
-    L += ["## Departures from the paper", "",
-          markdown_table(["item", "the paper", "this suite"], departures(g, tables),
-                         ["l", "l", "l"]), ""]
+    L += [
+        "## Departures from the paper",
+        "",
+        markdown_table(["item", "the paper", "this suite"], departures(g, tables), ["l", "l", "l"]),
+        "",
+    ]
     L += ["## Metric definitions (metrics.md)", ""]
     L += [f"* **{k}**: {v}" for k, v in METRIC_NOTES] + [""]
     return "\n".join(L)
@@ -1633,7 +2185,7 @@ def render(g: Gathered) -> tuple[dict[str, bytes], list[str]]:
     out: dict[str, bytes] = {}
     for name, t in tables.items():
         out[f"tables/{name}.md"] = table_file_markdown(t).encode()
-        out[f"tables/{name}.csv"] = table_csv(t).encode()
+        out[f"tables/{name}.csv"] = table_csv(t, g.root).encode()
         out[f"tables/{name}.tex"] = latex_table(t).encode()
     extras: list[Extra] = []
     if roles & {"sod", "blast"}:
@@ -1659,61 +2211,115 @@ def render(g: Gathered) -> tuple[dict[str, bytes], list[str]]:
         figures[name] = caption
 
     try:
-        add("fig1_potential.png", figs.fig_potential(paper.get("settings", {}).get("figure1")),
+        add(
+            "fig1_potential.png",
+            figs.fig_potential(paper.get("settings", {}).get("figure1")),
             "P-SPH pair functions against q = r/H: the paper's φ (eq. 12, dimensionless), the "
             "force shape f (eq. 13) and the force's true potential Φ(q) = ∫_q^1 f, for the "
             "paper's Figure 1 parameters and the suite's defaults; the hard core 0.9ε and the "
-            "zero of the force q0 are marked.")
+            "zero of the force q0 are marked.",
+        )
     except figs.FigureUnavailable as exc:
         notes.append(f"Figure 1 not drawn: {exc}")
     if "settling" in roles:
         panels = settling_panels(g)
-        add("fig2_settling.png", figs.fig_settling(panels),
+        add(
+            "fig2_settling.png",
+            figs.fig_settling(panels),
             "Settling: the start (top) and the settled state (bottom) of each scheme in the "
-            "periodic box, ς in the titles (Figure 2 of the paper).")
+            "periodic box, ς in the titles (Figure 2 of the paper).",
+        )
+        if "settling_shared" in roles:
+            shared = settling_panels(g, "settling_shared")
+            if any(p.get("x1") is not None for p in shared):
+                add(
+                    "fig2_settling_shared.png",
+                    figs.fig_settling(
+                        shared, "Settling from the shared start (P-SPH's pre-passed positions)"
+                    ),
+                    "Settling from the shared start (every scheme from P-SPH's pre-passed "
+                    "positions, shared_start: true), drawn as Figure 2.",
+                )
+            else:
+                notes.append(
+                    "Figure 2 for the shared start not drawn: no shared-start run "
+                    "finished ("
+                    + "; ".join(
+                        f"{scheme_label(p['scheme'])}: {p['status']} ({p['reason']})"
+                        for p in shared
+                    )
+                    + ")."
+                )
         if any(p.get("gr") for p in panels):
-            add("fig_gr.png", figs.fig_gr(panels),
+            add(
+                "fig_gr.png",
+                figs.fig_gr(panels),
                 "Radial distribution function g(r) of the settled states, r in units of the "
-                "hexagonal spacing d_l; the shells of a perfect hexagonal lattice are marked.")
+                "hexagonal spacing d_l; the shells of a perfect hexagonal lattice are marked.",
+            )
     if "sod" in roles:
         panels, info = shock_panels(g, "sod")
-        add("fig3_sod.png", figs.fig_shock(panels, info, "Sod's shock tube"),
+        add(
+            "fig3_sod.png",
+            figs.fig_shock(panels, info, "Sod's shock tube"),
             "Sod's shock tube at t_end: density (top) and velocity (bottom) per scheme; exact "
             "solution as a line, particles as dots, exact wave positions dashed (RH/RT: "
             "rarefaction head/tail, CD: contact, SW: shock), outside the evaluation window "
-            "shaded (Figure 3 of the paper).")
+            "shaded (Figure 3 of the paper).",
+        )
     if "blast" in roles:
         panels, info = shock_panels(g, "blast")
-        add("fig4_blast.png", figs.fig_shock(panels, info, "Blast wave"),
+        add(
+            "fig4_blast.png",
+            figs.fig_shock(panels, info, "Blast wave"),
             "Blast wave at t_end, drawn as Figure 3, with a zoom on the thin shell between "
-            "contact and shock (Figure 4 of the paper).")
+            "contact and shock (Figure 4 of the paper).",
+        )
     if "table1" in g.sweeps:
         sw = g.sweeps["table1"]
-        add("fig_table1.png", figs.fig_neighbour_sweep(sw.rows, load_paper(g.plan.paper)
-                                                       ["table1"]["stable_range"],
-                                                       _ranges_for_fig(g, "table1"),
-                                                       "Neighbour sweep (Table 1)"),
+        add(
+            "fig_table1.png",
+            figs.fig_neighbour_sweep(
+                sw.rows,
+                load_paper(g.plan.paper)["table1"]["stable_range"],
+                _ranges_for_fig(g, "table1"),
+                "Neighbour sweep (Table 1)",
+            ),
             "Status of every settling run of the neighbour sweep, per scheme and neighbour "
-            "count; the measured stable range (bar) and the paper's (grey) beside it.")
+            "count; the measured stable range (bar) and the paper's (grey) beside it.",
+        )
     if "fine" in g.sweeps:
         sw = g.sweeps["fine"]
-        add("fig_table1_fine.png", figs.fig_neighbour_sweep(
-            sw.rows, paper["table1"]["stable_range"], _ranges_for_fig(g, "fine"),
-            "Fine neighbour sweep"),
-            "As the Table 1 figure, for the fine neighbour sweep.")
+        add(
+            "fig_table1_fine.png",
+            figs.fig_neighbour_sweep(
+                sw.rows,
+                paper["table1"]["stable_range"],
+                _ranges_for_fig(g, "fine"),
+                "Fine neighbour sweep",
+            ),
+            "As the Table 1 figure, for the fine neighbour sweep.",
+        )
     if trade is not None:
         for case, sub in trade.groupby("config"):
-            add(f"tradeoff_{case}.png", figs.fig_tradeoff(sub, str(case)),
+            add(
+                f"tradeoff_{case}.png",
+                figs.fig_tradeoff(sub, str(case)),
                 f"Speed–accuracy trade-off on {case}: L1(ρ) against the solver loop's wall "
                 "time, one line per scheme; the Pareto front (runs no other run beats on both) "
-                "is marked.")
+                "is marked.",
+            )
     for role in ("extremes", "fine", "tradeoff"):
         sw = g.sweeps.get(role)
         if sw is None:
             continue
         for name, fig in figs.fig_stability_maps(sweep_frame(sw), sw.swept, sw.name):
-            add(name, fig, f"Stability map of sweep `{sw.name}`: the status of every run "
-                "over the swept values, one panel per scheme.")
+            add(
+                name,
+                fig,
+                f"Stability map of sweep `{sw.name}`: the status of every run "
+                "over the swept values, one panel per scheme.",
+            )
     out["REPORT.md"] = report_markdown(g, tables, extras, figures, notes).encode()
     # Every used run's summary, so committed cells trace to run and code version.
     for e in g.entries.values():
@@ -1726,7 +2332,8 @@ def render(g: Gathered) -> tuple[dict[str, bytes], list[str]]:
                 rd = _resolve_run_dir(r["run_dir"], g.root)
                 out[summary_relpath(s)] = (rd / "summary.json").read_bytes()
         out[f"summaries/sweeps/{sw.name}/index.csv"] = (
-            sw.rows.drop(columns=["_summary"]).to_csv(index=False, lineterminator="\n").encode())
+            sw.rows.drop(columns=["_summary"]).to_csv(index=False, lineterminator="\n").encode()
+        )
     return out, notes
 
 
@@ -1744,9 +2351,14 @@ def write_outputs(root: Path, files: dict[str, bytes]) -> None:
         io.atomic_write_bytes(path, files[rel])
 
 
-def build_report(root: Path, run_missing: bool = False, full: bool = False,
-                 workers: int | None = None, quiet: bool = False,
-                 plan: Plan | None = None) -> list[str]:
+def build_report(
+    root: Path,
+    run_missing: bool = False,
+    full: bool = False,
+    workers: int | None = None,
+    quiet: bool = False,
+    plan: Plan | None = None,
+) -> list[str]:
     """Build the report under ``root``; return the runs it lacks (empty: written).
 
     Parameters
@@ -1784,5 +2396,15 @@ def build_report(root: Path, run_missing: bool = False, full: bool = False,
     return []
 
 
-__all__ = ["Plan", "RunSpec", "SweepSpec", "build_report", "default_plan", "gather",
-           "markdown_table", "pareto_mask", "ranking", "stable_range"]
+__all__ = [
+    "Plan",
+    "RunSpec",
+    "SweepSpec",
+    "build_report",
+    "default_plan",
+    "gather",
+    "markdown_table",
+    "pareto_mask",
+    "ranking",
+    "stable_range",
+]

@@ -38,13 +38,25 @@ def _synthetic(cfg: dict, scheme: str, root: Path, status: str, reason: str, **e
     """Write a finished run directory with a made-up summary where the runner would put it."""
     run_dir, _ = run_dir_for(cfg, scheme, root)
     run_dir.mkdir(parents=True, exist_ok=True)
-    summary = {"case": cfg["case"], "config": cfg["_name"], "scheme": scheme, "status": status,
-               "status_reason": reason, "run_dir": str(run_dir),
-               "n_particles": cfg["particles"]["n"],
-               "neighbours_target": float(cfg["neighbours"][scheme]), "neighbours_mean": None,
-               "steps": 0, "t_end": cfg["t_end"], "wall_s": 0.0, "compile_s": 0.0,
-               "particle_updates_per_s": None, "code_version": io.code_version(),
-               "hash": run_dir.name, "snapshots": []}
+    summary = {
+        "case": cfg["case"],
+        "config": cfg["_name"],
+        "scheme": scheme,
+        "status": status,
+        "status_reason": reason,
+        "run_dir": str(run_dir),
+        "n_particles": cfg["particles"]["n"],
+        "neighbours_target": float(cfg["neighbours"][scheme]),
+        "neighbours_mean": None,
+        "steps": 0,
+        "t_end": cfg["t_end"],
+        "wall_s": 0.0,
+        "compile_s": 0.0,
+        "particle_updates_per_s": None,
+        "code_version": io.code_version(),
+        "hash": run_dir.name,
+        "snapshots": [],
+    }
     summary.update(extra)
     (run_dir / "summary.json").write_text(json.dumps(summary))
     (run_dir / "DONE").write_text(json.dumps({"status": status}))
@@ -53,12 +65,24 @@ def _synthetic(cfg: dict, scheme: str, root: Path, status: str, reason: str, **e
 
 #: Statuses and final order parameters of the synthetic neighbour sweep.
 SWEEP = {
-    ("mpm", "default"): {10: ("unstable", None), 15: ("stable", 12.0), 40: ("stable", 8.0),
-                         80: ("inaccurate", 9.0)},
-    ("psph", "support"): {10: ("stable", 5.0), 15: ("stable", 4.0), 40: ("infeasible", None),
-                          80: ("infeasible", None)},
-    ("psph", "spacing"): {10: ("stable", 6.0), 15: ("stable", 5.5), 40: ("stable", 5.0),
-                          80: ("stable", 7.0)},
+    ("mpm", "default"): {
+        10: ("unstable", None),
+        15: ("stable", 12.0),
+        40: ("stable", 8.0),
+        80: ("inaccurate", 9.0),
+    },
+    ("psph", "support"): {
+        10: ("stable", 5.0),
+        15: ("stable", 4.0),
+        40: ("infeasible", None),
+        80: ("infeasible", None),
+    },
+    ("psph", "spacing"): {
+        10: ("stable", 6.0),
+        15: ("stable", 5.5),
+        40: ("stable", 5.0),
+        80: ("stable", 7.0),
+    },
 }
 
 
@@ -70,10 +94,21 @@ def _sweep_runs(sweep_yaml: Path, root: Path) -> None:
         variant = p.swept.get("variant", "default")
         n = int(p.swept["neighbours"])
         status, final = SWEEP[(p.scheme, variant)][n]
-        op = {"raw": 30.0, "initial": 30.0, "final": final, "floor": 1.5,
-              "floor_row_aligned": 5.0} if final is not None else None
-        _synthetic(p.cfg, p.scheme, root, status, f"synthetic {status}", order_parameter=op,
-                   settling={"ke_final": 1e-6, "ke_peak": 1.0}, wall_s=0.1 * n)
+        op = (
+            {"raw": 30.0, "initial": 30.0, "final": final, "floor": 1.5, "floor_row_aligned": 5.0}
+            if final is not None
+            else None
+        )
+        _synthetic(
+            p.cfg,
+            p.scheme,
+            root,
+            status,
+            f"synthetic {status}",
+            order_parameter=op,
+            settling={"ke_final": 1e-6, "ke_peak": 1.0},
+            wall_s=0.1 * n,
+        )
 
 
 @pytest.fixture(scope="module")
@@ -81,25 +116,55 @@ def tree(tmp_path_factory):
     base = tmp_path_factory.mktemp("report")
     root = base / "results"
     root.mkdir()
-    sod = _write_yaml(base / "sod_small.yaml", "sod.yaml", particles={"n": 80}, t_end=0.02,
-                      schemes=["mpm", "gsph"])
-    settle = _write_yaml(base / "settling_small.yaml", "settling.yaml", particles={"n": 120},
-                         t_end=0.1, schemes=["mpm", "psph"],
-                         neighbours={"mpm": 20, "psph": 25})
+    sod = _write_yaml(
+        base / "sod_small.yaml",
+        "sod.yaml",
+        particles={"n": 80},
+        t_end=0.02,
+        schemes=["mpm", "gsph"],
+    )
+    settle = _write_yaml(
+        base / "settling_small.yaml",
+        "settling.yaml",
+        particles={"n": 120},
+        t_end=0.1,
+        schemes=["mpm", "psph"],
+        neighbours={"mpm": 20, "psph": 25},
+    )
     sweep_yaml = base / "nb_test.yaml"
-    sweep_yaml.write_text(yaml.safe_dump({
-        "name": "nb_test", "base": str(settle), "schemes": ["mpm", "psph"],
-        "grid": {"neighbours": [10, 15, 40, 80]},  # none a suite run's count
-        "variants": {"psph": {"support": {"psph.eps_unit": "support"},
-                              "spacing": {"psph.eps_unit": "spacing"}}}}))
+    sweep_yaml.write_text(
+        yaml.safe_dump(
+            {
+                "name": "nb_test",
+                "base": str(settle),
+                "schemes": ["mpm", "psph"],
+                "grid": {"neighbours": [10, 15, 40, 80]},  # none a suite run's count
+                "variants": {
+                    "psph": {
+                        "support": {"psph.eps_unit": "support"},
+                        "spacing": {"psph.eps_unit": "spacing"},
+                    }
+                },
+            }
+        )
+    )
     plan = report.Plan(
-        runs=(report.RunSpec("sod", str(sod), "mpm"),
-              report.RunSpec("sod", str(sod), "gsph"),
-              report.RunSpec("settling", str(settle), "mpm"),
-              report.RunSpec("settling", str(settle), "psph"),
-              report.RunSpec("settling", str(settle), "psph", ("psph.eps_unit=spacing",),
-                             label="eps_unit: spacing", fallback_for="settling/psph")),
-        sweeps=(report.SweepSpec("table1", str(sweep_yaml)),))
+        runs=(
+            report.RunSpec("sod", str(sod), "mpm"),
+            report.RunSpec("sod", str(sod), "gsph"),
+            report.RunSpec("settling", str(settle), "mpm"),
+            report.RunSpec("settling", str(settle), "psph"),
+            report.RunSpec(
+                "settling",
+                str(settle),
+                "psph",
+                ("psph.eps_unit=spacing",),
+                label="eps_unit: spacing",
+                fallback_for="settling/psph",
+            ),
+        ),
+        sweeps=(report.SweepSpec("table1", str(sweep_yaml)),),
+    )
     # Outcomes the test controls.
     sod_cfg = config_mod.load(sod)
     _synthetic(sod_cfg, "gsph", root, "infeasible", "synthetic: cannot be set up")
@@ -111,8 +176,13 @@ def tree(tmp_path_factory):
     alt_dir, _ = run_dir_for(alt_cfg, "psph", root)
     shutil.copytree(s["run_dir"], alt_dir)
     alt = json.loads((alt_dir / "summary.json").read_text())
-    alt.update(scheme="psph", status="stable", run_dir=str(alt_dir), hash=alt_dir.name,
-               neighbours_target=25.0)
+    alt.update(
+        scheme="psph",
+        status="stable",
+        run_dir=str(alt_dir),
+        hash=alt_dir.name,
+        neighbours_target=25.0,
+    )
     (alt_dir / "summary.json").write_text(json.dumps(alt))
     _sweep_runs(sweep_yaml, root)
 
@@ -120,13 +190,23 @@ def tree(tmp_path_factory):
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(report, "default_plan", lambda: plan)
         first = runner.invoke(app, ["report", "--results", str(root), "--quiet"])
-        written_before = sorted(p.relative_to(root).as_posix() for p in root.rglob("*")
-                                if p.is_file() and not p.relative_to(root).as_posix()
-                                .startswith(("runs/", "sweeps/")))
-        second = runner.invoke(app, ["report", "--results", str(root), "--run-missing",
-                                     "--workers", "1", "--quiet"])
-    return {"root": root, "plan": plan, "first": first, "second": second,
-            "written_before": written_before, "sod": sod, "settle": settle}
+        written_before = sorted(
+            p.relative_to(root).as_posix()
+            for p in root.rglob("*")
+            if p.is_file() and not p.relative_to(root).as_posix().startswith(("runs/", "sweeps/"))
+        )
+        second = runner.invoke(
+            app, ["report", "--results", str(root), "--run-missing", "--workers", "1", "--quiet"]
+        )
+    return {
+        "root": root,
+        "plan": plan,
+        "first": first,
+        "second": second,
+        "written_before": written_before,
+        "sod": sod,
+        "settle": settle,
+    }
 
 
 def _csv(root: Path, name: str) -> pd.DataFrame:
@@ -150,15 +230,30 @@ def test_run_missing_writes_the_report(tree):
         for ext in ("md", "csv", "tex"):
             assert (root / "tables" / f"table{n}.{ext}").stat().st_size > 0
     assert not (root / "tables" / "table5.md").exists()  # no blast wave in this plan
-    for name in ("extra_l1", "extra_cost", "extra_features", "extra_settling",
-                 "extra_sweep_nb_test"):
+    for name in (
+        "extra_l1",
+        "extra_cost",
+        "extra_features",
+        "extra_settling",
+        "extra_sweep_nb_test",
+    ):
         assert (root / "tables" / f"{name}.md").exists()
         assert (root / "tables" / f"{name}.csv").exists()
     for fig in ("fig2_settling.png", "fig3_sod.png", "fig_gr.png", "fig_table1.png"):
         assert (root / "figures" / fig).read_bytes().startswith(PNG), fig
     text = (root / "REPORT.md").read_text()
-    for part in ("Table 1", "Table 2", "Table 3", "Table 4", "Departures from the paper",
-                 "Metric definitions", "Findings", "figures/fig3_sod.png", "4.58", "0.48"):
+    for part in (
+        "Table 1",
+        "Table 2",
+        "Table 3",
+        "Table 4",
+        "Departures from the paper",
+        "Metric definitions",
+        "Findings",
+        "figures/fig3_sod.png",
+        "4.58",
+        "0.48",
+    ):
         if part in ("4.58", "0.48"):
             continue  # floors for N = 980 only; this tree has 120 particles
         assert part in text, part
@@ -177,7 +272,8 @@ def test_cell_traces_to_summary_and_snapshot(tree):
     assert float(row["measured"]) == pytest.approx(summary["metrics"]["r2_rho"], rel=1e-12)
     assert f"{summary['metrics']['r2_rho']:.4f}" in row["cell"]
     # ... and the summary's number is what the final snapshot gives.
-    snap = io.read_snapshot(Path(row["run_dir"]) / summary["snapshots"][-1])
+    assert not Path(row["run_dir"]).is_absolute()  # relative to the results root
+    snap = io.read_snapshot(root / row["run_dir"] / summary["snapshots"][-1])
     cfg = config_mod.load(tree["sod"])
     x = snap["x"][:, 0]
     m = in_window(x, riemann.window(cfg))
@@ -253,7 +349,10 @@ def test_default_plan_lists_the_suite():
     for case in ("sod", "blast", "settling"):
         for s in ("mpm", "gsph", "psph"):
             assert f"{case}/{s}" in ids
-    assert all("shared_start=true" in r.overrides for r in plan.runs if r.role == "settling")
+    shared = [r for r in plan.runs if r.role == "settling_shared"]
+    assert {r.scheme for r in shared} == {"mpm", "gsph", "psph"}
+    assert all("shared_start=true" in r.overrides for r in shared)
+    assert not any("shared_start=true" in r.overrides for r in plan.runs if r.role == "settling")
     assert any(r.fallback_for == "settling/psph" for r in plan.runs)
     roles = {s.role: s.full_only for s in plan.sweeps}
     assert roles == {"table1": False, "fine": True, "tradeoff": True, "extremes": True}
@@ -264,9 +363,14 @@ def test_default_plan_lists_the_suite():
 def test_fallback_needed_only_without_result(tmp_path):
     cfg = tmp_path / "sod_tiny.yaml"
     _write_yaml(cfg, "sod.yaml", particles={"n": 40}, t_end=0.01, schemes=["mpm"])
-    plan = report.Plan((report.RunSpec("sod", str(cfg), "mpm"),
-                        report.RunSpec("sod", str(cfg), "mpm", ("time.cfl=0.2",), label="cfl 0.2",
-                                       fallback_for="sod/mpm")))
+    plan = report.Plan(
+        (
+            report.RunSpec("sod", str(cfg), "mpm"),
+            report.RunSpec(
+                "sod", str(cfg), "mpm", ("time.cfl=0.2",), label="cfl 0.2", fallback_for="sod/mpm"
+            ),
+        )
+    )
     g = report.gather(plan, tmp_path, False)
     assert len(g.missing) == 1 and "cfl" not in g.missing[0]  # only the primary
     _synthetic(config_mod.load(cfg), "mpm", tmp_path, "unstable", "synthetic")
@@ -275,16 +379,41 @@ def test_fallback_needed_only_without_result(tmp_path):
 
 
 def test_ranking_and_verdict():
-    assert report.ranking({"mpm": 0.9, "gsph": 0.95, "psph": 0.99}, "larger") == \
-        ["psph", "gsph", "mpm"]
+    assert report.ranking({"mpm": 0.9, "gsph": 0.95, "psph": 0.99}, "larger") == [
+        "psph",
+        "gsph",
+        "mpm",
+    ]
     assert report.ranking({"mpm": 0.1, "gsph": None, "psph": 0.05}, "smaller") == ["psph", "mpm"]
-    cells = {s: {"text": f"{v}", "value": v, "paper": p, "paper_text": f"{p}"}
-             for s, v, p in (("mpm", 0.02, 0.1), ("gsph", 0.03, 0.07), ("psph", 0.01, 0.02))}
-    t = report.Table("t", "T", "cite", "cap", ["mpm", "gsph", "psph"],
-                     [report.Row("w", "W", "W", "smaller", cells)])
+    cells = {
+        s: {"text": f"{v}", "value": v, "paper": p, "paper_text": f"{p}"}
+        for s, v, p in (("mpm", 0.02, 0.1), ("gsph", 0.03, 0.07), ("psph", 0.01, 0.02))
+    }
+    t = report.Table(
+        "t",
+        "T",
+        "cite",
+        "cap",
+        ["mpm", "gsph", "psph"],
+        [report.Row("w", "W", "W", "smaller", cells)],
+    )
     report.judge(t, {})
     assert "does **not** hold" in t.verdicts[0]
-    assert "holds in none" in t.verdict and "P-SPH is best in 1" in t.verdict
+    assert "does not hold in the one row" in t.verdict and "P-SPH is best there" in t.verdict
+    t.rows.append(
+        report.Row(
+            "r2",
+            "r²",
+            "r2",
+            "larger",
+            {
+                s: {"text": "", "value": v, "paper": p, "paper_text": ""}
+                for s, v, p in (("mpm", 0.95, 0.96), ("gsph", 0.97, 0.97), ("psph", 0.99, 0.99))
+            },
+        )
+    )
+    report.judge(t, {})
+    assert "holds in 1 of the 2 rows" in t.verdict and "P-SPH is best in 2" in t.verdict
 
 
 def test_pareto_and_markdown():
@@ -300,30 +429,61 @@ def test_full_studies_from_synthetic_sweeps(tmp_path):
 
     root = tmp_path / "results"
     root.mkdir()
-    sod = _write_yaml(tmp_path / "sod_small.yaml", "sod.yaml", particles={"n": 80},
-                      t_end=0.02, schemes=["mpm", "psph"])
+    sod = _write_yaml(
+        tmp_path / "sod_small.yaml",
+        "sod.yaml",
+        particles={"n": 80},
+        t_end=0.02,
+        schemes=["mpm", "psph"],
+    )
     trade = tmp_path / "trade_test.yaml"
-    trade.write_text(yaml.safe_dump({
-        "name": "trade_test", "base": str(sod), "schemes": ["mpm", "psph"],
-        "grid": {"particles.n": [40, 80, 160], "neighbours": {"mpm": [6], "psph": [4]}}}))
+    trade.write_text(
+        yaml.safe_dump(
+            {
+                "name": "trade_test",
+                "base": str(sod),
+                "schemes": ["mpm", "psph"],
+                "grid": {"particles.n": [40, 80, 160], "neighbours": {"mpm": [6], "psph": [4]}},
+            }
+        )
+    )
     ext = tmp_path / "ext_test.yaml"
-    ext.write_text(yaml.safe_dump({
-        "name": "ext_test", "base": str(sod), "schemes": ["mpm", "psph"],
-        "parts": [{"label": "cfl", "grid": {"time.cfl": [0.1, 0.3, 1.5]}},
-                  {"label": "res", "grid": {"particles.n": [40, 80],
-                                            "time.cfl": [0.2, 0.4]}}]}))
+    ext.write_text(
+        yaml.safe_dump(
+            {
+                "name": "ext_test",
+                "base": str(sod),
+                "schemes": ["mpm", "psph"],
+                "parts": [
+                    {"label": "cfl", "grid": {"time.cfl": [0.1, 0.3, 1.5]}},
+                    {"label": "res", "grid": {"particles.n": [40, 80], "time.cfl": [0.2, 0.4]}},
+                ],
+            }
+        )
+    )
     for path in (trade, ext):
         for p in sweep_mod.expand(sweep_mod.load_sweep(path), root):
             n = p.cfg["particles"]["n"]
             k = 1.0 if p.scheme == "mpm" else 2.0
             cfl = p.cfg["time"]["cfl"]
             status = "unstable" if cfl > 1 and p.scheme == "psph" else "stable"
-            metrics = {"l1_rho": k / n, "l1_u": k / n, "l1_p": k / n ** 2, "l1_e": k / n,
-                       "r2_rho": 1 - k / n}
-            _synthetic(p.cfg, p.scheme, root, status, "synthetic", metrics=metrics,
-                       wall_s=k * n / 100.0)
-    plan = report.Plan((), (report.SweepSpec("tradeoff", str(trade), full_only=True),
-                            report.SweepSpec("extremes", str(ext), full_only=True)))
+            metrics = {
+                "l1_rho": k / n,
+                "l1_u": k / n,
+                "l1_p": k / n**2,
+                "l1_e": k / n,
+                "r2_rho": 1 - k / n,
+            }
+            _synthetic(
+                p.cfg, p.scheme, root, status, "synthetic", metrics=metrics, wall_s=k * n / 100.0
+            )
+    plan = report.Plan(
+        (),
+        (
+            report.SweepSpec("tradeoff", str(trade), full_only=True),
+            report.SweepSpec("extremes", str(ext), full_only=True),
+        ),
+    )
     assert report.build_report(root, plan=plan, full=False, quiet=True) == []
     assert not (root / "tables" / "extra_tradeoff.csv").exists()  # full_only sweeps skipped
     assert report.build_report(root, plan=plan, full=True, quiet=True) == []

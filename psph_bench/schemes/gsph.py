@@ -83,17 +83,10 @@ NAME = "gsph"
 LABEL = "GSPH"
 PAPER = "Inutsuka (2002) Godunov SPH, pair Riemann solver, V^2 interpolation (Perea & Cordero eq. 11)"
 KAPPA = math.sqrt(2.0)  # radius factor of the force pass with the sqrt(2) H kernel
-import os
-XF = int(os.environ.get("GSPH_XF", "0"))
 MAX_ITER = 20  # iteration cap of the per-pair exact Riemann solver (schemes.md)
 
 RIEMANN_IDS = {"exact": 0, "hllc": 1}
 V2_IDS = {"delta": 0, "linear": 1, "cubic": 2}
-
-# Bits of the per-pair reconstruction flag (diagnostics).
-_FIRST_ORDER = 1  # i02 shock criterion: the pair ran first order
-_V_ZEROED = 2  # velocity slopes disagreed in sign: zeroed
-_LIMITED = 4  # some reconstructed value left the pair's range: first order for it
 
 
 class Params(NamedTuple):
@@ -172,31 +165,25 @@ def _in_range(f, a, b):
 
 
 @njit(cache=True, inline="always")
-def _clamp(f, a, b):
-    lo = a if a < b else b
-    hi = b if a < b else a
-    return min(max(f, lo), hi)
+def _v2(v2, hG, VL, VR, VpL, VpR, r):
+    """V2_ij(h_G) of the linear (v2 = 1) or cubic (v2 = 2) interpolation of V = 1/rho.
 
-
-@njit(cache=True, inline="always")
-def _v2(v2, hg, VL, VR, VpL, VpR, r):
-    """V2_ij(h_G) at one smoothing length; returns (V2 for the right, V2 for the left).
-
-    Left particle at s = -r/2, right at +r/2; VpL, VpR = dV/ds there.
+    The left particle sits at s = -r/2, the right at +r/2; VpL, VpR are dV/ds
+    there (cubic only). The kernel product is a Gaussian of variance h_G^2/4 in
+    s, whose moments <s^2>, <s^4>, <s^6> are h_G^2/4, 3 h_G^4/16, 15 h_G^6/64.
     """
-    if v2 == 0:
-        return VR * VR, VL * VL
-    hG2 = hg * hg
+    hG2 = hG * hG
     if v2 == 1:
         C = (VR - VL) / r
         D = 0.5 * (VR + VL)
-        return 0.25 * hG2 * C * C + D * D, 0.0
+        return 0.25 * hG2 * C * C + D * D
     a = -2.0 * (VR - VL) / (r * r * r) + (VpR + VpL) / (r * r)
     b = 0.5 * (VpR - VpL) / r
     c = 1.5 * (VR - VL) / r - 0.25 * (VpR + VpL)
     d = 0.5 * (VR + VL) - 0.125 * (VpR - VpL) * r
-    return ((15.0 / 64.0) * hG2 * hG2 * hG2 * a * a + (3.0 / 16.0) * hG2 * hG2 * (2.0 * a * c + b * b)
-            + 0.25 * hG2 * (2.0 * b * d + c * c) + d * d), 0.0
+    return ((15.0 / 64.0) * hG2 * hG2 * hG2 * a * a
+            + (3.0 / 16.0) * hG2 * hG2 * (2.0 * a * c + b * b)
+            + 0.25 * hG2 * (2.0 * b * d + c * c) + d * d)
 
 
 @njit(cache=True, inline="always")
@@ -240,13 +227,22 @@ def _partner(k, i, j, start, nbr, dx, dim):
 
 
 @njit(cache=True, parallel=True)
-def _gradients(v, m, H, rho, P, start, nbr, dx, r, n_real, dim, kid, g_rho, g_P, g_v, div_v, xf=0):
-    """Fill g_rho, g_P (n, d), g_v (n, d, d) with g_v[i, a, b] = dv_b/dx_a, and div_v (n,)."""
+def _gradients(v, m, H, rho, P, start, nbr, dx, r, n_real, dim, kid, g_rho, g_P, g_v, div_v,
+               work):
+    """Fill g_rho, g_P (n, d), g_v (n, d, d) with g_v[i, a, b] = dv_b/dx_a, and div_v (n,).
+
+    work: (n, d, 3d + 2) scratch, per particle M (d x d), M^-1 (d x d) and the
+    sums S (d x (d + 2): rho, P, v_0..v_{d-1}).
+    """
     for i in prange(n_real):
         Hi = H[i]
         Hd1 = Hi ** (dim + 1)
-        M = np.zeros((dim, dim))
-        S = np.zeros((dim, dim + 2))  # columns: rho, P, v_0..v_{d-1}
+        M = work[i, :, :dim]
+        Minv = work[i, :, dim:2 * dim]
+        S = work[i, :, 2 * dim:]
+        M[:, :] = 0.0
+        Minv[:, :] = 0.0
+        S[:, :] = 0.0
         for k in range(start[i], start[i + 1]):
             rij = r[k]
             if rij <= 0.0 or rij >= Hi:
@@ -262,7 +258,6 @@ def _gradients(v, m, H, rho, P, start, nbr, dx, r, n_real, dim, kid, g_rho, g_P,
                 for b in range(dim):
                     S[a, 2 + b] += ga * (v[j, b] - v[i, b])
         # Invert M (symmetric positive definite); fall back to M = rho_i I if singular.
-        Minv = np.zeros((dim, dim))
         ok = False
         if dim == 1:
             if M[0, 0] > 1e-12 * rho[i]:
@@ -292,8 +287,7 @@ def _gradients(v, m, H, rho, P, start, nbr, dx, r, n_real, dim, kid, g_rho, g_P,
                 Minv[1, 2] = (M[0, 2] * M[1, 0] - M[0, 0] * M[1, 2]) / det
                 Minv[2, 2] = (M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]) / det
                 ok = True
-        if not ok or (xf & 1):
-            Minv[:, :] = 0.0
+        if not ok:
             for a in range(dim):
                 Minv[a, a] = 1.0 / rho[i]
         # S[a, f] = M[a, b] grad_b f  =>  grad f = M^-1 S
@@ -323,7 +317,7 @@ def _gradients(v, m, H, rho, P, start, nbr, dx, r, n_real, dim, kid, g_rho, g_P,
 @njit(cache=True, parallel=True)
 def _pair_pass(v, m, H, rho, P, c, g_rho, g_P, g_v, dcond, start, nbr, dx, r, n_real, dim,
                kid, gamma, rsolver, tol, max_iter, v2, hg_factor, kk, order, adke,
-               pf, pfv, kc, states, counts, xf=0):
+               pf, pfv, kc, states, counts):
     """Pair quantities at the owner entry k of each unordered pair.
 
     pf[k] = P* F, pfv[k] = P* F v* with F = V2(H_R) W'_R + V2(H_L) W'_L (the
@@ -366,6 +360,7 @@ def _pair_pass(v, m, H, rho, P, c, g_rho, g_P, g_v, dcond, start, nbr, dx, r, n_
                     n_first += 1  # a shock between them: first order
                 else:
                     half = 0.5 * rij
+                    lim = False
                     sL = _ete(g_v, i, e0, e1, e2, dim)
                     sR = _ete(g_v, j, e0, e1, e2, dim)
                     if sL * sR < 0.0:
@@ -373,27 +368,21 @@ def _pair_pass(v, m, H, rho, P, c, g_rho, g_P, g_v, dcond, start, nbr, dx, r, n_
                     else:
                         uLs = uL + sL * half
                         uRs = uR - sR * half
-                        if (xf & 4):
-                            uL, uR = _clamp(uLs, uL, uR), _clamp(uRs, uL, uR)
-                        elif (xf & 2) or (_in_range(uLs, uL, uR) and _in_range(uRs, uL, uR)):
+                        if _in_range(uLs, uL, uR) and _in_range(uRs, uL, uR):
                             uL = uLs
                             uR = uRs
                         else:
-                            n_lim += 1
+                            lim = True
                     rLs = rhoL + _dot_e(g_rho, i, e0, e1, e2, dim) * half
                     rRs = rhoR - _dot_e(g_rho, j, e0, e1, e2, dim) * half
                     pLs = PL + _dot_e(g_P, i, e0, e1, e2, dim) * half
                     pRs = PR - _dot_e(g_P, j, e0, e1, e2, dim) * half
-                    lim = False
-                    if xf & 4:
-                        rLs, rRs = _clamp(rLs, rhoL, rhoR), _clamp(rRs, rhoL, rhoR)
-                        pLs, pRs = _clamp(pLs, PL, PR), _clamp(pRs, PL, PR)
-                    if ((xf & 2) and rLs > 0 and rRs > 0) or (_in_range(rLs, rhoL, rhoR) and _in_range(rRs, rhoL, rhoR)):
+                    if _in_range(rLs, rhoL, rhoR) and _in_range(rRs, rhoL, rhoR):
                         rhoL = rLs
                         rhoR = rRs
                     else:
                         lim = True
-                    if ((xf & 2) and pLs > 0 and pRs > 0) or (_in_range(pLs, PL, PR) and _in_range(pRs, PL, PR)):
+                    if _in_range(pLs, PL, PR) and _in_range(pRs, PL, PR):
                         PL = pLs
                         PR = pRs
                     else:
@@ -420,11 +409,12 @@ def _pair_pass(v, m, H, rho, P, c, g_rho, g_P, g_v, dcond, start, nbr, dx, r, n_
             if v2 == 2:
                 VpL = -_dot_e(g_rho, i, e0, e1, e2, dim) * VL * VL
                 VpR = -_dot_e(g_rho, j, e0, e1, e2, dim) * VR * VR
-            if v2 == 0:
-                V2R, V2L = _v2(v2, 0.0, VL, VR, VpL, VpR, rij)
+            if v2 == 0:  # delta: each kernel carries its own particle's 1/rho^2
+                V2R = VR * VR
+                V2L = VL * VL
             else:
-                V2R, _ = _v2(v2, hg_factor * HR, VL, VR, VpL, VpR, rij)
-                V2L, _ = _v2(v2, hg_factor * HL, VL, VR, VpL, VpR, rij)
+                V2R = _v2(v2, hg_factor * HR, VL, VR, VpL, VpR, rij)
+                V2L = _v2(v2, hg_factor * HL, VL, VR, VpL, VpR, rij)
             sR_ = kk * HR
             sL_ = kk * HL
             F = (V2R * dw_q(rij / sR_, dim, kid) / sR_ ** (dim + 1)
@@ -531,7 +521,7 @@ def forces(sim, nl, params: Params, a, dedt) -> float:
         g_v = np.zeros((n, dim, dim))
         div_v = np.zeros(n)
         _gradients(sim.ve, sim.me, sim.He, sim.rhoe, sim.Pe, nl.start, nl.nbr, nl.dx, nl.r,
-                   n, dim, sim.kid, g_rho, g_P, g_v, div_v, XF)
+                   n, dim, sim.kid, g_rho, g_P, g_v, div_v, np.empty((n, dim, 3 * dim + 2)))
         params.state["grad_rho"] = g_rho
         params.state["grad_P"] = g_P
         g_rho_e = sim.ghost_vector(g_rho)
@@ -556,7 +546,7 @@ def forces(sim, nl, params: Params, a, dedt) -> float:
     _pair_pass(sim.ve, sim.me, sim.He, sim.rhoe, sim.Pe, sim.ce, g_rho_e, g_P_e, g_v_e, dcond_e,
                nl.start, nl.nbr, nl.dx, nl.r, n, dim, sim.kid, params.gamma, params.rsolver,
                params.tol, params.max_iter, params.v2, params.hg_factor, params.kk,
-               params.order, params.adke, pf, pfv, kc, states, counts, XF)
+               params.order, params.adke, pf, pfv, kc, states, counts)
     missing = np.zeros(n, dtype=np.int64)
     _gather(sim.ve, sim.me, sim.ee, nl.start, nl.nbr, nl.dx, nl.r, n, dim, pf, pfv, kc,
             params.adke, sim.energy, a, dedt, missing)
