@@ -52,6 +52,8 @@ def list_cmd() -> None:
         typer.echo(f"  {name:9s} {c.DESCRIPTION}")
     typer.echo("configs:")
     for p in sorted(CONFIG_DIR.glob("*.yaml")):
+        if p.name == "paper_values.yaml":  # data for the report, not a case
+            continue
         typer.echo(f"  {p.relative_to(CONFIG_DIR.parent)}")
     sweeps = sorted((CONFIG_DIR / "sweeps").glob("*.yaml"))
     for p in sweeps:
@@ -90,7 +92,7 @@ def exact(config: Path = typer.Argument(..., help="a riemann-case config"),
     for w in out["waves"]:
         typer.echo(f"  {w['kind']:12s} x_head = {w['x_head']:.6g}  x_tail = {w['x_tail']:.6g}")
     typer.echo(f"{'x':>10s} {'rho':>10s} {'u':>10s} {'p':>10s}")
-    for row in zip(out["x"], out["rho"], out["u"], out["p"]):
+    for row in zip(out["x"], out["rho"], out["u"], out["p"], strict=True):
         typer.echo(" ".join(f"{v:10.5g}" for v in row))
 
 

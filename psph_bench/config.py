@@ -296,6 +296,11 @@ def for_scheme(cfg: dict, scheme: str) -> dict:
     run["schemes"] = [scheme]
     run["neighbours"] = {scheme: cfg["neighbours"][scheme]}
     run[scheme] = copy.deepcopy(cfg[scheme])
+    if cfg.get("shared_start") and scheme != "psph":
+        # The shared start is P-SPH's pre-passed configuration: what it
+        # depends on is part of every scheme's run.
+        run["neighbours"]["psph"] = cfg["neighbours"]["psph"]
+        run["psph"] = copy.deepcopy(cfg["psph"])
     # Case keys of the other case are irrelevant to this run: drop them so
     # that the hash only depends on what the run reads.
     for case, keys in CASE_KEYS.items():

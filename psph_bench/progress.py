@@ -18,7 +18,8 @@ class Progress:
 
     def __enter__(self):
         if not self.quiet and sys.stderr.isatty():
-            from rich.progress import BarColumn, Progress as RichProgress, TimeElapsedColumn
+            from rich.progress import BarColumn, TimeElapsedColumn
+            from rich.progress import Progress as RichProgress
 
             self._bar = RichProgress("[bold]{task.description}", BarColumn(),
                                      "{task.percentage:>5.1f}%", TimeElapsedColumn(),
