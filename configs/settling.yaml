@@ -10,6 +10,6 @@ c0: 1.0
 damping_time: 0.06
 shared_start: false
 seed: 1
-t_end: 1.0
+t_end: 4.0                # the longest a run may take: it stops once settled (stability.settle_ke_ratio)
 schemes: [mpm, gsph, psph]
 neighbours: {mpm: 180, gsph: 165, psph: 25}   # Table 1's choices; psph 25 is infeasible with eps_unit: support

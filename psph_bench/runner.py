@@ -209,9 +209,11 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
             on_step_row0(sim)
             t_loop = _time.perf_counter()
             try:
+                settled = getattr(case, "settled", None)
                 sim.run(t_end, outputs, on_output, on_step,
                         max_wall_s=float(cfg["run"]["max_wall_s"]) - (t_loop - wall0),
-                        max_steps=int(cfg["time"]["max_steps"]))
+                        max_steps=int(cfg["time"]["max_steps"]),
+                        stop=(lambda s: settled(history, cfg)) if settled else None)
             finally:
                 loop_s = _time.perf_counter() - t_loop - (compile_acc[0] - c_init)
             final = _state(sim)

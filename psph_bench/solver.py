@@ -308,8 +308,12 @@ class Simulation:
         return neighbours.count_inside(self.nl, self.He, self.n)
 
     def run(self, t_end: float, outputs: list[float], on_output, on_step=None,
-            max_wall_s: float = np.inf, max_steps: int = 10**9) -> None:
-        """Integrate to ``t_end``, calling ``on_output(sim)`` at each output time."""
+            max_wall_s: float = np.inf, max_steps: int = 10**9, stop=None) -> None:
+        """Integrate to ``t_end``, calling ``on_output(sim)`` at each output time.
+
+        ``stop(sim)`` returning True ends the run early (a settled state); the
+        last state is then output too.
+        """
         wall0 = _time.perf_counter()
         pending = [t for t in outputs if t > 0]
         on_output(self)
@@ -321,6 +325,8 @@ class Simulation:
             if pending and self.t >= pending[0] * (1 - 1e-14):
                 pending.pop(0)
                 on_output(self)
+            if stop is not None and stop(self):
+                return
             if _time.perf_counter() - wall0 > max_wall_s:
                 raise Timeout(f"wall-clock guard run.max_wall_s = {max_wall_s:g} s hit "
                               f"after {self.step_count} steps", t=self.t)

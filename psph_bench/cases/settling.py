@@ -83,6 +83,23 @@ def analyse(final: dict, initial: dict, cfg: dict, history: dict) -> dict:
     }
 
 
+def settled(history: dict, cfg: dict) -> bool:
+    """Settled: kinetic energy down to ``stability.settle_ke_ratio`` of its peak.
+
+    The run stops there (t_end is the longest it may take); the peak must lie
+    behind us by at least one damping time so a start at rest is not "settled".
+    """
+    ek = history["E_kin"]
+    if len(ek) < 3:
+        return False
+    peak = max(ek)
+    k = ek.index(peak)
+    t = history["t"]
+    if t[-1] - t[k] < max(cfg["damping_time"], 1e-12):
+        return False
+    return ek[-1] <= cfg["stability"]["settle_ke_ratio"] * peak
+
+
 def quality(metrics: dict, cfg: dict, history: dict) -> tuple[bool, str]:
     op = metrics["order_parameter"]
     ratio = metrics["ke_final"] / metrics["ke_peak"] if metrics["ke_peak"] > 0 else 0.0

@@ -1,0 +1,145 @@
+"""GSPH (Inutsuka 2002): V^2 integrals, pair antisymmetry, conservation, Sod accuracy."""
+
+import math
+
+import numpy as np
+import pytest
+
+from psph_bench import config
+from psph_bench.cases import riemann as riemann_case
+from psph_bench.schemes import SCHEMES, gsph
+from psph_bench.solver import Particles, Simulation
+
+
+def _gauss_mean(f, sigma):
+    """<f(s)> over a normal distribution of standard deviation sigma (quadrature)."""
+    s = np.linspace(-10.0 * sigma, 10.0 * sigma, 20001)
+    w = np.exp(-0.5 * (s / sigma) ** 2)
+    return float(np.trapezoid(f(s) * w, s) / np.trapezoid(w, s))
+
+
+@pytest.mark.parametrize("v2", [1, 2])
+def test_v2_is_the_gaussian_integral_of_the_interpolated_volume(v2):
+    # Left at s = -r/2, right at +r/2; the kernel product is a Gaussian of variance h_G^2/4.
+    VL, VR, VpL, VpR, r, hG = 1.3, 0.4, -2.0, 0.7, 0.3, 0.25
+    if v2 == 1:
+        C, D = (VR - VL) / r, 0.5 * (VR + VL)
+
+        def V(s):
+            return C * s + D
+    else:
+        # Hermite cubic through the values and slopes at the two ends.
+        A = np.array([[(-r / 2) ** 3, (r / 2) ** 2, -r / 2, 1.0],
+                      [(r / 2) ** 3, (r / 2) ** 2, r / 2, 1.0],
+                      [3 * (r / 2) ** 2, -r, 1.0, 0.0],
+                      [3 * (r / 2) ** 2, r, 1.0, 0.0]])
+        a, b, c, d = np.linalg.solve(A, [VL, VR, VpL, VpR])
+
+        def V(s):
+            return ((a * s + b) * s + c) * s + d
+    expect = _gauss_mean(lambda s: V(s) ** 2, hG / 2.0)
+    got = gsph._v2.py_func(v2, hG, VL, VR, VpL, VpR, r)
+    assert got == pytest.approx(expect, rel=1e-9)
+
+
+def test_gaussian_length_matches_the_kernel_variance():
+    cfg = config.load("configs/sod.yaml", ["schemes=[gsph]"])
+
+    class _Sim:
+        kid, dim = 0, 1
+
+    p = gsph.setup(cfg, _Sim())
+    assert p.hg_factor == pytest.approx(0.365, abs=1e-3)  # schemes.md: h_G = 0.365 H in 1D
+    assert p.kk == pytest.approx(math.sqrt(2.0))
+    cfg["gsph"]["sqrt2_kernel"] = False
+    cfg["gsph"]["v2_length"] = "pysph"
+    p = gsph.setup(cfg, _Sim())
+    assert (p.kk, p.hg_factor) == (1.0, 0.5)
+    assert gsph.force_kappa(p) == 1.0
+
+
+def _lattice(dim, n_side, seed):
+    rng = np.random.default_rng(seed)
+    d = 1.0 / n_side
+    g = (np.arange(n_side) + 0.5) * d
+    x = np.stack(np.meshgrid(*([g] * dim), indexing="ij"), axis=-1).reshape(-1, dim)
+    x = np.mod(x + 0.15 * d * rng.standard_normal(x.shape), 1.0)
+    n = x.shape[0]
+    return Particles(
+        x=x, v=0.1 * rng.standard_normal((n, dim)), m=np.full(n, d**dim),
+        e=1.0 + 0.2 * rng.random(n), spacing=np.full(n, d), dim=dim,
+        box_lo=np.zeros(dim), box_hi=np.ones(dim), periodic=(True,) * dim, walls=False,
+        energy=True,
+    )
+
+
+@pytest.mark.parametrize(
+    "dim,n_side,ngb,opts",
+    [
+        (1, 64, 6, []),
+        (1, 4, 6, []),  # support wider than half the box: periodic self-images
+        (1, 64, 6, ["gsph.riemann=hllc", "gsph.v2=cubic", "gsph.adke=true"]),
+        (2, 16, 20, []),
+        (2, 16, 20, ["gsph.order=1", "gsph.v2=delta", "gsph.sqrt2_kernel=false"]),
+    ],
+)
+def test_pair_antisymmetry_and_conservation(dim, n_side, ngb, opts):
+    cfg = config.load("configs/sod.yaml", ["schemes=[gsph]", f"neighbours.gsph={ngb}", *opts])
+    sim = Simulation(cfg, SCHEMES["gsph"], _lattice(dim, n_side, seed=dim + n_side))
+    nl, pf = sim.nl, sim.params.state["last_pf"]
+    m = sim.m
+    # Every pair term is computed once: the two entries of a pair are bit-exact opposites.
+    n_checked = 0
+    for i in range(sim.n):
+        for k in range(nl.start[i], nl.start[i + 1]):
+            j = int(nl.nbr[k])
+            if gsph._owner(i, j, k, nl.dx, dim):
+                continue
+            kp = gsph._partner(k, i, j, nl.start, nl.nbr, nl.dx, dim)
+            assert kp >= 0
+            f_ij = -(m[i] * m[j] * pf[kp]) * nl.dx[k] / nl.r[k]
+            f_ji = -(m[j] * m[i] * pf[kp]) * nl.dx[kp] / nl.r[kp]
+            assert np.array_equal(f_ij, -f_ji)
+            n_checked += 1
+    assert n_checked > 0
+    # Total momentum and total energy are conserved by the force to round-off.
+    ma = m[:, None] * sim.a
+    assert np.all(np.isfinite(ma)) and np.abs(ma).sum() > 0
+    assert np.abs(ma.sum(axis=0)).max() <= 1e-13 * np.abs(ma).sum()
+    power = m * (np.sum(sim.v * sim.a, axis=1) + sim.dedt)
+    scale = np.abs(m * np.sum(sim.v * sim.a, axis=1)).sum() + np.abs(m * sim.dedt).sum()
+    assert abs(power.sum()) <= 1e-13 * scale
+
+
+def _sod(opts):
+    cfg = config.load("configs/sod.yaml", ["schemes=[gsph]", *opts])
+    sim = Simulation(cfg, SCHEMES["gsph"], riemann_case.setup(cfg, "gsph"))
+    sim.run(cfg["t_end"], [0, cfg["t_end"]], lambda s: None)
+    x = sim.x[:, 0]
+    rho_ex, _, _, _ = riemann_case.exact(cfg).sample(x, cfg["t_end"], cfg["x0"])
+    w = (x > -0.4) & (x < 0.4)
+    l1 = float(np.mean(np.abs(sim.rho[w] - rho_ex[w])))
+    drift = abs(sim.energies()["E_tot"] - sim.E0) / sim.E0
+    return sim, l1, drift
+
+
+# Calibrated on the paper's Sod (gamma 1.46, 720 particles, t = 0.15, 6 neighbours):
+# measured L1(rho) = 2.43e-3 (exact), 2.39e-3 (HLLC), 5.90e-3 (first order).
+@pytest.mark.parametrize(
+    "opts,l1_max",
+    [([], 2.8e-3), (["gsph.riemann=hllc"], 2.8e-3), (["gsph.order=1"], 6.8e-3)],
+    ids=["exact", "hllc", "first-order"],
+)
+def test_sod_against_exact_solution(opts, l1_max):
+    sim, l1, drift = _sod(opts)
+    assert l1 <= l1_max
+    assert drift <= 1e-5  # total energy conserved to the integrator's error (measured ~1e-6)
+    d = gsph.diagnostics(sim, sim.params)
+    assert all(isinstance(v, (int, float)) for v in d.values())
+    assert 0.0 <= d["first_order_fraction"] <= 1.0
+    if "gsph.order=1" in opts:
+        assert d["limited_fraction"] == 0.0 and d["first_order_fraction"] == 0.0
+    if not opts:
+        assert 1.0 <= d["riemann_iterations_mean"] <= gsph.MAX_ITER
+        fields = gsph.snapshot_fields(sim, sim.params)
+        assert fields["DensityGradients"][0].shape == (sim.n, 1)
