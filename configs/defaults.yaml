@@ -86,6 +86,8 @@ stability:
 
 run:
   max_wall_s: 900.0      # wall-clock guard per run (status timeout beyond it)
+  threads: 0             # numba threads; 0 = auto (1 below run.parallel_min particles, else all)
+  parallel_min: 20000    # auto threading: below this many particles a step is too short to split
 
 output:
   snapshots: 2           # number of snapshots written, evenly in time (>= 2: start and end)

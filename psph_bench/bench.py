@@ -45,6 +45,7 @@ def _measure(case: str, scheme: str) -> dict:
     over = list(over)
     if case.startswith("settle"):
         over.append(f"neighbours.{scheme}={NGB_2D[scheme]}")
+    over.append(f"run.threads={os.environ.get('NUMBA_NUM_THREADS', '1')}")
     cfg = config.load(path, over)
     with _compile_timer() as comp:
         t0 = time.perf_counter()

@@ -116,6 +116,7 @@ class Simulation:
         self.dt_binding = {"cfl": 0, "force": 0, "scheme": 0, "fixed": 0, "output": 0}
         self.newton_iters = 0
         self.n_at_bound = 0
+        self.threads = _set_threads(cfg, self.n)
         self.params = scheme.setup(cfg, self)
         self.kappa = float(scheme.force_kappa(self.params))
         self._forces()
@@ -332,6 +333,23 @@ class Simulation:
                               f"after {self.step_count} steps", t=self.t)
             if self.step_count >= max_steps:
                 raise Timeout(f"time.max_steps = {max_steps} reached", t=self.t)
+
+
+def _set_threads(cfg: dict, n: int) -> int:
+    """Apply the run's numba thread count (run.threads; 0 = auto).
+
+    A 1D shock-tube step takes ~0.3 ms: splitting its loops over threads
+    costs more in synchronisation than it saves (measured 40x slower on a
+    loaded 2-core machine), so small runs go serial.
+    """
+    import numba
+
+    want = int(cfg["run"]["threads"])
+    if want <= 0:
+        want = 1 if n < int(cfg["run"]["parallel_min"]) else numba.config.NUMBA_NUM_THREADS
+    want = max(1, min(want, numba.config.NUMBA_NUM_THREADS))
+    numba.set_num_threads(want)
+    return want
 
 
 def scheme_kappa_guess(scheme) -> float:

@@ -15,7 +15,7 @@ def _gauss_mean(f, sigma):
     """<f(s)> over a normal distribution of standard deviation sigma (quadrature)."""
     s = np.linspace(-10.0 * sigma, 10.0 * sigma, 20001)
     w = np.exp(-0.5 * (s / sigma) ** 2)
-    return float(np.trapezoid(f(s) * w, s) / np.trapezoid(w, s))
+    return float(np.sum(f(s) * w) / np.sum(w))  # uniform grid: the spacing cancels
 
 
 @pytest.mark.parametrize("v2", [1, 2])

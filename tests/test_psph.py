@@ -184,6 +184,32 @@ def test_momentum_and_energy_rate_on_a_perturbed_lattice(dim, n_side, n_ngb, cou
     assert np.all(np.abs(sim.momentum() - p0) < 1e-12 * np.sum(sim.m[:, None] * np.abs(sim.v)))
 
 
+def test_literal_force_is_minus_the_gradient_of_its_potential():
+    """Literal coupling: m_i a_i = -dE_pot/dx_i at fixed H (extra_energy is its potential)."""
+    rng = np.random.default_rng(5)
+    p = _lattice_particles(1, 30, 0.1, rng)
+    sim = Simulation(_cfg(1, 4.0, "psph.coupling=literal", "psph.dissipation=false"),
+                     SCHEMES["psph"], p)
+    prm, H = sim.params, sim.H.copy()
+
+    def e_pot(x):
+        nl = neighbours.build(x, H, 1.0, sim.box_lo, sim.box_hi, sim.periodic)
+        out = np.empty(len(x))
+        psph._literal_potential(nl.start, nl.nbr, nl.r, H, len(x), prm.K * psph.LITERAL_PREFACTOR,
+                                prm.core_q, prm.b_q, prm.B, out)
+        return out.sum()
+
+    assert e_pot(sim.x) == pytest.approx(sim.energies()["E_pot"], rel=1e-12)
+    h = 1e-6
+    grad = np.empty(sim.n)
+    for i in range(sim.n):
+        xp, xm = sim.x.copy(), sim.x.copy()
+        xp[i, 0] += h
+        xm[i, 0] -= h
+        grad[i] = (e_pot(xp) - e_pot(xm)) / (2 * h)
+    np.testing.assert_allclose(sim.m * sim.a[:, 0], -grad, atol=1e-6 * np.abs(grad).max())
+
+
 def test_energy_conserved_on_sod():
     cfg = config.load("configs/sod.yaml", ["schemes=[psph]", "t_end=0.03"])
     sim = Simulation(cfg, SCHEMES["psph"], riemann_case.setup(cfg, "psph"))
@@ -285,3 +311,15 @@ def test_settling_runs_at_a_feasible_count():
     assert d["prepass_pairs_inside_core_raw"] > 100 and d["prepass_q_min"] >= 0.415
     assert d["hardcore_q_min_seen"] > 0.405
     assert all(isinstance(v, (int, float, str, bool)) for v in d.values())
+
+
+def test_shared_start_is_the_prepassed_start():
+    ov = ["schemes=[psph]", "neighbours.psph=15", "particles.n=300", "psph.eta=0.05"]
+    raw = settling_case.setup(config.load("configs/settling.yaml", ov), "psph")
+    cfg = config.load("configs/settling.yaml", ov + ["shared_start=true"])
+    shared = settling_case.setup(cfg, "mpm")  # every scheme gets P-SPH's pre-passed start
+    assert np.max(np.abs(shared.x - raw.x)) > 0
+    sim = Simulation(cfg, SCHEMES["psph"], settling_case.setup(cfg, "psph"))
+    assert sim.params.stats["prepass_iterations"] == 0  # already pre-passed
+    np.testing.assert_array_equal(sim.x, shared.x)
+    assert sim.params.stats["start_q_min"] >= 0.9 * EPS + 0.01

@@ -226,6 +226,33 @@ def _partner(k, i, j, start, nbr, dx, dim):
 # --------------------------------------------------------------------------------------
 
 
+@njit(cache=True, inline="always")
+def _gradient_row_1d(i, v, m, H, rho, P, start, nbr, dx, r, kid, g_rho, g_P, g_v, div_v):
+    """The 1D case of :func:`_gradients` in scalars (M_i is a number)."""
+    Hi = H[i]
+    c = 1.0 / (Hi * Hi)
+    M = 0.0
+    sr = 0.0
+    sp = 0.0
+    sv = 0.0
+    for k in range(start[i], start[i + 1]):
+        rij = r[k]
+        if rij <= 0.0 or rij >= Hi:
+            continue
+        j = nbr[k]
+        w = m[j] * dw_q(rij / Hi, 1, kid) * c * dx[k, 0] / rij  # m_j grad_i W_ij
+        M -= w * dx[k, 0]
+        sr += w * (rho[j] - rho[i])
+        sp += w * (P[j] - P[i])
+        sv += w * (v[j, 0] - v[i, 0])
+    if not M > 1e-12 * rho[i]:
+        M = rho[i]
+    g_rho[i, 0] = sr / M
+    g_P[i, 0] = sp / M
+    g_v[i, 0, 0] = sv / M
+    div_v[i] = sv / M
+
+
 @njit(cache=True, parallel=True)
 def _gradients(v, m, H, rho, P, start, nbr, dx, r, n_real, dim, kid, g_rho, g_P, g_v, div_v,
                work):
@@ -235,6 +262,9 @@ def _gradients(v, m, H, rho, P, start, nbr, dx, r, n_real, dim, kid, g_rho, g_P,
     sums S (d x (d + 2): rho, P, v_0..v_{d-1}).
     """
     for i in prange(n_real):
+        if dim == 1:
+            _gradient_row_1d(i, v, m, H, rho, P, start, nbr, dx, r, kid, g_rho, g_P, g_v, div_v)
+            continue
         Hi = H[i]
         Hd1 = Hi ** (dim + 1)
         M = work[i, :, :dim]
@@ -438,41 +468,54 @@ def _pair_pass(v, m, H, rho, P, c, g_rho, g_P, g_v, dcond, start, nbr, dx, r, n_
 
 
 @njit(cache=True, parallel=True)
-def _gather(v, m, e, start, nbr, dx, r, n_real, dim, pf, pfv, kc, adke, energy, a, dedt,
+def _gather(v, m, e, H, start, nbr, dx, r, n_real, dim, kk, pf, pfv, kc, adke, energy, a, dedt,
             missing):
     """a_i = -sum_j m_j P* F e_ij; de_i/dt = -sum_j m_j P* F (s_i v* - v_i . e_ij) (+ ADKE).
 
     s_i = -1 where i is the pair's left particle (the owner), +1 where right.
     """
     for i in prange(n_real):
+        a0 = 0.0
+        a1 = 0.0
+        a2 = 0.0
         du = 0.0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
+            rij = r[k]
+            if rij <= 0.0 or rij >= kk * max(H[i], H[j]):
+                continue  # the owner stored nothing for this pair
             if _owner(i, j, k, dx, dim):
                 kp = k
                 s = -1.0
             else:
-                if r[k] <= 0.0:
-                    continue
                 kp = _partner(k, i, j, start, nbr, dx, dim)
                 s = 1.0
                 if kp < 0:
                     missing[i] += 1
                     continue
             PF = pf[kp]
-            if PF == 0.0 and not adke:
-                continue
-            inv = 1.0 / r[k]
+            inv = 1.0 / rij
             mPF = m[j] * PF
-            vie = 0.0
-            for d in range(dim):
-                ed = dx[k, d] * inv
-                a[i, d] -= mPF * ed
-                vie += v[i, d] * ed
+            e0 = dx[k, 0] * inv
+            a0 -= mPF * e0
+            vie = v[i, 0] * e0
+            if dim > 1:
+                e1 = dx[k, 1] * inv
+                a1 -= mPF * e1
+                vie += v[i, 1] * e1
+            if dim > 2:
+                e2 = dx[k, 2] * inv
+                a2 -= mPF * e2
+                vie += v[i, 2] * e2
             if energy:
                 du -= m[j] * (s * pfv[kp] - PF * vie)
                 if adke:
                     du += m[j] * kc[kp] * (e[i] - e[j])
+        a[i, 0] = a0
+        if dim > 1:
+            a[i, 1] = a1
+        if dim > 2:
+            a[i, 2] = a2
         dedt[i] = du
 
 
@@ -548,8 +591,8 @@ def forces(sim, nl, params: Params, a, dedt) -> float:
                params.tol, params.max_iter, params.v2, params.hg_factor, params.kk,
                params.order, params.adke, pf, pfv, kc, states, counts)
     missing = np.zeros(n, dtype=np.int64)
-    _gather(sim.ve, sim.me, sim.ee, nl.start, nl.nbr, nl.dx, nl.r, n, dim, pf, pfv, kc,
-            params.adke, sim.energy, a, dedt, missing)
+    _gather(sim.ve, sim.me, sim.ee, sim.He, nl.start, nl.nbr, nl.dx, nl.r, n, dim, params.kk,
+            pf, pfv, kc, params.adke, sim.energy, a, dedt, missing)
     if missing.any():
         raise RuntimeError(f"GSPH: {int(missing.sum())} neighbour entries without a partner "
                            "(the neighbour list is not symmetric)")

@@ -25,9 +25,19 @@ Literal coupling (``psph.coupling: literal``): eq. 13 at face value,
 a_i = (1/m_i) sum_j K 5.25/(6 pi H_ij) f(q_ij) e_ij; no work on e; the
 conserved total adds sum_pairs K 5.25/(6 pi) Phi(q_ij) (``extra_energy``).
 
-Also here: the hard-core pre-pass of the start, the start / breach checks,
-the stiffness time-step criterion dt <= C_s / sqrt(max_i sum_j |da_ij/dr_ij|),
-and the incompressibility control of eqs. 14-16 (after the drift).
+Also here: the hard-core pre-pass of the start (``prepass``), the start and
+breach checks (a pair at q_ij <= 0.9 eps: ``infeasible`` at t = 0, ``unstable``
+later, with q and t), the stiffness time-step criterion
+dt <= C_s / sqrt(max_i sum_j |da_ij/dr_ij|), and the incompressibility control
+of eqs. 14-16 after the drift (``incompressibility_control``; on when psph.eta
+< 0.02 and the case has a rest density). Eq. 16's cap of the pair force at its
+value at xi is moot here: the force is evaluated after the correction. Pairs
+beyond the paper's 5 % force-excess rule are counted and corrected anyway.
+
+Departures and choices, each documented where it is made: the pre-pass and the
+start check solve density and H by bisection (``_density``); the pre-pass's
+Jacobi pushes are under-relaxed (``PREPASS_RELAX``); the control's xi uses the
+mean particle mass.
 
 Length conventions: ``eps_unit: support`` takes eps in units of H as written;
 ``eps_unit: spacing`` takes it in units of the local mean particle spacing
