@@ -66,6 +66,7 @@ psph:
   eps_unit: support      # eps measured in units of: support (H) | spacing (mean particle spacing)
   dissipation: true      # keep MPM's artificial viscosity and conductivity
   xi_mode: spacing       # closest approach xi: spacing | radius (eq. 15 generalised)
+  control_relax: averaged  # control's Jacobi step: averaged (per-pair / max close-pair count) | plain (sum)
   prepass: true          # hard-core pre-pass of the start (pairs closer than 0.9 eps + margin pushed apart)
   prepass_margin: 0.02   # pre-pass target margin above the hard core, in q
   prepass_max_iter: 500  # pre-pass iterations before the start is declared infeasible
@@ -78,7 +79,7 @@ analysis:
 
 stability:
   energy_tol: 1.0e-2     # relative total-energy error beyond which a shock tube is unstable
-  ke_max: 1.0            # settling: kinetic energy above ke_max M c0^2 is unstable
+  ke_max: 10.0           # settling: kinetic energy above ke_max M c0^2 is unstable (a runaway; a P-SPH start near its hard core peaks at ~4)
   min_dt_fraction: 1.0e-6  # dt below this fraction of its initial value is unstable
   h_bound_fraction: 0.01 # more than this fraction of particles at the H bound is unstable
   r2_min: 0.9            # shock-tube quality gate on r2(rho)

@@ -38,6 +38,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "psph.coupling": ("pressure", "literal"),
     "psph.eps_unit": ("support", "spacing"),
     "psph.xi_mode": ("spacing", "radius"),
+    "psph.control_relax": ("averaged", "plain"),
 }
 #: Keys whose value is a dict with free (validated elsewhere) keys.
 FREE_DICTS = {"neighbours"}
@@ -296,6 +297,9 @@ def for_scheme(cfg: dict, scheme: str) -> dict:
     run["schemes"] = [scheme]
     run["neighbours"] = {scheme: cfg["neighbours"][scheme]}
     run[scheme] = copy.deepcopy(cfg[scheme])
+    # Every scheme reads mpm.beta (time-step signal speed); P-SPH reads MPM's
+    # dissipation parameters too.
+    run["mpm"] = copy.deepcopy(cfg["mpm"])
     if cfg.get("shared_start") and scheme != "psph":
         # The shared start is P-SPH's pre-passed configuration: what it
         # depends on is part of every scheme's run.

@@ -57,7 +57,8 @@ def solve_density(m, H, H_search, H_lo, H_hi, start, nbr, r, n_real, dim, kid, e
             rho_h = m[i] * (eta / h) ** dim
             f = rho - rho_h
             df = drho + dim * rho_h / h
-            hn = h - f / df if df > 0.0 else 1.2 * h
+            # A non-positive slope (clustered start): step toward the root's side.
+            hn = h - f / df if df > 0.0 else (0.8 * h if f > 0.0 else 1.2 * h)
             hn = min(max(hn, 0.8 * h), 1.2 * h)
             hn = min(max(hn, hmin), hmax)
             done = abs(hn - h) < tol * h

@@ -43,6 +43,7 @@ from __future__ import annotations
 import contextlib
 import datetime
 import functools
+import hashlib
 import os
 import platform
 import subprocess
@@ -137,9 +138,29 @@ def code_version() -> str:
     version = _package_version()
     info = _git_info()
     if info is None:
-        return version
+        return f"{version}+src{source_hash()}"
     suffix = "-dirty" if info["dirty"] == "1" else ""
-    return f"{version}+g{info['rev']}{suffix}"
+    return f"{version}+g{info['rev']}{suffix}.src{source_hash()}"
+
+
+@functools.lru_cache(maxsize=1)
+def source_hash() -> str:
+    """Short hash of what decides a run's numbers: the package's Python sources
+    and ``configs/defaults.yaml``.
+
+    Run directories are keyed by it (not by the git revision), so any change
+    to the solver, even uncommitted, gives new runs, while a commit that only
+    touches docs or tests reuses finished ones.
+    """
+    h = hashlib.sha256()
+    files = sorted(_PACKAGE_DIR.rglob("*.py"))
+    defaults = _PACKAGE_DIR.parent / "configs" / "defaults.yaml"
+    if defaults.exists():
+        files.append(defaults)
+    for f in files:
+        h.update(str(f.relative_to(_PACKAGE_DIR.parent)).encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:10]
 
 
 # ---------------------------------------------------------------------------

@@ -308,6 +308,7 @@ def _load_index(spec: SweepSpec, root: Path) -> tuple[SweepData | None, str | No
     if not path.exists():
         return None, f"{spec.command()}  (sweep file {_rel_config(path)} does not exist)"
     current = io.code_version()
+    current_src = io.source_hash()
     try:
         from psph_bench import sweep as sweep_mod
     except ImportError:
@@ -349,7 +350,7 @@ def _load_index(spec: SweepSpec, root: Path) -> tuple[SweepData | None, str | No
         s = _load_done(_resolve_run_dir(rd, root)) if isinstance(rd, str) and rd else None
         if s is None:
             undone_n += 1
-        elif s.get("code_version") != current:
+        elif s.get("source_hash", current_src) != current_src:
             stale += 1
         summaries.append(s)
     if undone_n or stale or df.empty:

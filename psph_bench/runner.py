@@ -46,7 +46,7 @@ def results_root(path: str | Path | None) -> Path:
 
 def run_dir_for(cfg: dict, scheme: str, root: Path) -> tuple[Path, dict]:
     run_cfg = config_mod.for_scheme(cfg, scheme)
-    h = config_mod.run_hash(run_cfg, io.code_version())
+    h = config_mod.run_hash(run_cfg, io.source_hash())
     return root / "runs" / cfg["_name"] / scheme / h, run_cfg
 
 
@@ -251,7 +251,8 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
         "total_s": _time.perf_counter() - wall0,
         "particle_updates_per_s": n * steps / loop_s if loop_s > 0 and steps else None,
         "pairs_per_step": int(sim.nl.nbr.size) if sim is not None else None,
-        "code_version": io.code_version(), "hash": run_dir.name,
+        "code_version": io.code_version(), "source_hash": io.source_hash(),
+        "hash": run_dir.name,
         "phase_s": dict(sim.phase_s) if sim is not None else {},
         "dt_binding": dict(sim.dt_binding) if sim is not None else {},
         "newton_iterations_per_particle_step": (sim.newton_iters / max(n * (steps + 1), 1)

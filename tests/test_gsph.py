@@ -29,14 +29,19 @@ def test_v2_is_the_gaussian_integral_of_the_interpolated_volume(v2):
             return C * s + D
     else:
         # Hermite cubic through the values and slopes at the two ends.
-        A = np.array([[(-r / 2) ** 3, (r / 2) ** 2, -r / 2, 1.0],
-                      [(r / 2) ** 3, (r / 2) ** 2, r / 2, 1.0],
-                      [3 * (r / 2) ** 2, -r, 1.0, 0.0],
-                      [3 * (r / 2) ** 2, r, 1.0, 0.0]])
+        A = np.array(
+            [
+                [(-r / 2) ** 3, (r / 2) ** 2, -r / 2, 1.0],
+                [(r / 2) ** 3, (r / 2) ** 2, r / 2, 1.0],
+                [3 * (r / 2) ** 2, -r, 1.0, 0.0],
+                [3 * (r / 2) ** 2, r, 1.0, 0.0],
+            ]
+        )
         a, b, c, d = np.linalg.solve(A, [VL, VR, VpL, VpR])
 
         def V(s):
             return ((a * s + b) * s + c) * s + d
+
     expect = _gauss_mean(lambda s: V(s) ** 2, hG / 2.0)
     got = gsph._v2.py_func(v2, hG, VL, VR, VpL, VpR, r)
     assert got == pytest.approx(expect, rel=1e-9)
@@ -66,9 +71,16 @@ def _lattice(dim, n_side, seed):
     x = np.mod(x + 0.15 * d * rng.standard_normal(x.shape), 1.0)
     n = x.shape[0]
     return Particles(
-        x=x, v=0.1 * rng.standard_normal((n, dim)), m=np.full(n, d**dim),
-        e=1.0 + 0.2 * rng.random(n), spacing=np.full(n, d), dim=dim,
-        box_lo=np.zeros(dim), box_hi=np.ones(dim), periodic=(True,) * dim, walls=False,
+        x=x,
+        v=0.1 * rng.standard_normal((n, dim)),
+        m=np.full(n, d**dim),
+        e=1.0 + 0.2 * rng.random(n),
+        spacing=np.full(n, d),
+        dim=dim,
+        box_lo=np.zeros(dim),
+        box_hi=np.ones(dim),
+        periodic=(True,) * dim,
+        walls=False,
         energy=True,
     )
 
@@ -140,6 +152,6 @@ def test_sod_against_exact_solution(opts, l1_max):
     if "gsph.order=1" in opts:
         assert d["limited_fraction"] == 0.0 and d["first_order_fraction"] == 0.0
     if not opts:
-        assert 1.0 <= d["riemann_iterations_mean"] <= gsph.MAX_ITER
+        assert 1.0 <= d["riemann_iters_mean_last"] <= gsph.MAX_ITER
         fields = gsph.snapshot_fields(sim, sim.params)
         assert fields["DensityGradients"][0].shape == (sim.n, 1)

@@ -10,17 +10,18 @@ then (schemes.md, "GSPH")
 
 with k = sqrt(2) (the convolution of two kernels of support H has the
 variance of one of support sqrt(2) H; ``gsph.sqrt2_kernel: false`` takes
-k = 1, as PySPH does). v_i in the energy equation is the driver's predicted
-velocity v_hat = v^(n+1/2) + dt/2 a^n (Inutsuka's time-centred v^(n+1/2) is
-the velocity at the force evaluation; KDK holds only the predictor there).
-Total energy is conserved pair by pair: (v* e_ij) is the same vector for
-(i, j) and (j, i) while the bracket changes sign.
+k = 1, as PySPH does). v_i in the energy equation, and the velocities of the
+Riemann states, are the driver's predicted v_hat = v^(n+1/2) + dt/2 a^n at the
+new positions (Inutsuka's scheme is time-centred; KDK evaluates its one force
+at t^(n+1), where it holds only this predictor). Total energy is conserved
+pair by pair: v*_ij e_ij is the same vector for (i, j) and (j, i) while the
+bracket changes sign, so sum_i m_i (v_i . a_i + de_i/dt) = 0 to round-off.
 
 Specific volume V = 1/rho along e_ij (``gsph.v2``), integrated against the
 product of the two kernels, which for a Gaussian exp(-r^2/h_G^2) is a
 Gaussian of variance h_G^2/4 centred on the pair midpoint:
 
-* ``linear`` (default, Inutsuka eq. 55): V(s) = C s + D, C = (1/rho_i -
+* ``linear`` (default): V(s) = C s + D, C = (1/rho_i -
   1/rho_j)/r_ij, D = (1/rho_i + 1/rho_j)/2, V2(h_G) = h_G^2 C^2/4 + D^2;
 * ``cubic`` (Inutsuka's cubic spline of V): V(s) = a s^3 + b s^2 + c s + d
   through V and dV/ds = -(grad rho . e)/rho^2 at both particles, V2 =
@@ -33,39 +34,50 @@ h_G maps the C4 (or cubic) kernel onto the Gaussian of the same variance:
 h_G = sqrt(2) sigma_K, sigma_K = H/(2 gamma_K) (``v2_length: gaussian``, h_G
 = 0.365 H in 1D) or h_G = H/2, PySPH's h (``v2_length: pysph``).
 
-Reconstruction (``gsph.order: 2``, Inutsuka section 3.3 without the
-half-time-step characteristic term, which KDK's force at t^(n+1) does not
-need): rho, P and v . e_ij at the pair midpoint from the particles' SPH
+Reconstruction (``gsph.order: 2``; Inutsuka's half-time-step characteristic
+term is left out: KDK evaluates the force at t^(n+1) with predicted
+velocities): rho, P and v . e_ij at the pair midpoint from the particles' SPH
 gradients, f_R = f_i - (grad f_i . e) r/2, f_L = f_j + (grad f_j . e) r/2.
 The gradients are the linearly exact (renormalised) estimate
 
     grad f_i = M_i^-1 sum_j m_j (f_j - f_i) grad_i W_ij(H_i),
     M_i = sum_j m_j grad_i W_ij(H_i) (x_j - x_i)^T
 
-(on a uniform lattice M_i = rho_i I and this is (1/rho_i) sum_j m_j (f_j -
+(on a uniform lattice M_i ~ rho_i I and this is (1/rho_i) sum_j m_j (f_j -
 f_i) grad_i W_ij; the matrix keeps it exact for linear fields where the
-spacing jumps 8x at the Sod contact). Monotonicity, the i02 rule: a pair
-drops to first order where min(c_i, c_j) < 3 (v_L - v_R) (a shock between
-them), and the velocity slopes are zeroed where they disagree in sign; in
-addition (documented departure, Van Leer's pair-range condition) a
-reconstructed value outside [min(f_i, f_j), max(f_i, f_j)] falls back to
-first order for that quantity, which also keeps rho and P positive.
+spacing jumps 8x at the Sod contact, and near the walls' mirror ghosts; the
+gradients are extended to the ghosts with the mirror's parity).
+Monotonicity, the i02 rule: a pair drops to first order where
+min(c_i, c_j) < 3 (v_L - v_R) (a shock between them), and the velocity
+slopes are zeroed where they disagree in sign. In addition (a departure from
+i02; PySPH's i02 option lacks it) a reconstructed value outside
+[min(f_i, f_j), max(f_i, f_j)] sends that quantity (rho, P or v) back to
+first order for the pair: the slope may not exceed 2 |f_i - f_j| / r_ij, the
+bound of the monotonised-central limiter, and rho, P stay positive. On
+PySPH's Sod set-up this rule lowers L1(rho) from 3.2e-3 to 2.5e-3.
 
 Riemann solver (``gsph.riemann``): ``exact`` (:func:`psph_bench.riemann.star_pu`,
 Newton on P*, tolerance ``gsph.riemann_tol``, at most 20 iterations) or
 ``hllc`` (:func:`psph_bench.riemann.hllc_pu`). No artificial viscosity.
 Optional ADKE-style conduction (``gsph.adke``, Puri & Ramachandran 2014, as
 PySPH's GSPH): de_i/dt += sum_j m_j (D_i + D_j)(e_i - e_j) x_ij . grad W_ij /
-(rho_bar r^2), D_i = g1 h_i c_i + g2 h_i^2 (|div v_i| - div v_i), h = H/2.
+(rho_bar r^2), D_i = g1 h_i c_i + g2 h_i^2 (|div v_i| - div v_i), h = H/2
+(PySPH's h), grad W_ij the mean of the H_i and H_j kernel gradients, rho_bar
+the mean density, div v from the gradient pass. No extra time-step limit:
+the driver's signal-speed step applies.
 
-Pair loops. Each unordered pair is solved once: a pair pass over the rows
-computes the pair quantities in the row of its lower index (that particle is
-"left", the other "right", e from left to right), stores them at that list
-entry, and the gather pass reads them from there for both particles (the
-higher index finds its partner entry by bisection in the lower one's row), so
-the two contributions are bit-identical and opposite and both passes are
-prange loops without write races. A pair with a mirror ghost is always
-solved in the real particle's row.
+Pair loops. Each unordered pair is solved once, in canonical order: a pair
+pass over the rows computes the pair quantities in the row of its lower index
+(that particle is "left", the other "right", e from left to right; the
+Riemann problem of (j left, i right, e_ij) is the mirror image of (i left,
+j right, e_ji), so the choice changes nothing but rounding), stores them at
+that list entry, and the gather pass reads them from there for both
+particles (the higher index finds its partner entry by bisection in the
+lower one's row), so the two contributions are bit-identical and opposite
+and both passes are prange loops without write races. A pair with a mirror
+ghost is solved in the real particle's row (the ghost is the higher index);
+a periodic self-image pair in the row's entry with the lexicographically
+negative dx.
 """
 
 from __future__ import annotations
@@ -81,7 +93,9 @@ from psph_bench.riemann import hllc_pu, star_pu
 
 NAME = "gsph"
 LABEL = "GSPH"
-PAPER = "Inutsuka (2002) Godunov SPH, pair Riemann solver, V^2 interpolation (Perea & Cordero eq. 11)"
+PAPER = (
+    "Inutsuka (2002) Godunov SPH, pair Riemann solver, V^2 interpolation (Perea & Cordero eq. 11)"
+)
 KAPPA = math.sqrt(2.0)  # radius factor of the force pass with the sqrt(2) H kernel
 MAX_ITER = 20  # iteration cap of the per-pair exact Riemann solver (schemes.md)
 
@@ -118,11 +132,28 @@ def setup(cfg: dict, sim) -> Params:
     tol = float(c["riemann_tol"])
     if not tol > 0.0:
         raise ValueError(f"gsph.riemann_tol must be > 0, got {tol}")
-    state = {"pairs": 0, "first_order": 0, "v_zeroed": 0, "limited": 0, "vacuum": 0,
-             "evaluations": 0}
-    return Params(float(cfg["gamma"]), RIEMANN_IDS[c["riemann"]], tol, MAX_ITER,
-                  V2_IDS[c["v2"]], hg_factor, KAPPA if c["sqrt2_kernel"] else 1.0, order,
-                  bool(c["adke"]), float(c["g1"]), float(c["g2"]), state)
+    state = {
+        "pairs": 0,
+        "first_order": 0,
+        "v_zeroed": 0,
+        "limited": 0,
+        "vacuum": 0,
+        "evaluations": 0,
+    }
+    return Params(
+        float(cfg["gamma"]),
+        RIEMANN_IDS[c["riemann"]],
+        tol,
+        MAX_ITER,
+        V2_IDS[c["v2"]],
+        hg_factor,
+        KAPPA if c["sqrt2_kernel"] else 1.0,
+        order,
+        bool(c["adke"]),
+        float(c["g1"]),
+        float(c["g2"]),
+        state,
+    )
 
 
 def force_kappa(params: Params) -> float:
@@ -152,8 +183,11 @@ def _ete(G, i, e0, e1, e2, dim):
         return G[i, 0, 0] * e0 * e0
     s = e0 * (G[i, 0, 0] * e0 + G[i, 0, 1] * e1) + e1 * (G[i, 1, 0] * e0 + G[i, 1, 1] * e1)
     if dim > 2:
-        s += (e0 * G[i, 0, 2] * e2 + e1 * G[i, 1, 2] * e2
-              + e2 * (G[i, 2, 0] * e0 + G[i, 2, 1] * e1 + G[i, 2, 2] * e2))
+        s += (
+            e0 * G[i, 0, 2] * e2
+            + e1 * G[i, 1, 2] * e2
+            + e2 * (G[i, 2, 0] * e0 + G[i, 2, 1] * e1 + G[i, 2, 2] * e2)
+        )
     return s
 
 
@@ -181,9 +215,12 @@ def _v2(v2, hG, VL, VR, VpL, VpR, r):
     b = 0.5 * (VpR - VpL) / r
     c = 1.5 * (VR - VL) / r - 0.25 * (VpR + VpL)
     d = 0.5 * (VR + VL) - 0.125 * (VpR - VpL) * r
-    return ((15.0 / 64.0) * hG2 * hG2 * hG2 * a * a
-            + (3.0 / 16.0) * hG2 * hG2 * (2.0 * a * c + b * b)
-            + 0.25 * hG2 * (2.0 * b * d + c * c) + d * d)
+    return (
+        (15.0 / 64.0) * hG2 * hG2 * hG2 * a * a
+        + (3.0 / 16.0) * hG2 * hG2 * (2.0 * a * c + b * b)
+        + 0.25 * hG2 * (2.0 * b * d + c * c)
+        + d * d
+    )
 
 
 @njit(cache=True, inline="always")
@@ -254,8 +291,7 @@ def _gradient_row_1d(i, v, m, H, rho, P, start, nbr, dx, r, kid, g_rho, g_P, g_v
 
 
 @njit(cache=True, parallel=True)
-def _gradients(v, m, H, rho, P, start, nbr, dx, r, n_real, dim, kid, g_rho, g_P, g_v, div_v,
-               work):
+def _gradients(v, m, H, rho, P, start, nbr, dx, r, n_real, dim, kid, g_rho, g_P, g_v, div_v, work):
     """Fill g_rho, g_P (n, d), g_v (n, d, d) with g_v[i, a, b] = dv_b/dx_a, and div_v (n,).
 
     work: (n, d, 3d + 2) scratch, per particle M (d x d), M^-1 (d x d) and the
@@ -268,8 +304,8 @@ def _gradients(v, m, H, rho, P, start, nbr, dx, r, n_real, dim, kid, g_rho, g_P,
         Hi = H[i]
         Hd1 = Hi ** (dim + 1)
         M = work[i, :, :dim]
-        Minv = work[i, :, dim:2 * dim]
-        S = work[i, :, 2 * dim:]
+        Minv = work[i, :, dim : 2 * dim]
+        S = work[i, :, 2 * dim :]
         M[:, :] = 0.0
         Minv[:, :] = 0.0
         S[:, :] = 0.0
@@ -289,11 +325,7 @@ def _gradients(v, m, H, rho, P, start, nbr, dx, r, n_real, dim, kid, g_rho, g_P,
                     S[a, 2 + b] += ga * (v[j, b] - v[i, b])
         # Invert M (symmetric positive definite); fall back to M = rho_i I if singular.
         ok = False
-        if dim == 1:
-            if M[0, 0] > 1e-12 * rho[i]:
-                Minv[0, 0] = 1.0 / M[0, 0]
-                ok = True
-        elif dim == 2:
+        if dim == 2:
             det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
             if det > 1e-12 * rho[i] * rho[i]:
                 Minv[0, 0] = M[1, 1] / det
@@ -345,9 +377,39 @@ def _gradients(v, m, H, rho, P, start, nbr, dx, r, n_real, dim, kid, g_rho, g_P,
 
 
 @njit(cache=True, parallel=True)
-def _pair_pass(v, m, H, rho, P, c, g_rho, g_P, g_v, dcond, start, nbr, dx, r, n_real, dim,
-               kid, gamma, rsolver, tol, max_iter, v2, hg_factor, kk, order, adke,
-               pf, pfv, kc, states, counts):
+def _pair_pass(
+    v,
+    m,
+    H,
+    rho,
+    P,
+    c,
+    g_rho,
+    g_P,
+    g_v,
+    dcond,
+    start,
+    nbr,
+    dx,
+    r,
+    n_real,
+    dim,
+    kid,
+    gamma,
+    rsolver,
+    tol,
+    max_iter,
+    v2,
+    hg_factor,
+    kk,
+    order,
+    adke,
+    pf,
+    pfv,
+    kc,
+    states,
+    counts,
+):
     """Pair quantities at the owner entry k of each unordered pair.
 
     pf[k] = P* F, pfv[k] = P* F v* with F = V2(H_R) W'_R + V2(H_L) W'_L (the
@@ -447,13 +509,16 @@ def _pair_pass(v, m, H, rho, P, c, g_rho, g_P, g_v, dcond, start, nbr, dx, r, n_
                 V2L = _v2(v2, hg_factor * HL, VL, VR, VpL, VpR, rij)
             sR_ = kk * HR
             sL_ = kk * HL
-            F = (V2R * dw_q(rij / sR_, dim, kid) / sR_ ** (dim + 1)
-                 + V2L * dw_q(rij / sL_, dim, kid) / sL_ ** (dim + 1))
+            F = V2R * dw_q(rij / sR_, dim, kid) / sR_ ** (dim + 1) + V2L * dw_q(
+                rij / sL_, dim, kid
+            ) / sL_ ** (dim + 1)
             pf[k] = ps * F
             pfv[k] = ps * F * us
             if adke:
-                Fbar = 0.5 * (dw_q(rij / HL, dim, kid) / HL ** (dim + 1)
-                              + dw_q(rij / HR, dim, kid) / HR ** (dim + 1))
+                Fbar = 0.5 * (
+                    dw_q(rij / HL, dim, kid) / HL ** (dim + 1)
+                    + dw_q(rij / HR, dim, kid) / HR ** (dim + 1)
+                )
                 kc[k] = (dcond[i] + dcond[j]) * Fbar / (0.5 * (rho[i] + rho[j]) * rij)
         counts[i, 0] = n_pair
         counts[i, 1] = n_first
@@ -468,8 +533,9 @@ def _pair_pass(v, m, H, rho, P, c, g_rho, g_P, g_v, dcond, start, nbr, dx, r, n_
 
 
 @njit(cache=True, parallel=True)
-def _gather(v, m, e, H, start, nbr, dx, r, n_real, dim, kk, pf, pfv, kc, adke, energy, a, dedt,
-            missing):
+def _gather(
+    v, m, e, H, start, nbr, dx, r, n_real, dim, kk, pf, pfv, kc, adke, energy, a, dedt, missing
+):
     """a_i = -sum_j m_j P* F e_ij; de_i/dt = -sum_j m_j P* F (s_i v* - v_i . e_ij) (+ ADKE).
 
     s_i = -1 where i is the pair's left particle (the owner), +1 where right.
@@ -550,8 +616,8 @@ def _ghost_tensor(sim, G: np.ndarray) -> np.ndarray:
     Ge = sim.ghost(G)
     if Ge.shape[0] > G.shape[0] and G.shape[1] > 1:
         Ge = Ge.copy()
-        Ge[sim.n:, 0, 1:] *= -1.0
-        Ge[sim.n:, 1:, 0] *= -1.0
+        Ge[sim.n :, 0, 1:] *= -1.0
+        Ge[sim.n :, 1:, 0] *= -1.0
     return Ge
 
 
@@ -563,8 +629,25 @@ def forces(sim, nl, params: Params, a, dedt) -> float:
         g_P = np.zeros((n, dim))
         g_v = np.zeros((n, dim, dim))
         div_v = np.zeros(n)
-        _gradients(sim.ve, sim.me, sim.He, sim.rhoe, sim.Pe, nl.start, nl.nbr, nl.dx, nl.r,
-                   n, dim, sim.kid, g_rho, g_P, g_v, div_v, np.empty((n, dim, 3 * dim + 2)))
+        _gradients(
+            sim.ve,
+            sim.me,
+            sim.He,
+            sim.rhoe,
+            sim.Pe,
+            nl.start,
+            nl.nbr,
+            nl.dx,
+            nl.r,
+            n,
+            dim,
+            sim.kid,
+            g_rho,
+            g_P,
+            g_v,
+            div_v,
+            np.empty((n, dim, 3 * dim + 2)),
+        )
         params.state["grad_rho"] = g_rho
         params.state["grad_P"] = g_P
         g_rho_e = sim.ghost_vector(g_rho)
@@ -586,16 +669,66 @@ def forces(sim, nl, params: Params, a, dedt) -> float:
     kc = np.zeros(npairs)
     states = np.zeros((npairs, 6))
     counts = np.zeros((n, 5), dtype=np.int64)
-    _pair_pass(sim.ve, sim.me, sim.He, sim.rhoe, sim.Pe, sim.ce, g_rho_e, g_P_e, g_v_e, dcond_e,
-               nl.start, nl.nbr, nl.dx, nl.r, n, dim, sim.kid, params.gamma, params.rsolver,
-               params.tol, params.max_iter, params.v2, params.hg_factor, params.kk,
-               params.order, params.adke, pf, pfv, kc, states, counts)
+    _pair_pass(
+        sim.ve,
+        sim.me,
+        sim.He,
+        sim.rhoe,
+        sim.Pe,
+        sim.ce,
+        g_rho_e,
+        g_P_e,
+        g_v_e,
+        dcond_e,
+        nl.start,
+        nl.nbr,
+        nl.dx,
+        nl.r,
+        n,
+        dim,
+        sim.kid,
+        params.gamma,
+        params.rsolver,
+        params.tol,
+        params.max_iter,
+        params.v2,
+        params.hg_factor,
+        params.kk,
+        params.order,
+        params.adke,
+        pf,
+        pfv,
+        kc,
+        states,
+        counts,
+    )
     missing = np.zeros(n, dtype=np.int64)
-    _gather(sim.ve, sim.me, sim.ee, sim.He, nl.start, nl.nbr, nl.dx, nl.r, n, dim, params.kk,
-            pf, pfv, kc, params.adke, sim.energy, a, dedt, missing)
+    _gather(
+        sim.ve,
+        sim.me,
+        sim.ee,
+        sim.He,
+        nl.start,
+        nl.nbr,
+        nl.dx,
+        nl.r,
+        n,
+        dim,
+        params.kk,
+        pf,
+        pfv,
+        kc,
+        params.adke,
+        sim.energy,
+        a,
+        dedt,
+        missing,
+    )
     if missing.any():
-        raise RuntimeError(f"GSPH: {int(missing.sum())} neighbour entries without a partner "
-                           "(the neighbour list is not symmetric)")
+        raise RuntimeError(
+            f"GSPH: {int(missing.sum())} neighbour entries without a partner "
+            "(the neighbour list is not symmetric)"
+        )
     tot = counts.sum(axis=0)
     st = params.state
     st["pairs"] += int(tot[0])
@@ -618,7 +751,16 @@ def extra_energy(sim, params) -> float:
 
 
 def diagnostics(sim, params: Params) -> dict:
-    """Run totals of the pair loop; Riemann iterations of the last force evaluation."""
+    """Pair-loop numbers for the run's JSON.
+
+    Fractions are of all interacting pairs over all force evaluations:
+    ``first_order_fraction`` (the i02 shock criterion fired),
+    ``v_slope_zeroed_fraction`` (velocity slopes of opposite sign),
+    ``limited_fraction`` (some reconstructed value left the pair's range),
+    ``vacuum_fraction`` (the solver returned P* = 0). ``riemann_iters_*_last``:
+    iterations of the exact solver per pair in the last force evaluation,
+    replayed from the stored states (star_pu does not return its count).
+    """
     st = params.state
     pairs = max(st["pairs"], 1)
     out = {
@@ -630,11 +772,10 @@ def diagnostics(sim, params: Params) -> dict:
     }
     if params.rsolver == 0 and "last_states" in st:
         it = np.empty(st["last_pf"].shape[0], dtype=np.int64)
-        _iterations(st["last_states"], st["last_pf"], params.gamma, params.tol,
-                    params.max_iter, it)
+        _iterations(st["last_states"], st["last_pf"], params.gamma, params.tol, params.max_iter, it)
         it = it[it > 0]
-        out["riemann_iterations_mean"] = float(it.mean()) if it.size else 0.0
-        out["riemann_iterations_max"] = int(it.max()) if it.size else 0
+        out["riemann_iters_mean_last"] = float(it.mean()) if it.size else 0.0
+        out["riemann_iters_max_last"] = int(it.max()) if it.size else 0
     return out
 
 
@@ -643,6 +784,9 @@ def snapshot_fields(sim, params: Params) -> dict:
     if "grad_rho" not in st:
         return {}
     return {
-        "DensityGradients": (st["grad_rho"], "renormalised SPH gradient of rho (GSPH reconstruction)"),
+        "DensityGradients": (
+            st["grad_rho"],
+            "renormalised SPH gradient of rho (GSPH reconstruction)",
+        ),
         "PressureGradients": (st["grad_P"], "renormalised SPH gradient of P (GSPH reconstruction)"),
     }

@@ -444,8 +444,21 @@ def _literal_potential(start, nbr, r, H, n_real, Kc, a_core, b_core, B, out):
 
 
 @njit(cache=True, parallel=True)
+def _close_counts(start, nbr, r, H, n_real, q_target, xi, tol, out):
+    """Close pairs per particle (the Jacobi averaging of the control)."""
+    for i in prange(n_real):
+        c = 0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            target = max(q_target * 0.5 * (H[i] + H[j]), xi)
+            if 0.0 < r[k] < target * (1.0 - tol):
+                c += 1
+        out[i] = c
+
+
+@njit(cache=True, parallel=True)
 def _pair_push(start, nbr, dx, r, m, v, H, n_real, q_target, xi, mass_weighted, fix_v,
-               a_core, b_core, B, tol, dxo, dvo, count, beyond, degenerate):
+               a_core, b_core, B, tol, dxo, dvo, count, beyond, degenerate, ncl, averaged):
     """Jacobi pair corrections: every listed pair closer than its target is set to it.
 
     Target distance: max(q_target (H_i+H_j)/2, xi) (pre-pass: xi = 0; control:
@@ -473,6 +486,13 @@ def _pair_push(start, nbr, dx, r, m, v, H, n_real, q_target, xi, mass_weighted, 
                 ndg += 1
                 continue
             w = m[j] / (m[i] + m[j]) if mass_weighted else 0.5
+            if averaged:
+                # Position-based-dynamics averaging: a pair's correction is
+                # divided by the larger close-pair count of its two particles
+                # (the same factor on both sides keeps momentum), so a
+                # crowded particle is not pushed by the sum of all its pairs.
+                nj = ncl[j] if j < n_real else ncl[i]
+                w = w / max(1, max(ncl[i], nj))
             g = w * (target - rij) / rij
             for d in range(dim):
                 dxo[i, d] += g * dx[k, d]
@@ -642,7 +662,8 @@ def prepass(scene: _Scene, x: np.ndarray, eps_q: float, margin: float, max_iter:
                              pairs_below=int(np.count_nonzero(q < q_ok)) // 2)
         m_ext = np.concatenate([scene.m, scene.m[src]])
         _pair_push(nl.start, nl.nbr, nl.dx, nl.r, m_ext, v0, H_ext, n, q_t, 0.0, False, False,
-                   a, 0.85 * eps_q, 1.0, 0.0, dxo, dvo, cnt, bey, deg)
+                   a, 0.85 * eps_q, 1.0, 0.0, dxo, dvo, cnt, bey, deg,
+                   np.zeros(1, np.int64), False)
         dxo *= PREPASS_RELAX
         if np.any(deg):
             raise Infeasible("P-SPH pre-pass: coincident particles (r = 0) in the start",
@@ -668,8 +689,33 @@ def _count_close(x, xi, box_lo, box_hi, periodic) -> tuple[int, float]:
     return int(np.count_nonzero(close)) // 2, float(nl.r.min()) if nl.r.size else np.inf
 
 
+def _safe_fraction(x, dxo, H, core, box_lo, box_hi, periodic, halvings: int = 6) -> float:
+    """Largest lambda in {1, 1/2, ..., 2^-halvings} whose step x + lambda dxo puts no
+    pair inside the hard core (q_ij <= core); 0 if none does.
+
+    Scaling every correction by one factor keeps the step momentum-conserving
+    and order-independent; it stops the control from pushing a particle out
+    of one close pair into a third particle's core (measured: a first-step
+    breach at q = 0.38 with the unguarded step, 15 neighbours).
+    """
+    lam = 1.0
+    for _ in range(halvings + 1):
+        xt = x + lam * dxo
+        for ax, per in enumerate(periodic):
+            if per:
+                L = box_hi[ax] - box_lo[ax]
+                xt[:, ax] = box_lo[ax] + np.mod(xt[:, ax] - box_lo[ax], L)
+        nl = neighbours.build(xt, H, 1.0, box_lo, box_hi, periodic)
+        q, _, _ = _pair_q(nl, H, x.shape[0])
+        if q.size == 0 or float(q.min()) > core:
+            return lam
+        lam *= 0.5
+    return 0.0
+
+
 def incompressibility_control(x, v, m, H, xi, box_lo, box_hi, periodic, eps_q, zeta,
-                              sweeps: int = 1, count_left: bool = True):
+                              sweeps: int = 1, count_left: bool = True,
+                              averaged: bool = False):
     """Eqs. 14-16 as the suite runs them, in place on x and v (no ghosts).
 
     Every pair closer than xi is moved apart along e_ij to xi, the deficit
@@ -705,16 +751,26 @@ def incompressibility_control(x, v, m, H, xi, box_lo, box_hi, periodic, eps_q, z
     Hxi = np.full(n, xi)
     for _sweep in range(sweeps):
         nl = neighbours.build(x, Hxi, 1.0, box_lo, box_hi, periodic)
+        ncl = np.zeros(n, np.int64)
+        if averaged:
+            _close_counts(nl.start, nl.nbr, nl.r, H, n, 0.0, xi, XI_TOL, ncl)
         _pair_push(nl.start, nl.nbr, nl.dx, nl.r, m, v, H, n, 0.0, xi, True, True,
-                   a, b, B, XI_TOL, dxo, dvo, cnt, bey, deg)
+                   a, b, B, XI_TOL, dxo, dvo, cnt, bey, deg, ncl, averaged)
         pairs = int(cnt.sum()) // 2
         out["pairs"] += pairs
         out["beyond"] += int(bey.sum()) // 2
         out["degenerate"] += int(deg.sum()) // 2
         if pairs == 0:
             break
-        x += dxo
-        v += dvo
+        # Guard with a margin: H changes in the next density solve.
+        lam = (_safe_fraction(x, dxo, H, a * 1.02, box_lo, box_hi, periodic)
+               if averaged else 1.0)
+        out["lambda_min"] = min(out.get("lambda_min", 1.0), lam)
+        if lam == 0.0:
+            out["skipped"] = out.get("skipped", 0) + 1
+            break
+        x += lam * dxo
+        v += lam * dvo
         for ax, per in enumerate(periodic):
             if per:
                 x[:, ax] = box_lo[ax] + np.mod(x[:, ax] - box_lo[ax], box_hi[ax] - box_lo[ax])
@@ -752,6 +808,7 @@ class Params(NamedTuple):
     stiffness: float        # C_s
     control: bool           # incompressibility control on
     eta_c: float            # compressibility coefficient eta (psph.eta)
+    control_relax: str      # plain (the spec's Jacobi sum) | averaged (PBD averaging)
     xi_mode: str
     xi: float               # closest approach (length), 0 when the control is off
     stats: dict             # plain numbers updated during the run (diagnostics)
@@ -829,7 +886,7 @@ def setup(cfg: dict, sim) -> Params:
         eps_q=eps_q, core_q=a, b_q=b, B=B, zeta=zeta, sigma=float(ps["sigma"]),
         q0=q0(eps_q, zeta), A=cal.A, K=K, alpha=float(mp["alpha"]), beta=float(mp["beta"]),
         alpha_u=float(mp["alpha_u"]), stiffness=float(cfg["time"]["stiffness"]),
-        control=control, eta_c=float(ps["eta"]), xi_mode=str(ps["xi_mode"]), xi=float(xi),
+        control=control, eta_c=float(ps["eta"]), control_relax=str(ps["control_relax"]), xi_mode=str(ps["xi_mode"]), xi=float(xi),
         stats=stats)
 
 
@@ -865,13 +922,17 @@ def forces(sim, nl, params: Params, a, dedt) -> float:
 
 
 def after_drift(sim, params: Params, dt: float) -> None:
-    """The incompressibility control (eqs. 14-16) on sim.x, sim.v (periodic box, no walls)."""
+    """The incompressibility control (eqs. 14-16) on sim.x, sim.v (periodic box, no walls).
+
+    sim.v is v^(n+1/2) here; the 5 % rule uses the H of the last force pass.
+    """
     if not params.control:
         return None
     if sim.p.walls:
         raise NotImplementedError("P-SPH incompressibility control with mirror walls")
     out = incompressibility_control(sim.x, sim.v, sim.m, sim.H, params.xi, sim.box_lo,
-                                    sim.box_hi, sim.periodic, params.eps_q, params.zeta)
+                                    sim.box_hi, sim.periodic, params.eps_q, params.zeta,
+                                    averaged=params.control_relax == "averaged")
     st = params.stats
     st["control_steps"] += 1
     st["control_steps_with_pairs"] += int(out["pairs"] > 0)
@@ -886,6 +947,9 @@ def after_drift(sim, params: Params, dt: float) -> None:
     st["last_step_beyond_5pc"] = out["beyond"]
     st["last_step_left"] = out["left"]
     st["last_step_ke_removed"] = out["ke_removed"]
+    st["control_lambda_min"] = min(st.get("control_lambda_min", 1.0),
+                                   out.get("lambda_min", 1.0))
+    st["control_skipped"] = st.get("control_skipped", 0) + out.get("skipped", 0)
     return None
 
 
