@@ -152,7 +152,7 @@ def star_pu(rhoL, uL, pL, rhoR, uR, pR, gamma, tol, max_iter):
         else:
             hi = p
         p_new = p - f / (dfL + dfR)
-        if not (lo < p_new < hi):
+        if not (lo < p_new < hi) and not (p_new > 0.0 and abs(p_new - p) < 0.5 * tol * (p_new + p)):
             # Newton left the bracket (overshoot below zero from above the root)
             p_new = 0.5 * (lo + hi) if hi < math.inf else 2.0 * p
         change = 2.0 * abs(p_new - p) / (p_new + p)
