@@ -8,9 +8,30 @@ from pathlib import Path
 
 __version__ = "0.1.0"
 
+_PKG = Path(__file__).resolve().parent
+# Modules that present numbers but never change them: editing them neither
+# invalidates finished runs nor the compiled cache.
+PRESENTATION = {"report.py", "figures.py", "cli.py", "sweep.py", "bench.py", "progress.py"}
+
+
+def solver_sources() -> list[Path]:
+    """The files whose content decides a run's numbers (sorted)."""
+    files = [f for f in sorted(_PKG.rglob("*.py"))
+             if not (f.parent == _PKG and f.name in PRESENTATION)]
+    defaults = _PKG.parent / "configs" / "defaults.yaml"
+    return files + ([defaults] if defaults.exists() else [])
+
+
+def sources_digest() -> str:
+    h = hashlib.sha256()
+    for f in solver_sources():
+        h.update(str(f.relative_to(_PKG.parent)).encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
 
 def _numba_cache_dir() -> None:
-    """Key numba's on-disk cache by the package's sources.
+    """Key numba's on-disk cache by the solver's sources.
 
     Numba invalidates a cached function only when its own file changes, not
     when a function it calls from another module does (a changed Riemann
@@ -20,12 +41,8 @@ def _numba_cache_dir() -> None:
     """
     if "NUMBA_CACHE_DIR" in os.environ:
         return
-    pkg = Path(__file__).resolve().parent
-    h = hashlib.sha256()
-    for f in sorted(pkg.rglob("*.py")):
-        h.update(f.read_bytes())
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    os.environ["NUMBA_CACHE_DIR"] = str(base / "psph-bench" / "numba" / h.hexdigest()[:12])
+    os.environ["NUMBA_CACHE_DIR"] = str(base / "psph-bench" / "numba" / sources_digest()[:12])
 
 
 _numba_cache_dir()

@@ -145,22 +145,16 @@ def code_version() -> str:
 
 @functools.lru_cache(maxsize=1)
 def source_hash() -> str:
-    """Short hash of what decides a run's numbers: the package's Python sources
-    and ``configs/defaults.yaml``.
+    """Short hash of what decides a run's numbers: the solver's sources and
+    ``configs/defaults.yaml`` (:func:`psph_bench.solver_sources`).
 
     Run directories are keyed by it (not by the git revision), so any change
     to the solver, even uncommitted, gives new runs, while a commit that only
-    touches docs or tests reuses finished ones.
+    touches the report, docs or tests reuses finished ones.
     """
-    h = hashlib.sha256()
-    files = sorted(_PACKAGE_DIR.rglob("*.py"))
-    defaults = _PACKAGE_DIR.parent / "configs" / "defaults.yaml"
-    if defaults.exists():
-        files.append(defaults)
-    for f in files:
-        h.update(str(f.relative_to(_PACKAGE_DIR.parent)).encode())
-        h.update(f.read_bytes())
-    return h.hexdigest()[:10]
+    from psph_bench import sources_digest
+
+    return sources_digest()[:10]
 
 
 # ---------------------------------------------------------------------------

@@ -126,8 +126,8 @@ def default_plan() -> Plan:
     report to show beside it). P-SPH's 25 neighbours is infeasible with
     ``eps_unit: support`` (the lattice check admits about 12.3-22.3 in 2D at
     eps = 0.45: ``schemes.psph.feasible_range(2)``), so two stand-ins follow:
-    the same count with ``eps_unit: spacing`` and the nearest admitted count,
-    22, with the default reading.
+    the same count with ``eps_unit: spacing`` and 18, inside the count range
+    the lattice check admits, with the default reading.
     """
     runs: list[RunSpec] = []
     for case in ("sod", "blast"):
@@ -146,13 +146,18 @@ def default_plan() -> Plan:
             "settling",
             "settling.yaml",
             "psph",
-            ("schemes=[psph]", "neighbours={psph: 22}"),
-            label="N_ngb 22, nearest count the lattice check admits",
+            ("schemes=[psph]", "neighbours={psph: 18}"),
+            label="N_ngb 18, inside the lattice check's 12.3-22.3",
             fallback_for="settling/psph",
         ),
     ]
     runs += [
-        RunSpec("settling_shared", "settling.yaml", s, ("shared_start=true",)) for s in SCHEME_ORDER
+        # P-SPH's pre-pass does not converge at its Table 1 count (25 is
+        # inside the hard core on the lattice): the shared start is P-SPH's
+        # pre-pass at 15, the count it settles at in the neighbour sweep.
+        RunSpec("settling_shared", "settling.yaml", s, ("shared_start=true", "neighbours.psph=15"),
+                label="shared start: P-SPH pre-pass at N_ngb 15")
+        for s in SCHEME_ORDER
     ]
     sweeps = (
         SweepSpec("table1", "sweeps/neighbours.yaml"),

@@ -290,7 +290,11 @@ def _scalar_params(params) -> dict:
 
 
 def _flat_metrics(metrics: dict) -> dict:
-    return {k: v for k, v in (metrics or {}).items() if not isinstance(v, (dict, list))}
+    """The run's numbers for the final snapshot's /psph attributes (nested dicts
+    such as the order parameter flatten there; profiles and width details stay
+    in summary.json)."""
+    return {k: v for k, v in (metrics or {}).items()
+            if not isinstance(v, list) and k not in ("widths", "gr")}
 
 
 def _energy_error(history: dict):

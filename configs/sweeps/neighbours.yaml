@@ -13,3 +13,4 @@ variants:
   psph:
     support: {psph.eps_unit: support}
     spacing: {psph.eps_unit: spacing}
+refine: neighbours
