@@ -43,7 +43,6 @@ from __future__ import annotations
 import contextlib
 import datetime
 import functools
-import hashlib
 import os
 import platform
 import subprocess

@@ -147,7 +147,7 @@ def default_plan() -> Plan:
             "settling.yaml",
             "psph",
             ("schemes=[psph]", "neighbours={psph: 18}"),
-            label="N_ngb 18, inside the lattice check's 12.3-22.3",
+            label="N_ngb 18",
             fallback_for="settling/psph",
         ),
     ]
