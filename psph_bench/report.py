@@ -1946,6 +1946,27 @@ MISSION_DEPARTURES = [
     ("eq. 11", "V_ij called velocities", "specific-volume integrals (Inutsuka 2002)"),
     ("eq. 16", "corrections beyond 5 % skipped", "applied and counted"),
     (
+        "eqs. 14-16, how corrections combine",
+        "each close pair corrected (the paper moves only j)",
+        "both particles move, shares by mass; the Jacobi sum is averaged per pair by the "
+        "larger close-pair count of its particles (as position-based dynamics does) and "
+        "scaled by one factor lambda <= 1 so no pair lands inside the hard core "
+        "(psph.control_relax: averaged). The plain sum (control_relax: plain) breached the "
+        "core in the first step (q = 0.23 at 15 neighbours)",
+    ),
+    (
+        "hard-core pre-pass",
+        "no pre-pass (a random start has hundreds of pairs inside the core)",
+        "pairs below q = 0.9 eps + 0.02 pushed apart, half-steps (full steps did not "
+        "converge at 18 neighbours); a pre-pass that does not converge is infeasible",
+    ),
+    (
+        "settling end",
+        "not stated",
+        "a run stops once its kinetic energy is 1e-3 of its peak (t_end = 4 is the cap); "
+        "unstable only beyond 10 M c0^2 (a start near P-SPH's hard core peaks near 4)",
+    ),
+    (
         "eq. 17",
         "s = (m−1)(n−1)",
         "s = the count of distinct nearest-neighbour pairs; ς in % of d_l",
