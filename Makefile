@@ -27,6 +27,7 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python -m psph_bench.bench
+	$(BIN)/python -m psph_bench.scene_cost results/tables
 
 report: $(STAMP)
 	$(BIN)/psph report --run-missing

@@ -75,7 +75,7 @@ psph:
 analysis:
   window_fraction: 0.1   # evaluation window: domain minus this fraction on each side
   grid_points: 4000      # grid of the Gaussian convolution in the width fits
-  gr_bins: 60            # bins of g(r) for the settling case
+  gr_bins: 150           # bins of g(r) for the settling case (out to half the shorter box side)
 
 stability:
   energy_tol: 1.0e-2     # relative total-energy error beyond which a shock tube is unstable

@@ -92,7 +92,8 @@ def _subprocess(case: str, scheme: str, threads: int, cache_dir: str | None) -> 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--one", nargs=2, metavar=("CASE", "SCHEME"), help=argparse.SUPPRESS)
-    ap.add_argument("--cases", nargs="*", default=["sod1d", "settle2d_1e3", "settle2d_1e4"],
+    ap.add_argument("--cases", nargs="*",
+                    default=["sod1d", "settle2d_1e3", "settle2d_1e4", "settle2d_1e5"],
                     help=f"cases among {', '.join(CASES)}")
     ap.add_argument("--schemes", nargs="*", default=["mpm", "gsph", "psph"])
     ap.add_argument("--threads", nargs="*", type=int, default=[1, 2])
@@ -110,6 +111,10 @@ def main(argv: list[str] | None = None) -> int:
             rows.append(r)
             print(json.dumps(r), flush=True)
             for case in args.cases:
+                if case == "settle2d_1e5" and scheme == "psph":
+                    # P-SPH's hard-core pre-pass of a random start dominates
+                    # at 1e5 particles (hundreds of neighbour searches).
+                    continue
                 for th in args.threads:
                     r = _subprocess(case, scheme, th, None)
                     r["cache"] = "cached"

@@ -40,3 +40,17 @@ def mirror_sources(x: np.ndarray, lo: float, hi: float, depth: float):
     wall = np.empty(2 * n, dtype=np.float64)
     g = _count_and_fill(np.ascontiguousarray(x[:, 0]), lo, hi, depth, src, wall)
     return src[:g], wall[:g]
+
+
+def mirror_extend(x: np.ndarray, lo: float, hi: float, depth: float):
+    """Positions followed by their mirror ghosts at the walls lo/hi (axis 0).
+
+    Returns
+    -------
+    x_ext : (N + G, d) positions, ghosts last
+    src : (G,) int64, the real particle each ghost copies
+    """
+    src, wall = mirror_sources(x, lo, hi, depth)
+    xg = x[src].copy()
+    xg[:, 0] = 2.0 * wall - xg[:, 0]
+    return np.concatenate([x, xg]), src

@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit, prange
 
 from psph_bench import neighbours
-from psph_bench.boundaries import mirror_sources
+from psph_bench.boundaries import mirror_extend
 from psph_bench.density import eta_for_neighbours, solve_density
 from psph_bench.eos import ideal_gas
 from psph_bench.errors import Infeasible, Timeout, Unstable
@@ -128,11 +128,8 @@ class Simulation:
         if not self.p.walls:
             self.src = np.empty(0, dtype=np.int64)
             return x_real
-        src, wall = mirror_sources(x_real, self.box_lo[0], self.box_hi[0], depth)
-        self.src = src
-        xg = x_real[src].copy()
-        xg[:, 0] = 2.0 * wall - xg[:, 0]
-        return np.concatenate([x_real, xg])
+        x_ext, self.src = mirror_extend(x_real, self.box_lo[0], self.box_hi[0], depth)
+        return x_ext
 
     def ghost(self, q: np.ndarray, parity: float = 1.0) -> np.ndarray:
         """Extend a real-particle array with its ghost copies (parity -1 negates)."""

@@ -56,7 +56,7 @@ import numpy as np
 from numba import njit, prange
 
 from psph_bench import neighbours
-from psph_bench.boundaries import mirror_sources
+from psph_bench.boundaries import mirror_extend
 from psph_bench.density import V_D, eta_for_neighbours, solve_density
 from psph_bench.dissipation import conduction, viscosity
 from psph_bench.errors import Infeasible, Unstable
@@ -553,10 +553,7 @@ def _extend(scene: _Scene, x: np.ndarray, depth: float):
     """Positions plus mirror ghosts (as Simulation._extend); returns (x_ext, src)."""
     if not scene.walls:
         return x, np.empty(0, dtype=np.int64)
-    src, wall = mirror_sources(x, scene.box_lo[0], scene.box_hi[0], depth)
-    xg = x[src].copy()
-    xg[:, 0] = 2.0 * wall - xg[:, 0]
-    return np.concatenate([x, xg]), src
+    return mirror_extend(x, scene.box_lo[0], scene.box_hi[0], depth)
 
 
 def _wrap(scene_or_sim, x: np.ndarray) -> None:

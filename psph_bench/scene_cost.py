@@ -1,0 +1,133 @@
+"""What "model only what a scene requires" saves: specialised path vs all terms.
+
+For each scene the solver runs a path chosen by what the case declares; this
+measures, on the scene's own state, the cost of that path against a path
+that evaluates the terms the scene does not need, and checks that the
+results are identical where the extra terms are zero:
+
+* settling (2D, no energy equation): MPM's force loop with ``energy=False``
+  (the scene's path) against ``energy=True`` (pdV work, viscous heating and
+  conduction computed and thrown away); accelerations must be bit-identical;
+* the shock tube (1D, walls): the sorted 1D neighbour sweep against the
+  general cell-list search with a periodic wrap (a box wide enough that no
+  image reaches a particle); the neighbour lists must be identical;
+* the settling scene's periodic search against the same search in 3D slots
+  is not separable here: one compiled search serves 1D-3D (its cells carry
+  unused axes at one cell each), so there is no cheaper lower-dimension
+  variant to compare.
+
+Writes results/tables/scene_cost.{md,csv}. A measurement, not a test.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def _best(f, reps: int = 20, rounds: int = 5) -> float:
+    best = np.inf
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        for _ in range(reps):
+            f()
+        best = min(best, (time.perf_counter() - t0) / reps)
+    return best
+
+
+def _settling_energy_terms() -> dict:
+    from psph_bench import config
+    from psph_bench.cases import settling
+    from psph_bench.schemes import SCHEMES, mpm
+    from psph_bench.solver import Simulation
+
+    cfg = config.load(config.CONFIG_DIR / "settling.yaml", ["neighbours.mpm=50"])
+    sim = Simulation(cfg, SCHEMES["mpm"], settling.setup(cfg, "mpm"))
+    for _ in range(5):  # a state with velocities
+        sim.step(cfg["t_end"])
+    nl, p = sim.nl, sim.params
+    out = {}
+    for energy in (False, True):
+        a = np.zeros((sim.n, sim.dim))
+        de = np.zeros(sim.n)
+
+        def call(energy=energy, a=a, de=de):
+            a[:] = 0.0
+            mpm._forces(sim.xe, sim.ve, sim.me, sim.ee, sim.He, sim.rhoe, sim.omegae, sim.Pe,
+                        sim.ce, nl.start, nl.nbr, nl.dx, nl.r, sim.n, sim.dim, sim.kid,
+                        p.alpha, p.beta, p.alpha_u, energy, a, de)
+
+        call()
+        out[energy] = (_best(call), a.copy())
+    identical = bool(np.array_equal(out[False][1], out[True][1]))
+    return {"scene": "settling (2D, MPM, 980 particles, N_ngb 50)",
+            "required": "force loop without the energy equation",
+            "all_terms": "energy equation evaluated too (pdV, heating, conduction)",
+            "required_us": 1e6 * out[False][0], "all_terms_us": 1e6 * out[True][0],
+            "ratio": out[True][0] / out[False][0], "identical": identical}
+
+
+def _tube_periodic_search() -> dict:
+    from psph_bench import config, neighbours
+    from psph_bench.cases import riemann
+    from psph_bench.schemes import SCHEMES
+    from psph_bench.solver import SEARCH_SLACK, Simulation
+
+    cfg = config.load(config.CONFIG_DIR / "sod.yaml")
+    sim = Simulation(cfg, SCHEMES["mpm"], riemann.setup(cfg, "mpm"))
+    for _ in range(50):
+        sim.step(cfg["t_end"])
+    x, H = sim.xe, sim.He * SEARCH_SLACK
+    lo, hi = sim.box_lo, sim.box_hi
+    pad = 4.0 * float(H.max())  # wide enough that no periodic image reaches
+
+    def sorted_path():
+        return neighbours.build(x, H, 1.0, lo, hi, (False,), n_query=sim.n)
+
+    def periodic_path():
+        return neighbours.build(x, H, 1.0, lo - pad, hi + pad, (True,), n_query=sim.n)
+
+    a, b = sorted_path(), periodic_path()
+    identical = all(np.array_equal(u, v) for u, v in zip(a, b, strict=True))
+    ta, tb = _best(sorted_path, 50), _best(periodic_path, 50)
+    return {"scene": "Sod (1D, walls, 720 particles + ghosts)",
+            "required": "sorted 1D sweep, open axis",
+            "all_terms": "general cell lists with a periodic wrap",
+            "required_us": 1e6 * ta, "all_terms_us": 1e6 * tb, "ratio": tb / ta,
+            "identical": identical}
+
+
+def _markdown(df) -> list[str]:
+    def cell(v):
+        return f"{v:.3g}" if isinstance(v, float) else str(v)
+
+    lines = ["| " + " | ".join(df.columns) + " |", "|" + " --- |" * len(df.columns)]
+    lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in df.itertuples(index=False)]
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    import numba
+    import pandas as pd
+
+    from psph_bench.io import atomic_write_text, code_version
+
+    numba.set_num_threads(1)
+    rows = [_settling_energy_terms(), _tube_periodic_search()]
+    df = pd.DataFrame(rows)
+    out = Path(argv[0] if argv else "results/tables")
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "scene_cost.csv", df.to_csv(index=False))
+    md = ["# Model only what a scene requires: cost of the scene's path against all terms",
+          "", f"Serial, best of 5 rounds; code {code_version()}.", "",
+          *_markdown(df), ""]
+    atomic_write_text(out / "scene_cost.md", "\n".join(md))
+    print("\n".join(md))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
