@@ -1724,6 +1724,95 @@ def extra_tradeoff(sw: SweepData) -> tuple[Extra, Extra, pd.DataFrame]:
     return tr, conv, ran
 
 
+#: L1(rho) levels of the time-to-accuracy table, per case (Sod's errors are
+#: ~10x smaller than the blast wave's at the same N).
+L1_LEVELS = {"sod": (1e-2, 5e-3, 2e-3, 1e-3), "blast": (1e-1, 5e-2, 3e-2, 2e-2)}
+
+
+def extra_time_to_accuracy(ran: pd.DataFrame) -> Extra:
+    """Loop wall time each scheme needs to reach given L1(rho) levels.
+
+    Per case and scheme, over every neighbour count of the trade-off sweep,
+    the cheapest run at or below each level; an interpolated time (log-log
+    between the two runs of one neighbour count that bracket the level) is
+    given beside it. "not reached" means no run got there.
+    """
+    recs = []
+    for (cfg, scheme), sub in ran.groupby(["config", "scheme"]):
+        for lev in L1_LEVELS.get(str(cfg), (1e-2, 5e-3, 2e-3)):
+            ok = sub[sub["l1_rho"].astype(float) <= lev]
+            interp = None
+            for _k, grp in sub.groupby([c for c in sub.columns if c == "neighbours"] or
+                                       ["config"]):
+                g = grp.sort_values("N")
+                e = g["l1_rho"].astype(float).to_numpy()
+                w = g["wall_s"].astype(float).to_numpy()
+                for a in range(len(g) - 1):
+                    if e[a] > lev >= e[a + 1] and e[a + 1] > 0 and w[a] > 0:
+                        f = np.log(lev / e[a]) / np.log(e[a + 1] / e[a])
+                        t = float(np.exp(np.log(w[a]) + f * np.log(w[a + 1] / w[a])))
+                        interp = t if interp is None else min(interp, t)
+            if len(ok):
+                best = ok.loc[ok["wall_s"].astype(float).idxmin()]
+                fastest = float(best["wall_s"])
+                how = f"N {int(best['N'])}" + (
+                    f", N_ngb {best['neighbours']:g}" if "neighbours" in best else "")
+            else:
+                fastest, how = None, "not reached"
+            recs.append({"config": cfg, "scheme": scheme, "L1 ρ level": lev,
+                         "fastest run (s)": fastest, "that run": how,
+                         "interpolated (s)": interp})
+    return Extra(
+        "time_to_accuracy",
+        "Extra: loop wall time to reach an L1(ρ) level (trade-off sweep)",
+        pd.DataFrame.from_records(recs),
+        ["Fastest run of any neighbour count with L1(ρ) at or below the level, and the "
+         "time interpolated log-log between the two resolutions of one neighbour count "
+         "that bracket it (the smaller over neighbour counts). Compile time excluded."],
+    )
+
+
+def extra_throughput(root: Path) -> Extra | None:
+    """The newest ``make bench`` JSON (results/bench/<date>.json), as a table."""
+    files = sorted((root / "bench").glob("*.json"))
+    if not files:
+        return None
+    doc = json.loads(files[-1].read_text())
+    recs = []
+    for r in doc.get("rows", []):
+        if "error" in r:
+            continue
+        recs.append({
+            "case": r["case"], "scheme": r["scheme"], "N": r["n_particles"],
+            "threads": r["threads"], "cache": r["cache"], "steps": r["steps"],
+            "updates/s": r["particle_updates_per_s"],
+            "pairs/s": r["pair_interactions_per_s"], "compile_s": r["compile_s"],
+            **{f"{k} (s)": v for k, v in r.get("phase_s", {}).items()},
+        })
+    return Extra(
+        "throughput",
+        f"Extra: throughput (`make bench`, {files[-1].name}, code {doc.get('code_version')})",
+        pd.DataFrame.from_records(recs),
+        ["Particle updates/s = N x steps / solver-loop seconds, compile excluded; pairs/s the "
+         "same for listed pairs; each row a fresh process. 'cold' = an empty numba cache; "
+         "the phases are neighbour search, density-H solve, force, integration."],
+    )
+
+
+def extra_scene_cost(root: Path) -> Extra | None:
+    path = root / "tables" / "scene_cost.csv"
+    if not path.exists():
+        return None
+    return Extra(
+        "scene_cost_report",
+        "Extra: model only what a scene requires (`make bench`)",
+        pd.read_csv(path),
+        ["Cost of one call of the scene's specialised path against a path that evaluates "
+         "terms the scene does not need, on the scene's own state; `identical`: the "
+         "results agree bit for bit where the extra terms are zero."],
+    )
+
+
 def _is_resolution(c: str) -> bool:
     c = c.lower()
     return c in ("n", "particles.n", "particles", "resolution", "n_particles") or c.endswith(".n")
@@ -2223,7 +2312,10 @@ def render(g: Gathered) -> tuple[dict[str, bytes], list[str]]:
     trade = None
     if "tradeoff" in g.sweeps:
         tr, conv, trade = extra_tradeoff(g.sweeps["tradeoff"])
-        extras += [tr, conv]
+        extras += [tr, conv, extra_time_to_accuracy(trade)]
+    for x in (extra_throughput(g.root), extra_scene_cost(g.root)):
+        if x is not None:
+            extras.append(x)
     for sw in g.sweeps.values():
         extras.append(extra_sweep(sw))
     for x in extras:

@@ -498,3 +498,19 @@ def test_full_studies_from_synthetic_sweeps(tmp_path):
     assert "tradeoff_sod_small.png" in figs
     assert "stability_ext_test_sod_small_cfl.png" in figs
     assert "stability_ext_test_sod_small_res.png" in figs
+
+
+def test_time_to_accuracy_interpolates_log_log():
+    import pandas as pd
+
+    from psph_bench.report import extra_time_to_accuracy
+
+    ran = pd.DataFrame({"config": ["sod"] * 3, "scheme": ["mpm"] * 3, "neighbours": [6.0] * 3,
+                        "N": [100, 200, 400], "wall_s": [1.0, 4.0, 16.0],
+                        "l1_rho": [2e-2, 1e-2, 5e-3]})
+    df = extra_time_to_accuracy(ran).df.set_index("L1 ρ level")
+    # L1 halves as time quadruples: 1e-2 is reached by the N=200 run (4 s) exactly,
+    # 5e-3 by N=400 (16 s); 2e-3 is never reached.
+    assert df.loc[1e-2, "fastest run (s)"] == 4.0
+    assert abs(df.loc[5e-3, "interpolated (s)"] - 16.0) < 1e-9
+    assert df.loc[2e-3, "that run"] == "not reached"
