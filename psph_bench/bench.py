@@ -20,6 +20,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 # (label, config, overrides, steps): Sod is the reference set-up
 # (PySPH's: gamma 1.4, 720 particles); 2D runs use the settling box.
 CASES = {
@@ -69,12 +71,25 @@ def _measure(case: str, scheme: str) -> dict:
         loop = time.perf_counter() - t0 - (comp[0] - c1)
     nsteps = sim.step_count - n0
     pairs = int(sim.nl.nbr.size)
+    # I/O: one snapshot of the final state, as the runner writes it.
+    from psph_bench.io import write_snapshot
+    from psph_bench.kernels import KERNEL_GAMMA
+
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        write_snapshot(Path(tmp) / "snapshot_0000.hdf5", x=sim.x, v=sim.v, m=sim.m, H=sim.H,
+                       e=sim.e, rho=sim.rho, P=sim.P, ids=np.arange(sim.n), dim=sim.dim,
+                       box_lo=sim.box_lo, box_hi=sim.box_hi, time=sim.t, step=sim.step_count,
+                       kernel_name=cfg["kernel"], kernel_gamma=KERNEL_GAMMA[(sim.kid, sim.dim)],
+                       n_ngb_target=sim.n_ngb, eta=sim.eta, cfl=cfg["time"]["cfl"],
+                       scheme_name=scheme, scheme_params={}, config_flat={}, run_attrs={})
+        io_s = time.perf_counter() - t0
     return {"case": case, "scheme": scheme, "dimension": sim.dim, "n_particles": sim.n,
             "threads": get_num_threads(), "steps": nsteps, "loop_s": loop,
             "particle_updates_per_s": sim.n * nsteps / loop,
             "pair_interactions_per_s": pairs * nsteps / loop, "pairs_per_step": pairs,
             "compile_s": comp[0], "compile_in_setup_s": compile_setup, "setup_s": setup_s,
-            "phase_s": dict(sim.phase_s)}
+            "phase_s": dict(sim.phase_s), "io_s_per_snapshot": io_s}
 
 
 def _subprocess(case: str, scheme: str, threads: int, cache_dir: str | None) -> dict:

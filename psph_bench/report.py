@@ -1640,6 +1640,8 @@ def sweep_frame(sw: SweepData) -> pd.DataFrame:
                 "l1_p": m.get("l1_p"),
                 "l1_e": m.get("l1_e"),
                 "r2_rho": m.get("r2_rho"),
+                "r2_u": m.get("r2_u"),
+                "compile_s": s.get("compile_s"),
                 "summary": summary_relpath(s) if s else "",
             }
         )
@@ -1680,6 +1682,8 @@ def extra_tradeoff(sw: SweepData) -> tuple[Extra, Extra, pd.DataFrame]:
             "l1_rho",
             "l1_u",
             "r2_rho",
+            "r2_u",
+            "compile_s",
             "pareto",
             "summary",
         ]
@@ -1788,6 +1792,7 @@ def extra_throughput(root: Path) -> Extra | None:
             "updates/s": r["particle_updates_per_s"],
             "pairs/s": r["pair_interactions_per_s"], "compile_s": r["compile_s"],
             **{f"{k} (s)": v for k, v in r.get("phase_s", {}).items()},
+            "I/O per snapshot (s)": r.get("io_s_per_snapshot"),
         })
     return Extra(
         "throughput",
@@ -1811,6 +1816,34 @@ def extra_scene_cost(root: Path) -> Extra | None:
          "terms the scene does not need, on the scene's own state; `identical`: the "
          "results agree bit for bit where the extra terms are zero."],
     )
+
+
+def tradeoff_csv(trade: pd.DataFrame) -> pd.DataFrame:
+    """results/tables/tradeoff.csv: case, scheme, n_particles, neighbours, steps,
+    wall_s, compile_s, l1_rho, l1_u, r2_rho, r2_u, pareto, summary."""
+    df = pd.DataFrame({
+        "case": trade["config"], "scheme": trade["scheme"], "n_particles": trade["N"],
+        "neighbours": trade["neighbours"] if "neighbours" in trade else None,
+        "steps": trade["steps"], "wall_s": trade["wall_s"], "compile_s": trade["compile_s"],
+        "l1_rho": trade["l1_rho"], "l1_u": trade["l1_u"], "r2_rho": trade["r2_rho"],
+        "r2_u": trade["r2_u"], "pareto": trade["pareto"], "summary": trade["summary"]})
+    return df.sort_values(["case", "scheme", "neighbours", "n_particles"]).reset_index(drop=True)
+
+
+def stability_tables(sw: SweepData) -> dict[str, pd.DataFrame]:
+    """results/tables/stability_<sweep>[_<part>].csv: every run's status and reason."""
+    rows = sw.rows.drop(columns=["_summary"])
+    keep = [c for c in ("part", "config", "scheme", "variant", *sw.swept, "status",
+                        "status_reason", "status_time", "steps", "wall_s", "run_dir")
+            if c in rows.columns]
+    keep = list(dict.fromkeys(keep))
+    out = {}
+    groups = rows.groupby("part") if "part" in rows.columns else [(None, rows)]
+    for part, sub in groups:
+        name = f"stability_{sw.name}" + (f"_{part}" if part else "")
+        cols = [c for c in keep if sub[c].notna().any()]
+        out[name] = sub[cols].reset_index(drop=True)
+    return out
 
 
 def _is_resolution(c: str) -> bool:
@@ -2428,6 +2461,15 @@ def render(g: Gathered) -> tuple[dict[str, bytes], list[str]]:
                 "time, one line per scheme; the Pareto front (runs no other run beats on both) "
                 "is marked.",
             )
+    if trade is not None:
+        # The trade-off front in the columns users script against (issue contract).
+        out["tables/tradeoff.csv"] = tradeoff_csv(trade).to_csv(
+            index=False, lineterminator="\n").encode()
+    for role in ("extremes", "fine"):
+        sw = g.sweeps.get(role)
+        if sw is not None:
+            for name, df in stability_tables(sw).items():
+                out[f"tables/{name}.csv"] = df.to_csv(index=False, lineterminator="\n").encode()
     for role in ("extremes", "fine", "tradeoff"):
         sw = g.sweeps.get(role)
         if sw is None:
