@@ -92,4 +92,4 @@ run:
 
 output:
   snapshots: 2           # number of snapshots written, evenly in time (>= 2: start and end)
-  statistics_every: 1    # write a statistics.csv row every this many steps
+  statistics_every: 1    # write a statistics.csv row every this many steps (and the last)

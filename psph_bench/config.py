@@ -258,6 +258,8 @@ def validate(cfg: dict, source: str) -> None:
     if cfg["particles"]["n"] < 2:
         raise ConfigError(source, "particles.n", f"needs at least 2 particles, "
                           f"got {cfg['particles']['n']}")
+    if cfg["output"]["statistics_every"] < 1:
+        raise ConfigError(source, "output.statistics_every", "must be >= 1")
     if cfg["output"]["snapshots"] < 2:
         raise ConfigError(source, "output.snapshots", "must be >= 2 (start and end)")
     if cfg["density"]["h_bound"] <= 1:

@@ -184,7 +184,7 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
             history[k].append(en[k])
         for a, key in enumerate(("px", "py", "pz")):
             history[key].append(float(mom[a]) if a < dim else 0.0)
-        history["n_ngb_mean"].append(float(np.nan))
+        history["n_ngb_mean"].append(s.neighbour_count()[0])
         if s.energy and s.tau == 0.0:
             err = abs(en["E_tot"] - s.E0) / max(abs(s.E0), 1e-300)
             if err > cfg["stability"]["energy_tol"]:
@@ -204,9 +204,7 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
             particles = case.setup(cfg, scheme)
             sim = Simulation(cfg, sch, particles)
             c_init = compile_acc[0]
-            # First output: statistics row 0 and snapshot 0.
-            on_step_row0 = on_step
-            on_step_row0(sim)
+            on_step(sim)  # statistics row 0: the initial state
             t_loop = _time.perf_counter()
             try:
                 settled = getattr(case, "settled", None)
@@ -271,7 +269,7 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
     else:
         summary["metrics"] = metrics or None
     summary = _jsonable(summary)
-    _write_statistics(run_dir, history)
+    _write_statistics(run_dir, history, int(cfg["output"]["statistics_every"]))
     log(f"{scheme} on {cfg['_name']}: {status} ({reason}); {steps} steps, "
         f"loop {loop_s:.3f} s, compile {compile_s:.2f} s")
     io.atomic_write_text(run_dir / "log.txt", "\n".join(log_lines) + "\n")
@@ -312,8 +310,13 @@ def _momentum_error(history: dict, sim):
     return float(np.max(np.abs(p - p[0]))) / scale
 
 
-def _write_statistics(run_dir: Path, history: dict) -> None:
+def _write_statistics(run_dir: Path, history: dict, every: int = 1) -> None:
+    """statistics.csv: every ``every``-th step and always the last (the run's
+    checks see every step; the file keeps what output.statistics_every asks)."""
     rows = [",".join(STAT_COLUMNS)]
-    for i in range(len(history["t"])):
+    n = len(history["t"])
+    for i in range(n):
+        if i % max(every, 1) and i != n - 1:
+            continue
         rows.append(",".join(repr(float(history[c][i])) for c in STAT_COLUMNS))
     io.atomic_write_text(run_dir / "statistics.csv", "\n".join(rows) + "\n")

@@ -148,10 +148,6 @@ class Simulation:
         g[:, 0] = -g[:, 0]
         return np.concatenate([q, g])
 
-    def ghost_gradient_scalar(self, g: np.ndarray) -> np.ndarray:
-        """Extend the (N, d) gradient of a scalar: the normal component flips."""
-        return self.ghost_vector(g)
-
     # --- forces ---------------------------------------------------------------
     def _forces(self, v_hat: np.ndarray | None = None, e_hat: np.ndarray | None = None):
         """Density, EOS and the scheme's force at the current positions."""
@@ -159,7 +155,8 @@ class Simulation:
         v_hat = self.v if v_hat is None else v_hat
         e_hat = self.e if e_hat is None else e_hat
         t0 = _time.perf_counter()
-        kappa_max = max(1.0, getattr(self, "kappa", scheme_kappa_guess(self.scheme)))
+        # One list serves the density pass (kappa 1) and the force pass.
+        kappa_max = max(1.0, self.kappa)
         for _attempt in range(6):
             H_search = np.minimum(self.H * SEARCH_SLACK, self.H_hi)
             depth = kappa_max * float(H_search.max()) * 1.0001
@@ -218,7 +215,7 @@ class Simulation:
         vsig = np.empty(self.n)
         beta = float(cfg["mpm"]["beta"])
         signal_speed(self.ve, self.ce, nl.start, nl.nbr, nl.dx, nl.r, self.He, self.n,
-                     self.kappa if hasattr(self, "kappa") else kappa_max, beta, vsig)
+                     self.kappa, beta, vsig)
         self.vsig = vsig
 
     def check_state(self):
@@ -348,6 +345,3 @@ def _set_threads(cfg: dict, n: int) -> int:
     numba.set_num_threads(want)
     return want
 
-
-def scheme_kappa_guess(scheme) -> float:
-    return float(getattr(scheme, "KAPPA", 1.0))
