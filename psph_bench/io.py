@@ -111,7 +111,9 @@ def _git_info() -> dict[str, str] | None:
     rev = _git("rev-parse", "--short", "HEAD")
     if not rev:
         return None
-    status = _git("status", "--porcelain", "--untracked-files=no")
+    # Dirty means the code or configs differ from the commit; regenerated
+    # results/ (which a report run rewrites) do not make the code dirty.
+    status = _git("status", "--porcelain", "--untracked-files=no", "--", "psph_bench", "configs")
     return {
         "rev": rev,
         "dirty": "1" if status else "0",  # unknown status counts as clean
