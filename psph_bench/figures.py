@@ -738,17 +738,19 @@ def fig_stability_maps(df, swept: list[str], sweep_name: str) -> list[tuple[str,
         nx = max(len(_sorted_values(sub[xcol].dropna())), 1)
         ny = max(len(_sorted_values(sub[ycol].dropna())), 1) if ycol else 1
         with style():
+            # One row per scheme, stacked: a long swept axis stays readable
+            # (side by side, a 19-count sweep made a figure 3400 px wide).
             fig, axes = plt.subplots(
-                1,
                 len(schemes),
+                1,
                 figsize=(
-                    max(3.6, 0.42 * nx + 1.6) * len(schemes),
-                    (2.3 if ycol else 1.75) + 0.42 * ny,
+                    max(5.0, 0.42 * nx + 1.6),
+                    ((1.9 if ycol else 1.5) + 0.42 * ny) * len(schemes) + 0.6,
                 ),
                 squeeze=False,
             )
             for j, s in enumerate(schemes):
-                ax = axes[0, j]
+                ax = axes[j, 0]
                 ss = sub[sub["scheme"] == s]
                 xv = _sorted_values(ss[xcol].dropna())
                 yv = _sorted_values(ss[ycol].dropna()) if ycol else [""]
