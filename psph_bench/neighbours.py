@@ -689,6 +689,22 @@ def brute_force(
     return NeighbourList(*_brute(n_query, xw, H, kappa, Lsh, per, dim))
 
 
+@njit(cache=True)
+def _count_inside(start, r, H, n_query):
+    """Per-row count of entries with r < H_i (no temporaries: called every step)."""
+    s = 0.0
+    s2 = 0.0
+    for i in range(n_query):
+        c = 0
+        for k in range(start[i], start[i + 1]):
+            if r[k] < H[i]:
+                c += 1
+        s += c
+        s2 += c * c
+    mean = s / n_query
+    return mean, np.sqrt(max(s2 / n_query - mean * mean, 0.0))
+
+
 def count_inside(nl: NeighbourList, H: np.ndarray, n_query: int) -> tuple[float, float]:
     """Measured discrete neighbour count: entries with r < H_i per queried particle.
 
@@ -696,11 +712,8 @@ def count_inside(nl: NeighbourList, H: np.ndarray, n_query: int) -> tuple[float,
     -------
     (mean, std) over particles 0..n_query-1 (metrics.md, "Neighbour count").
     """
-    H = np.asarray(H, dtype=np.float64)
     n_query = int(n_query)
     if n_query == 0:
         return 0.0, 0.0
-    rows = np.repeat(np.arange(n_query), np.diff(nl.start[: n_query + 1]))
-    inside = nl.r[: rows.size] < H[rows]
-    counts = np.bincount(rows[inside], minlength=n_query)
-    return float(counts.mean()), float(counts.std())
+    mean, std = _count_inside(nl.start, nl.r, np.ascontiguousarray(H, dtype=np.float64), n_query)
+    return float(mean), float(std)
