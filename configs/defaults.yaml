@@ -42,9 +42,12 @@ density:
   h_bound: 8.0           # H_i kept within [1/h_bound, h_bound] x its initial eta_H (m/rho)^(1/d)
 
 mpm:
-  alpha: 1.0             # artificial viscosity alpha (fixed)
+  alpha: 1.0             # artificial viscosity alpha (fixed; the maximum alpha_max when the switch is on)
   beta: 2.0              # signal-velocity beta (Price's code: 2)
   alpha_u: 1.0           # artificial conductivity alpha_u (Price 2008)
+  switch: none           # per-particle alpha switch (MPM only; P-SPH keeps mpm.alpha): none | morris_monaghan
+  alpha_min: 0.1         # floor alpha_min of the switch (alpha_i starts at mpm.alpha)
+  switch_decay: 0.1      # C in the switch's decay time tau_i = h_i / (C c_i), h_i = H_i/2
 
 gsph:
   riemann: exact         # per-pair Riemann solver: exact (Newton, <= 20 iterations) | hllc
@@ -89,6 +92,7 @@ run:
   max_wall_s: 900.0      # wall-clock guard per run (status timeout beyond it)
   threads: 0             # numba threads; 0 = auto (1 below run.parallel_min particles, else all)
   parallel_min: 20000    # auto threading: below this many particles a step is too short to split
+  neighbour_skin: 0.2    # Verlet skin: open-box lists built at (1+skin) x search radius, kept while valid (0 = rebuild each step)
 
 output:
   snapshots: 2           # number of snapshots written, evenly in time (>= 2: start and end)

@@ -51,6 +51,15 @@ def mirror_extend(x: np.ndarray, lo: float, hi: float, depth: float):
     src : (G,) int64, the real particle each ghost copies
     """
     src, wall = mirror_sources(x, lo, hi, depth)
+    return mirror_positions(x, src, wall), src
+
+
+def mirror_positions(x: np.ndarray, src: np.ndarray, wall: np.ndarray) -> np.ndarray:
+    """Positions followed by the reflections of x[src] in ``wall`` (axis 0).
+
+    A kept ghost set (a neighbour list reused across steps) is moved with
+    its sources this way, bit for bit as a fresh ``mirror_extend`` places it.
+    """
     xg = x[src].copy()
     xg[:, 0] = 2.0 * wall - xg[:, 0]
-    return np.concatenate([x, xg]), src
+    return np.concatenate([x, xg])

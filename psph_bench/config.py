@@ -32,6 +32,7 @@ CASE_KEYS: dict[str, set[str]] = {
 #: against their registries in :func:`validate`).
 CHOICES: dict[str, tuple[str, ...]] = {
     "kernel": ("wendland_c4", "cubic_spline"),
+    "mpm.switch": ("none", "morris_monaghan"),
     "gsph.riemann": ("exact", "hllc"),
     "gsph.v2": ("linear", "delta", "cubic"),
     "gsph.v2_length": ("gaussian", "pysph"),
@@ -255,6 +256,9 @@ def validate(cfg: dict, source: str) -> None:
               "density.tol", "run.max_wall_s")
     if cfg["time"]["dt"] < 0:
         raise ConfigError(source, "time.dt", "must be >= 0 (0 = adaptive)")
+    if not 0.0 <= cfg["run"]["neighbour_skin"] <= 2.0:
+        raise ConfigError(source, "run.neighbour_skin",
+                          f"must be in [0, 2] (0 = rebuild every step), got {cfg['run']['neighbour_skin']!r}")
     if cfg["particles"]["n"] < 2:
         raise ConfigError(source, "particles.n", f"needs at least 2 particles, "
                           f"got {cfg['particles']['n']}")

@@ -51,6 +51,9 @@ def solve_density(m, H, H_search, H_lo, H_hi, start, nbr, r, n_real, dim, kid, e
         flag = 0
         it = 0
         converged = False
+        rho = 0.0
+        drho = 0.0
+        hn = h
         while it < max_iter:
             it += 1
             rho, drho = _sums(i, h, m, start, nbr, r, dim, kid)
@@ -61,11 +64,12 @@ def solve_density(m, H, H_search, H_lo, H_hi, start, nbr, r, n_real, dim, kid, e
             hn = h - f / df if df > 0.0 else (0.8 * h if f > 0.0 else 1.2 * h)
             hn = min(max(hn, 0.8 * h), 1.2 * h)
             hn = min(max(hn, hmin), hmax)
-            done = abs(hn - h) < tol * h
-            h = hn
-            if done:
+            if abs(hn - h) < tol * h:
+                # Converged: keep this h, whose sums are in hand (its Newton
+                # step is below tol h), rather than pay for them again at hn.
                 converged = True
                 break
+            h = hn
         if not converged:
             # f(H) = rho_sum(H) - m (eta/H)^d increases with H: bisect.
             lo, hi = hmin, hmax
@@ -80,11 +84,14 @@ def solve_density(m, H, H_search, H_lo, H_hi, start, nbr, r, n_real, dim, kid, e
                 if hi - lo < tol * mid:
                     break
             h = 0.5 * (lo + hi)
+            hn = h
             flag = 3
-        rho, drho = _sums(i, h, m, start, nbr, r, dim, kid)
-        if h >= H_search[i] * (1.0 - 1e-12) and H_search[i] < H_hi[i]:
+            rho, drho = _sums(i, h, m, start, nbr, r, dim, kid)
+        # Bounds are judged on the step Newton proposed (hn): an h within tol
+        # of a bound whose step is clamped there has not found the root.
+        if hn >= H_search[i] * (1.0 - 1e-12) and H_search[i] < H_hi[i]:
             flag = 2
-        elif h <= hmin * (1.0 + 1e-9) or h >= H_hi[i] * (1.0 - 1e-9):
+        elif hn <= hmin * (1.0 + 1e-9) or hn >= H_hi[i] * (1.0 - 1e-9):
             flag = 1
         H[i] = h
         rho_out[i] = rho

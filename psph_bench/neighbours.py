@@ -390,7 +390,8 @@ def _brute(n_query, xw, H, kappa, Lsh, per, dim):
 # particle test ~8x too many candidates; here blocks of _BLOCK sorted
 # particles carry their max H, a block too far for max(H_i, H_block) is
 # skipped whole, and the scan stops once no later block can reach i.
-_BLOCK = 8
+_BLOCK_SHIFT = 3
+_BLOCK = 1 << _BLOCK_SHIFT
 
 
 @njit(cache=True)
@@ -412,12 +413,13 @@ def _sorted_prep(xs, Hs):
 
 
 @njit(cache=True, inline="always")
-def _sorted_scan(p, xs, Hs, order, bmax, right, left, kappa, fill, off, step, nbr, dx, r):
-    """Scan one side of sorted position p (step +1 right, -1 left).
+def _sorted_scan(p, xs, Hs, order, bmax, right, left, kappa, step, tj, tr):
+    """Collect the neighbours on one side of sorted position p, nearest first.
 
-    Entries go to off, off + step, ... so that the left side can be written
-    backwards: a row then runs in increasing x, which is increasing j when
-    particles are numbered along the tube (the insertion sort is then linear).
+    step +1 scans right, -1 left; returns the count written to tj (index) and
+    tr (distance). One pass per side (no separate count) and bit operations
+    for the block index (_BLOCK is 2**_BLOCK_SHIFT): a build costs ~60 % of
+    a count-then-fill double scan.
     """
     n = xs.shape[0]
     xi = xs[p]
@@ -426,20 +428,17 @@ def _sorted_scan(p, xs, Hs, order, bmax, right, left, kappa, fill, off, step, nb
     k = p + step
     edge = 0 if step > 0 else _BLOCK - 1  # the block element nearest to p
     while 0 <= k < n:
-        b = k // _BLOCK
+        b = k >> _BLOCK_SHIFT
         d = (xs[k] - xi) * step
         reach = right[b] if step > 0 else left[b]
         if d >= kappa * max(Hi, reach):
             break  # no later block can reach i
-        if k % _BLOCK == edge and d >= kappa * max(Hi, bmax[b]):
+        if (k & (_BLOCK - 1)) == edge and d >= kappa * max(Hi, bmax[b]):
             k += step * _BLOCK  # this whole block is out of reach
             continue
         if d < kappa * max(Hi, Hs[k]):
-            if fill:
-                a = off + step * c
-                nbr[a] = order[k]
-                dx[a, 0] = xi - xs[k]
-                r[a] = d
+            tj[c] = order[k]
+            tr[c] = d
             c += 1
         k += step
     return c
@@ -451,34 +450,39 @@ def _sorted_build(x, H, kappa, n_query, cap):
     order = np.argsort(x, kind="mergesort")
     xs = x[order]
     Hs = H[order]
-    rank = np.empty(x.shape[0], np.int64)
-    for k in range(order.shape[0]):
+    n = x.shape[0]
+    rank = np.empty(n, np.int64)
+    for k in range(n):
         rank[order[k]] = k
     bmax, right, left = _sorted_prep(xs, Hs)
     start = np.zeros(n_query + 1, np.int64)
     nbr = np.empty(cap, np.int64)
     dx = np.empty((cap, 1))
     r = np.empty(cap)
-    e_i = np.empty(0, np.int64)
-    e_f = np.empty((0, 1))
-    e_r = np.empty(0)
+    tj = np.empty(n, np.int64)
+    tr = np.empty(n)
     lo = 0
     for i in range(n_query):
         p = rank[i]
-        # Count first (cheap, cache-hot) so both sides can be written in place.
-        nl = _sorted_scan(p, xs, Hs, order, bmax, right, left, kappa, False, 0, -1,
-                          e_i, e_f, e_r)
-        if lo + nl >= cap:
+        # Left side nearest first, written backwards: a row then runs in
+        # increasing x, which is increasing j when particles are numbered
+        # along the tube (the insertion sort below is then linear).
+        nl = _sorted_scan(p, xs, Hs, order, bmax, right, left, kappa, -1, tj, tr)
+        if lo + nl > cap:
             return start, nbr, dx, r, -1
-        _sorted_scan(p, xs, Hs, order, bmax, right, left, kappa, True, lo + nl - 1, -1,
-                     nbr, dx, r)
-        # Right side: bounded by the remaining capacity.
-        nr = _sorted_scan(p, xs, Hs, order, bmax, right, left, kappa, False, 0, 1,
-                          e_i, e_f, e_r)
-        if lo + nl + nr > cap:
-            return start, nbr, dx, r, -1
-        _sorted_scan(p, xs, Hs, order, bmax, right, left, kappa, True, lo + nl, 1, nbr, dx, r)
+        for a in range(nl):
+            nbr[lo + nl - 1 - a] = tj[a]
+            r[lo + nl - 1 - a] = tr[a]
+        nr = _sorted_scan(p, xs, Hs, order, bmax, right, left, kappa, 1, tj, tr)
         hi = lo + nl + nr
+        if hi > cap:
+            return start, nbr, dx, r, -1
+        for a in range(nr):
+            nbr[lo + nl + a] = tj[a]
+            r[lo + nl + a] = tr[a]
+        xi = x[i]
+        for a in range(lo, hi):
+            dx[a, 0] = xi - x[nbr[a]]
         start[i + 1] = hi
         if hi - lo > 48:
             # Long rows of randomly numbered particles: a real sort.
@@ -717,3 +721,61 @@ def count_inside(nl: NeighbourList, H: np.ndarray, n_query: int) -> tuple[float,
         return 0.0, 0.0
     mean, std = _count_inside(nl.start, nl.r, np.ascontiguousarray(H, dtype=np.float64), n_query)
     return float(mean), float(std)
+
+
+# --------------------------------------------------------------------------
+# Reuse across steps (Verlet skin), open boxes only.
+
+
+@njit(cache=True)
+def reuse_open(x, x0, H_need, H_build, kappa, src, wall, x_ext, start, nbr, dx, r):
+    """Refresh a kept list at new positions if it still holds every needed pair.
+
+    A pair missing from a list built with radii H_build had
+    r0 >= kappa max(Hb_i, Hb_j); after displacements d_i, d_j <= d_max,
+    r >= r0 - d_i - d_j, so it stays out of reach of kappa max(H_need) while
+    H_need_i + (d_i + d_max)/kappa <= Hb_i for every i. Ghosts (x_ext rows
+    n.., mirror images of x[src] in ``wall``, axis 0) share their source's
+    radius and displacement. Returns False (nothing written) when the test
+    fails; else writes x_ext, dx = x_i - x_j and r (1D: |dx|, bit for bit the
+    sorted sweep's), so a kept list gives exactly a fresh list's sums.
+    """
+    n, dim = x.shape
+    dmax = 0.0
+    for i in range(n):
+        s = 0.0
+        for a in range(dim):
+            d = x[i, a] - x0[i, a]
+            s += d * d
+        if s > dmax:
+            dmax = s
+    dmax = np.sqrt(dmax)
+    for i in range(n):
+        s = 0.0
+        for a in range(dim):
+            d = x[i, a] - x0[i, a]
+            s += d * d
+        if H_need[i] + (np.sqrt(s) + dmax) / kappa > H_build[i]:
+            return False
+    for i in range(n):
+        for a in range(dim):
+            x_ext[i, a] = x[i, a]
+    for g in range(src.shape[0]):
+        for a in range(dim):
+            x_ext[n + g, a] = x[src[g], a]
+        x_ext[n + g, 0] = 2.0 * wall[g] - x[src[g], 0]
+    for i in range(n):
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if dim == 1:
+                d = x_ext[i, 0] - x_ext[j, 0]
+                dx[k, 0] = d
+                r[k] = abs(d)
+            else:
+                s = 0.0
+                for a in range(dim):
+                    d = x_ext[i, a] - x_ext[j, a]
+                    dx[k, a] = d
+                    s += d * d
+                r[k] = np.sqrt(s)
+    return True

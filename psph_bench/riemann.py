@@ -72,9 +72,11 @@ def pressure_function(p, rho_k, p_k, c_k, gamma):
         df = q * (1.0 - 0.5 * (p - p_k) / (b_k + p))
     else:
         # rarefaction branch
+        # One power serves both: ratio^(-(gamma+1)/(2 gamma)) = ratio^z / ratio.
         ratio = p / p_k
-        f = 2.0 * c_k / (gamma - 1.0) * (ratio ** ((gamma - 1.0) / (2.0 * gamma)) - 1.0)
-        df = 1.0 / (rho_k * c_k) * ratio ** (-(gamma + 1.0) / (2.0 * gamma))
+        rz = ratio ** ((gamma - 1.0) / (2.0 * gamma))
+        f = 2.0 * c_k / (gamma - 1.0) * (rz - 1.0)
+        df = rz / (ratio * rho_k * c_k)
     return f, df
 
 
@@ -141,12 +143,13 @@ def star_pu(rhoL, uL, pL, rhoR, uR, pR, gamma, tol, max_iter):
         p = 0.5 * min(pL, pR)
     lo = 0.0  # f(lo) < 0
     hi = math.inf  # f(hi) > 0
+    um = 0.5 * (uL + uR)
     for _ in range(max_iter):
         fL, dfL = pressure_function(p, rhoL, pL, cL, gamma)
         fR, dfR = pressure_function(p, rhoR, pR, cR, gamma)
         f = fL + fR + du
         if f == 0.0:
-            break
+            return p, um + 0.5 * (fR - fL)
         if f < 0.0:
             lo = p
         else:
@@ -156,9 +159,12 @@ def star_pu(rhoL, uL, pL, rhoR, uR, pR, gamma, tol, max_iter):
             # Newton left the bracket (overshoot below zero from above the root)
             p_new = 0.5 * (lo + hi) if hi < math.inf else 2.0 * p
         change = 2.0 * abs(p_new - p) / (p_new + p)
-        p = p_new
         if change < tol:
-            break
+            # u* at p_new from this iterate's f and f' (error O((p_new - p)^2),
+            # below tol^2 p^2): saves the two pressure functions of a final pass.
+            dp = p_new - p
+            return p_new, um + 0.5 * ((fR + dfR * dp) - (fL + dfL * dp))
+        p = p_new
     fL, _ = pressure_function(p, rhoL, pL, cL, gamma)
     fR, _ = pressure_function(p, rhoR, pR, cR, gamma)
     u = 0.5 * (uL + uR) + 0.5 * (fR - fL)

@@ -11,12 +11,13 @@ from __future__ import annotations
 
 import time as _time
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
 
 from psph_bench import neighbours
-from psph_bench.boundaries import mirror_extend
+from psph_bench.boundaries import mirror_positions, mirror_sources
 from psph_bench.density import eta_for_neighbours, solve_density
 from psph_bench.eos import ideal_gas
 from psph_bench.errors import Infeasible, Timeout, Unstable
@@ -26,6 +27,16 @@ from psph_bench.kernels import KERNEL_IDS
 # holds every neighbour the solve can reach in one step; a particle that
 # reaches that radius triggers a rebuild.
 SEARCH_SLACK = 1.25
+
+
+class _KeptList(NamedTuple):
+    """A neighbour list and ghost set kept across steps (open boxes)."""
+
+    x0: np.ndarray       # real positions at the build
+    H_build: np.ndarray  # (real) radii the list was built with
+    src: np.ndarray      # ghost sources
+    wall: np.ndarray     # the wall each ghost is reflected in
+    nl: neighbours.NeighbourList
 
 
 @dataclass
@@ -74,6 +85,30 @@ def signal_speed(v, c, start, nbr, dx, r, H, n_real, kappa, beta, out):
         out[i] = best
 
 
+@njit(cache=True)
+def _dt_limits(H, vsig, a, cfl, force):
+    """min_i C_cfl h_i / c_max,i and min_i C_force sqrt(h_i / |a_i|), h = H/2."""
+    dt_cfl = np.inf
+    dt_force = np.inf
+    for i in range(H.shape[0]):
+        h = 0.5 * H[i]
+        dt_cfl = min(dt_cfl, cfl * h / max(vsig[i], 1e-300))
+        s = 0.0
+        for d in range(a.shape[1]):
+            s += a[i, d] * a[i, d]
+        dt_force = min(dt_force, force * np.sqrt(h / max(np.sqrt(s), 1e-300)))
+    return dt_cfl, dt_force
+
+
+@njit(cache=True)
+def _first_bad_state(rho, P):
+    """First particle with a non-finite or non-positive density or negative pressure; -1 if none."""
+    for i in range(rho.shape[0]):
+        if not (np.isfinite(rho[i]) and rho[i] > 0.0 and np.isfinite(P[i]) and P[i] >= 0.0):
+            return i
+    return -1
+
+
 class Simulation:
     """State and step of one run of one scheme on one case.
 
@@ -115,6 +150,12 @@ class Simulation:
         self.phase_s = {"neighbours": 0.0, "density": 0.0, "force": 0.0, "integrate": 0.0}
         self.dt_binding = {"cfl": 0, "force": 0, "scheme": 0, "fixed": 0, "output": 0}
         self.newton_iters = 0
+        # Verlet-skin reuse of the neighbour list (open boxes only: a periodic
+        # image shift can change when a particle wraps).
+        self.skin = float(cfg["run"]["neighbour_skin"]) if not any(self.periodic) else 0.0
+        self._kept: _KeptList | None = None
+        self.list_builds = 0
+        self.list_reuses = 0
         self.n_at_bound = 0
         self.threads = _set_threads(cfg, self.n)
         self.params = scheme.setup(cfg, self)
@@ -124,12 +165,42 @@ class Simulation:
 
     # --- geometry -----------------------------------------------------------
     def _extend(self, x_real: np.ndarray, depth: float):
-        """Real positions plus mirror ghosts; sets self.src, self.parity."""
+        """Real positions plus mirror ghosts; sets self.src and self.wall."""
         if not self.p.walls:
             self.src = np.empty(0, dtype=np.int64)
+            self.wall = np.empty(0)
             return x_real
-        x_ext, self.src = mirror_extend(x_real, self.box_lo[0], self.box_hi[0], depth)
-        return x_ext
+        self.src, self.wall = mirror_sources(x_real, self.box_lo[0], self.box_hi[0], depth)
+        return mirror_positions(x_real, self.src, self.wall)
+
+    def _neighbour_list(self, H_search: np.ndarray, kappa: float):
+        """Positions with ghosts, and a list of every pair within kappa max(H_search).
+
+        With run.neighbour_skin > 0 (open boxes), the list is built at
+        H_b = (1 + skin) H_search and kept with its ghost set while it still
+        covers the step (the test in ``neighbours.reuse_open``). Kept entries
+        beyond the support are skipped by every pair loop, the rows stay in j
+        order and a kept ghost set is a superset of a fresh one in the same
+        order, so results are bit-identical to a rebuild every step.
+        """
+        keep = self._kept
+        if keep is not None:
+            x_ext = np.empty((self.n + keep.src.size, self.dim))
+            nl = keep.nl
+            if neighbours.reuse_open(self.x, keep.x0, H_search, keep.H_build, kappa, keep.src,
+                                     keep.wall, x_ext, nl.start, nl.nbr, nl.dx, nl.r):
+                self.src, self.wall = keep.src, keep.wall
+                self.list_reuses += 1
+                return x_ext, nl
+        H_build = H_search * (1.0 + self.skin) if self.skin > 0.0 else H_search
+        depth = kappa * float(H_build.max()) * 1.0001
+        x_ext = self._extend(self.x, depth)
+        nl = neighbours.build(x_ext, self.ghost(H_build), kappa, self.box_lo, self.box_hi,
+                              self.periodic, n_query=self.n)
+        self.list_builds += 1
+        if self.skin > 0.0:
+            self._kept = _KeptList(self.x.copy(), H_build, self.src, self.wall, nl)
+        return x_ext, nl
 
     def ghost(self, q: np.ndarray, parity: float = 1.0) -> np.ndarray:
         """Extend a real-particle array with its ghost copies (parity -1 negates)."""
@@ -159,11 +230,7 @@ class Simulation:
         kappa_max = max(1.0, self.kappa)
         for _attempt in range(6):
             H_search = np.minimum(self.H * SEARCH_SLACK, self.H_hi)
-            depth = kappa_max * float(H_search.max()) * 1.0001
-            x_ext = self._extend(self.x, depth)
-            H_ext = self.ghost(H_search)
-            nl = neighbours.build(x_ext, H_ext, kappa_max, self.box_lo, self.box_hi,
-                                  self.periodic, n_query=self.n)
+            x_ext, nl = self._neighbour_list(H_search, kappa_max)
             t1 = _time.perf_counter()
             self.phase_s["neighbours"] += t1 - t0
             m_ext = self.ghost(self.m)
@@ -191,16 +258,15 @@ class Simulation:
         c = np.empty(self.n)
         ideal_gas(rho, e_hat, self.gamma, P, c)
         self.P, self.c = P, c
-        # Extended arrays the scheme's pair loops read.
+        # Extended arrays the scheme's pair loops read: the scalars are extended
+        # as the rows of one block (one gather instead of six).
         self.xe = x_ext
         self.ve = self.ghost_vector(np.ascontiguousarray(v_hat))
         self.me = m_ext
-        self.ee = self.ghost(e_hat)
-        self.He = self.ghost(H)
-        self.rhoe = self.ghost(rho)
-        self.omegae = self.ghost(omega)
-        self.Pe = self.ghost(P)
-        self.ce = self.ghost(c)
+        block = np.stack((e_hat, H, rho, omega, P, c))
+        if self.src.size:
+            block = np.concatenate((block, block[:, self.src]), axis=1)
+        self.ee, self.He, self.rhoe, self.omegae, self.Pe, self.ce = block
         self.nl = nl
         self.check_state()
         a = np.zeros((self.n, self.dim))
@@ -219,9 +285,8 @@ class Simulation:
         self.vsig = vsig
 
     def check_state(self):
-        bad = ~np.isfinite(self.rho) | (self.rho <= 0) | ~np.isfinite(self.P) | (self.P < 0)
-        if np.any(bad):
-            i = int(np.flatnonzero(bad)[0])
+        i = _first_bad_state(self.rho, self.P)
+        if i >= 0:
             raise Unstable(f"non-finite or negative state at particle {i} "
                            f"(rho={self.rho[i]:.4g}, P={self.P[i]:.4g})", t=self.t)
         frac = self.n_at_bound / self.n
@@ -232,10 +297,8 @@ class Simulation:
     # --- time step --------------------------------------------------------------
     def timestep(self) -> float:
         tc = self.cfg["time"]
-        h_dt = 0.5 * self.H
-        dt_cfl = float(np.min(tc["cfl"] * h_dt / np.maximum(self.vsig, 1e-300)))
-        amag = np.sqrt(np.sum(self.a**2, axis=1))
-        dt_force = float(np.min(tc["force"] * np.sqrt(h_dt / np.maximum(amag, 1e-300))))
+        dt_cfl, dt_force = _dt_limits(self.H, self.vsig, self.a, float(tc["cfl"]),
+                                      float(tc["force"]))
         limits = {"cfl": dt_cfl, "force": dt_force, "scheme": self.dt_scheme}
         which = min(limits, key=limits.get)
         dt = limits[which]

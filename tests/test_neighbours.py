@@ -252,3 +252,38 @@ def test_empty_and_validation():
         nbs.build(x, -H, 1.0, [0, 0], [1, 1], [True, True])
     with pytest.raises(ValueError):
         nbs.build(x, H, 1.0, [0, 0], [1, 0], [True, True])
+
+
+def test_kept_list_covers_moved_particles_or_is_refused():
+    """reuse_open refreshes a kept list only while it holds every pair in reach."""
+    rng = np.random.default_rng(5)
+    n = 300
+    x0 = np.sort(rng.random(n))[:, None]
+    H = np.full(n, 0.02) * (1.0 + rng.random(n))
+    skin = 0.3
+    Hb = H * (1.0 + skin)
+    lo, hi = np.zeros(1), np.ones(1)
+    nl = nbs.build(x0, Hb, 1.0, lo, hi, (False,))
+    src = np.empty(0, np.int64)
+    wall = np.empty(0)
+    refused = accepted = 0
+    for scale in (1e-4, 1e-3, 3e-3, 1e-2, 3e-2):
+        x = x0 + scale * rng.standard_normal(x0.shape)
+        H_need = H * (1.0 + 0.05 * rng.random(n))
+        x_ext = np.empty_like(x)
+        kept = nbs.NeighbourList(nl.start.copy(), nl.nbr.copy(), nl.dx.copy(), nl.r.copy())
+        if not nbs.reuse_open(x, x0, H_need, Hb, 1.0, src, wall, x_ext, *kept):
+            refused += 1
+            continue
+        accepted += 1
+        ref = nbs.brute_force(x, H_need, 1.0, lo, hi, (False,))
+        assert np.array_equal(kept.dx[:, 0], x[np.repeat(np.arange(n), np.diff(kept.start)), 0]
+                              - x[kept.nbr, 0])
+        assert np.array_equal(kept.r, np.abs(kept.dx[:, 0]))
+        for i in range(n):  # every needed pair is kept, with the same r bit for bit
+            have = dict(zip(kept.nbr[kept.start[i]:kept.start[i + 1]],
+                            kept.r[kept.start[i]:kept.start[i + 1]], strict=True))
+            for j, r in zip(ref.nbr[ref.start[i]:ref.start[i + 1]],
+                            ref.r[ref.start[i]:ref.start[i + 1]], strict=True):
+                assert have[j] == r
+    assert accepted >= 2 and refused >= 1

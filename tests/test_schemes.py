@@ -109,3 +109,21 @@ def test_sod_against_exact(scheme):
     assert l1 < SOD_L1_RHO[scheme], l1
     E = sim.energies()["E_tot"]
     assert abs(E - sim.E0) / sim.E0 < 2e-3
+
+
+@pytest.mark.parametrize("scheme", list(SCHEMES))
+def test_kept_neighbour_list_is_bit_identical(scheme):
+    """A Verlet-skin list kept across steps gives exactly a per-step rebuild's state."""
+    out = {}
+    for skin in (0.0, 0.3):
+        cfg = config.load(CONFIGS / "sod.yaml", ["particles.n=240", "t_end=0.04",
+                                                 f"run.neighbour_skin={skin}"])
+        sim = Simulation(cfg, SCHEMES[scheme], riemann.setup(cfg, scheme))
+        while sim.t < cfg["t_end"] * (1 - 1e-14):
+            sim.step(cfg["t_end"])
+        out[skin] = (sim, (sim.x, sim.v, sim.e, sim.H, sim.a, sim.dedt))
+    kept, fresh = out[0.3][0], out[0.0][0]
+    assert fresh.list_reuses == 0 and kept.list_reuses > kept.list_builds > 1
+    assert kept.step_count == fresh.step_count
+    for a, b in zip(out[0.3][1], out[0.0][1], strict=True):
+        assert np.array_equal(a, b)

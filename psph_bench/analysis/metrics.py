@@ -221,7 +221,9 @@ def _blip(xs, fs, fex, x_feature, ref):
     d = fs - fex
     j = int(np.argmax(np.abs(d)))
     peak = abs(float(d[j]))
-    if peak == 0.0 or ref == 0.0:
+    # A deviation at round-off level is no blip (its half-maximum "width"
+    # would be that of the rounding noise).
+    if ref == 0.0 or peak <= 1e-9 * abs(ref):
         return 0.0, 0.0, 0.0
     sgn = 1.0 if d[j] > 0 else -1.0
     s = sgn * d

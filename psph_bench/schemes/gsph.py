@@ -664,10 +664,12 @@ def forces(sim, nl, params: Params, a, dedt) -> float:
     else:
         dcond_e = np.zeros(1)
     npairs = nl.nbr.shape[0]
+    # Only pf must start at zero (_iterations skips entries with pf == 0); the
+    # pair pass writes pfv, kc and states at every entry that is ever read.
     pf = np.zeros(npairs)
-    pfv = np.zeros(npairs)
-    kc = np.zeros(npairs)
-    states = np.zeros((npairs, 6))
+    pfv = np.empty(npairs)
+    kc = np.empty(npairs)
+    states = np.empty((npairs, 6))
     counts = np.zeros((n, 5), dtype=np.int64)
     _pair_pass(
         sim.ve,
