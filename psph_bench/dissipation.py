@@ -26,6 +26,16 @@ def viscosity(vr, ci, cj, rho_bar, alpha, beta, Fbar):
 
 
 @njit(cache=True, inline="always")
+def signal_term(vr, ci, cj, beta):
+    """A pair's time-step signal speed c_i + c_j - beta min(v_ij.e_ij, 0).
+
+    Every scheme's force loop takes c_max,i = max(c_i, max_j signal_term)
+    over its force pass's pairs (solver.signal_speed is the reference).
+    """
+    return ci + cj - beta * min(vr, 0.0)
+
+
+@njit(cache=True, inline="always")
 def conduction(ei, ej, Pi, Pj, rho_bar, alpha_u, Fbar):
     """de_i/dt per unit m_j, v_sig,u = sqrt(|P_i - P_j| / rho_bar) (Price 2008)."""
     vsig_u = np.sqrt(abs(Pi - Pj) / rho_bar)

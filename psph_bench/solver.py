@@ -67,7 +67,12 @@ class Particles:
 
 @njit(cache=True, parallel=True)
 def signal_speed(v, c, start, nbr, dx, r, H, n_real, kappa, beta, out):
-    """Time-step signal speed c_max,i = max_j (c_i + c_j - beta min(v_ij.e_ij, 0))."""
+    """Time-step signal speed c_max,i = max_j (c_i + c_j - beta min(v_ij.e_ij, 0)).
+
+    The reference: each scheme's force loop computes the same numbers over its
+    own pairs (``Scheme.forces`` fills ``vsig``), saving a pass over the list;
+    a test checks them against this, bit for bit.
+    """
     dim = v.shape[1]
     for i in prange(n_real):
         best = c[i]
@@ -86,6 +91,32 @@ def signal_speed(v, c, start, nbr, dx, r, H, n_real, kappa, beta, out):
 
 
 @njit(cache=True)
+def _kick(v, a, e, dedt, half, energy):
+    """v += half a (and e += half de/dt): one half kick of KDK."""
+    for i in range(v.shape[0]):
+        for d in range(v.shape[1]):
+            v[i, d] += half * a[i, d]
+        if energy:
+            e[i] += half * dedt[i]
+
+
+@njit(cache=True)
+def _drift(x, v, dt):
+    for i in range(x.shape[0]):
+        for d in range(x.shape[1]):
+            x[i, d] += dt * v[i, d]
+
+
+@njit(cache=True)
+def _predict(v, a, e, dedt, half, energy, v_hat, e_hat):
+    """The predictor v_hat = v + half a, e_hat = e + half de/dt (e_hat = e without energy)."""
+    for i in range(v.shape[0]):
+        for d in range(v.shape[1]):
+            v_hat[i, d] = v[i, d] + half * a[i, d]
+        e_hat[i] = e[i] + half * dedt[i] if energy else e[i]
+
+
+@njit(cache=True)
 def _dt_limits(H, vsig, a, cfl, force):
     """min_i C_cfl h_i / c_max,i and min_i C_force sqrt(h_i / |a_i|), h = H/2."""
     dt_cfl = np.inf
@@ -98,6 +129,19 @@ def _dt_limits(H, vsig, a, cfl, force):
             s += a[i, d] * a[i, d]
         dt_force = min(dt_force, force * np.sqrt(h / max(np.sqrt(s), 1e-300)))
     return dt_cfl, dt_force
+
+
+@njit(cache=True)
+def _density_tallies(flags, iters):
+    """(particles needing a wider search, particles at an H bound, Newton iterations)."""
+    n2 = 0
+    n1 = 0
+    it = 0
+    for i in range(flags.shape[0]):
+        n2 += flags[i] == 2
+        n1 += flags[i] == 1
+        it += iters[i]
+    return n2, n1, it
 
 
 @njit(cache=True)
@@ -156,6 +200,7 @@ class Simulation:
         self._kept: _KeptList | None = None
         self.list_builds = 0
         self.list_reuses = 0
+        self._m_ext: tuple = (None, None)
         self.n_at_bound = 0
         self.threads = _set_threads(cfg, self.n)
         self.params = scheme.setup(cfg, self)
@@ -233,7 +278,9 @@ class Simulation:
             x_ext, nl = self._neighbour_list(H_search, kappa_max)
             t1 = _time.perf_counter()
             self.phase_s["neighbours"] += t1 - t0
-            m_ext = self.ghost(self.m)
+            if self._m_ext[0] is not self.src:  # masses are fixed: extend once per ghost set
+                self._m_ext = (self.src, self.ghost(self.m))
+            m_ext = self._m_ext[1]
             rho = np.empty(self.n)
             omega = np.empty(self.n)
             iters = np.empty(self.n, dtype=np.int64)
@@ -244,15 +291,16 @@ class Simulation:
                           int(cfg["density"]["max_iter"]), rho, omega, iters, flags)
             t0 = _time.perf_counter()
             self.phase_s["density"] += t0 - t1
-            if not np.any(flags == 2):
+            n_wider, n_bound, n_iters = _density_tallies(flags, iters)
+            if n_wider == 0:
                 break
             self.H = np.where(flags == 2, H * SEARCH_SLACK, H)
         else:
             raise Unstable("smoothing lengths kept growing past the neighbour search",
                            t=self.t)
         self.H = H
-        self.newton_iters += int(iters.sum())
-        self.n_at_bound = int(np.count_nonzero(flags == 1))
+        self.newton_iters += n_iters
+        self.n_at_bound = n_bound
         self.rho, self.omega = rho, omega
         P = np.empty(self.n)
         c = np.empty(self.n)
@@ -271,17 +319,15 @@ class Simulation:
         self.check_state()
         a = np.zeros((self.n, self.dim))
         dedt = np.zeros(self.n)
+        vsig = np.empty(self.n)
         t1 = _time.perf_counter()
-        self.dt_scheme = float(self.scheme.forces(self, nl, self.params, a, dedt))
+        # The force loop also takes the time step's signal speed over its pairs.
+        self.dt_scheme = float(self.scheme.forces(self, nl, self.params, a, dedt, vsig))
         self.phase_s["force"] += _time.perf_counter() - t1
         if self.tau > 0.0:
             a -= v_hat / self.tau
         self.a = a
         self.dedt = dedt if self.energy else np.zeros(self.n)
-        vsig = np.empty(self.n)
-        beta = float(cfg["mpm"]["beta"])
-        signal_speed(self.ve, self.ce, nl.start, nl.nbr, nl.dx, nl.r, self.He, self.n,
-                     self.kappa, beta, vsig)
         self.vsig = vsig
 
     def check_state(self):
@@ -327,21 +373,18 @@ class Simulation:
         self.dt_binding[which] += 1
         t0 = _time.perf_counter()
         half = 0.5 * dt
-        self.v += half * self.a
-        if self.energy:
-            self.e += half * self.dedt
-        self.x += dt * self.v
+        _kick(self.v, self.a, self.e, self.dedt, half, self.energy)
+        _drift(self.x, self.v, dt)
         self._wrap()
         self.scheme.after_drift(self, self.params, dt)
-        v_hat = self.v + half * self.a
-        e_hat = self.e + half * self.dedt if self.energy else self.e
+        v_hat = np.empty_like(self.v)
+        e_hat = np.empty_like(self.e)
+        _predict(self.v, self.a, self.e, self.dedt, half, self.energy, v_hat, e_hat)
         self.t = t_stop if which == "output" else self.t + dt
         self.phase_s["integrate"] += _time.perf_counter() - t0
         self._forces(v_hat, e_hat)
         t0 = _time.perf_counter()
-        self.v += half * self.a
-        if self.energy:
-            self.e += half * self.dedt
+        _kick(self.v, self.a, self.e, self.dedt, half, self.energy)
         self.dt = dt
         self.step_count += 1
         self.phase_s["integrate"] += _time.perf_counter() - t0

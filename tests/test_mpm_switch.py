@@ -198,7 +198,7 @@ def test_switch_at_uniform_alpha_equals_fixed_alpha():
     on = mpm.setup(_sod_cfg(MM), sim)
     assert np.all(on.alpha_i == off["mpm"]["alpha"])
     acc, de = np.zeros_like(sim.a), np.zeros_like(sim.dedt)
-    mpm.forces(sim, sim.nl, on, acc, de)
+    mpm.forces(sim, sim.nl, on, acc, de, np.empty(sim.n))
     assert np.array_equal(acc, sim.a) and np.array_equal(de, sim.dedt)
     assert on.compress.max() > 10.0  # the divergence is evaluated: compression at the jump
 

@@ -127,3 +127,20 @@ def test_kept_neighbour_list_is_bit_identical(scheme):
     assert kept.step_count == fresh.step_count
     for a, b in zip(out[0.3][1], out[0.0][1], strict=True):
         assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("scheme", list(SCHEMES))
+def test_fused_signal_speed_equals_reference(scheme):
+    """Each force loop's vsig is solver.signal_speed over the same pairs, bit for bit."""
+    from psph_bench.solver import signal_speed
+
+    cfg = config.load(CONFIGS / "sod.yaml", ["particles.n=240"])
+    sim = Simulation(cfg, SCHEMES[scheme], riemann.setup(cfg, scheme))
+    for _ in range(30):  # moving, compressed gas
+        sim.step(cfg["t_end"])
+    ref = np.empty(sim.n)
+    nl = sim.nl
+    signal_speed(sim.ve, sim.ce, nl.start, nl.nbr, nl.dx, nl.r, sim.He, sim.n, sim.kappa,
+                 float(cfg["mpm"]["beta"]), ref)
+    assert np.array_equal(sim.vsig, ref)
+    assert np.any(ref > 2.0 * sim.c)  # approaching pairs raise it above c_i + c_j's floor

@@ -25,8 +25,14 @@ class Scheme(Protocol):
     def force_kappa(self, params: Any) -> float:
         """Radius factor kappa of the force pass: pairs with r < kappa max(H_i, H_j)."""
 
-    def forces(self, sim: Any, nl: Any, params: Any, a: np.ndarray, dedt: np.ndarray) -> float:
-        """Fill a (N, d) and de/dt (N,) in place; return the scheme's own dt limit (inf if none)."""
+    def forces(self, sim: Any, nl: Any, params: Any, a: np.ndarray, dedt: np.ndarray,
+               vsig: np.ndarray) -> float:
+        """Fill a (N, d), de/dt (N,) and the signal speed vsig (N,) in place.
+
+        vsig_i = max(c_i, max_j c_i + c_j - beta min(v_ij.e_ij, 0)) over the
+        force pass's pairs (``dissipation.signal_term``; ``solver.signal_speed``
+        is the reference). Returns the scheme's own dt limit (inf if none).
+        """
 
     def after_drift(self, sim: Any, params: Any, dt: float) -> None:
         """Position correction after the drift (P-SPH's incompressibility control)."""

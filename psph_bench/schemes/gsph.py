@@ -88,6 +88,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
+from psph_bench.dissipation import signal_term
 from psph_bench.kernels import KERNEL_GAMMA, dw_q
 from psph_bench.riemann import hllc_pu, star_pu
 
@@ -115,6 +116,7 @@ class Params(NamedTuple):
     adke: bool
     g1: float
     g2: float
+    beta: float  # the time-step signal speed's beta (mpm.beta, shared by every scheme)
     state: dict  # mutable: run totals and the last pass's arrays (diagnostics, snapshots)
 
 
@@ -152,6 +154,7 @@ def setup(cfg: dict, sim) -> Params:
         bool(c["adke"]),
         float(c["g1"]),
         float(c["g2"]),
+        float(cfg["mpm"]["beta"]),
         state,
     )
 
@@ -534,22 +537,30 @@ def _pair_pass(
 
 @njit(cache=True, parallel=True)
 def _gather(
-    v, m, e, H, start, nbr, dx, r, n_real, dim, kk, pf, pfv, kc, adke, energy, a, dedt, missing
+    v, m, e, H, c, start, nbr, dx, r, n_real, dim, kk, beta, pf, pfv, kc, adke, energy, a, dedt,
+    missing, vsig,
 ):
     """a_i = -sum_j m_j P* F e_ij; de_i/dt = -sum_j m_j P* F (s_i v* - v_i . e_ij) (+ ADKE).
 
     s_i = -1 where i is the pair's left particle (the owner), +1 where right.
+    vsig: the time-step signal speed over the same pairs.
     """
     for i in prange(n_real):
         a0 = 0.0
         a1 = 0.0
         a2 = 0.0
         du = 0.0
+        best = c[i]
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             rij = r[k]
             if rij <= 0.0 or rij >= kk * max(H[i], H[j]):
                 continue  # the owner stored nothing for this pair
+            vr = 0.0
+            for d in range(dim):
+                vr += (v[i, d] - v[j, d]) * dx[k, d]
+            vr /= rij
+            best = max(best, signal_term(vr, c[i], c[j], beta))
             if _owner(i, j, k, dx, dim):
                 kp = k
                 s = -1.0
@@ -583,6 +594,7 @@ def _gather(
         if dim > 2:
             a[i, 2] = a2
         dedt[i] = du
+        vsig[i] = best
 
 
 # --------------------------------------------------------------------------------------
@@ -621,7 +633,7 @@ def _ghost_tensor(sim, G: np.ndarray) -> np.ndarray:
     return Ge
 
 
-def forces(sim, nl, params: Params, a, dedt) -> float:
+def forces(sim, nl, params: Params, a, dedt, vsig) -> float:
     n, dim = sim.n, sim.dim
     need_grad = params.order == 2 or params.v2 == 2 or params.adke
     if need_grad:
@@ -710,6 +722,7 @@ def forces(sim, nl, params: Params, a, dedt) -> float:
         sim.me,
         sim.ee,
         sim.He,
+        sim.ce,
         nl.start,
         nl.nbr,
         nl.dx,
@@ -717,6 +730,7 @@ def forces(sim, nl, params: Params, a, dedt) -> float:
         n,
         dim,
         params.kk,
+        params.beta,
         pf,
         pfv,
         kc,
@@ -725,6 +739,7 @@ def forces(sim, nl, params: Params, a, dedt) -> float:
         a,
         dedt,
         missing,
+        vsig,
     )
     if missing.any():
         raise RuntimeError(

@@ -36,7 +36,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from psph_bench.dissipation import conduction, viscosity
+from psph_bench.dissipation import conduction, signal_term, viscosity
 from psph_bench.errors import Infeasible
 from psph_bench.kernels import dw_q
 
@@ -95,7 +95,7 @@ def force_kappa(params: Params) -> float:
 
 @njit(cache=True, parallel=True)
 def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid,
-            alpha, beta, alpha_u, energy, switch, alpha_e, a, dedt, div):
+            alpha, beta, alpha_u, energy, switch, alpha_e, a, dedt, div, vsig):
     """The pair loop. ``switch``: pair alpha (alpha_e[i] + alpha_e[j])/2 from
     the extended per-particle ``alpha_e`` and div v_i written to ``div``;
     otherwise the scalar ``alpha`` and neither array is touched."""
@@ -104,6 +104,7 @@ def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
         Hi1 = H[i] ** (dim + 1)
         du = 0.0
         dv = 0.0
+        best = c[i]
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             rij = r[k]
@@ -116,6 +117,7 @@ def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
             for d in range(dim):
                 vr += (v[i, d] - v[j, d]) * dx[k, d]
             vr /= rij
+            best = max(best, signal_term(vr, c[i], c[j], beta))
             Fbar = 0.5 * (Fi / omega[i] + Fj / omega[j])
             rho_bar = 0.5 * (rho[i] + rho[j])
             if switch:
@@ -131,6 +133,7 @@ def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
                 du += m[j] * (Ai * vr * Fi + heat
                               + conduction(e[i], e[j], P[i], P[j], rho_bar, alpha_u, Fbar))
         dedt[i] = du
+        vsig[i] = best
         if switch:
             div[i] = -dv / (omega[i] * rho[i])
 
@@ -139,16 +142,16 @@ def _forces(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
             alpha, beta, alpha_u, energy, a, dedt):
     """The fixed-alpha force loop (the signature scene_cost.py times)."""
     _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid,
-            alpha, beta, alpha_u, energy, False, _UNUSED, a, dedt, _UNUSED)
+            alpha, beta, alpha_u, energy, False, _UNUSED, a, dedt, _UNUSED, np.empty(n_real))
 
 
-def forces(sim, nl, params: Params, a, dedt) -> float:
+def forces(sim, nl, params: Params, a, dedt, vsig) -> float:
     on = params.switch_on
     alpha_e = sim.ghost(params.alpha_i) if on else _UNUSED
     _gather(sim.xe, sim.ve, sim.me, sim.ee, sim.He, sim.rhoe, sim.omegae, sim.Pe, sim.ce,
             nl.start, nl.nbr, nl.dx, nl.r, sim.n, sim.dim, sim.kid,
             params.alpha, params.beta, params.alpha_u, sim.energy, on, alpha_e, a, dedt,
-            params.div if on else _UNUSED)
+            params.div if on else _UNUSED, vsig)
     if on:
         # Frozen coefficients of the alpha ODE for the next after_drift.
         np.maximum(-params.div, 0.0, out=params.compress)

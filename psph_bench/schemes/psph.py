@@ -58,7 +58,7 @@ from numba import njit, prange
 from psph_bench import neighbours
 from psph_bench.boundaries import mirror_extend
 from psph_bench.density import V_D, eta_for_neighbours, solve_density
-from psph_bench.dissipation import conduction, viscosity
+from psph_bench.dissipation import conduction, signal_term, viscosity
 from psph_bench.errors import Infeasible, Unstable
 from psph_bench.kernels import KERNEL_IDS, _lattice, dw_q, w_q
 
@@ -342,7 +342,7 @@ def _dissipation(i, j, k, rij, vr, e, H, rho, omega, P, c, dim, kid, alpha, beta
 @njit(cache=True, parallel=True)
 def _forces_pressure(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid,
                      A, a_core, b_core, B, alpha, beta, alpha_u, dissipation, energy,
-                     acc, dedt, stiff, qmin, jmin):
+                     acc, dedt, stiff, qmin, jmin, vsig):
     """Pressure coupling; every pair term is symmetric in (i, j), so i and j get opposite terms."""
     for i in prange(n_real):
         Ai = P[i] / (rho[i] * rho[i])
@@ -350,6 +350,7 @@ def _forces_pressure(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real,
         kk = 0.0
         qm = np.inf
         jm = -1
+        best = c[i]
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             rij = r[k]
@@ -364,6 +365,7 @@ def _forces_pressure(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real,
             for d in range(dim):
                 vr += (v[i, d] - v[j, d]) * dx[k, d]
             vr /= rij
+            best = max(best, signal_term(vr, c[i], c[j], beta))
             s = 0.0
             if q < 1.0 and q > a_core:
                 Hd1 = Hij ** (dim + 1)
@@ -382,6 +384,7 @@ def _forces_pressure(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real,
             for d in range(dim):
                 acc[i, d] += s * dx[k, d] / rij
         dedt[i] = du
+        vsig[i] = best
         stiff[i] = kk
         qmin[i] = qm
         jmin[i] = jm
@@ -390,7 +393,7 @@ def _forces_pressure(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real,
 @njit(cache=True, parallel=True)
 def _forces_literal(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid,
                     K, a_core, b_core, B, alpha, beta, alpha_u, dissipation, energy,
-                    acc, dedt, stiff, qmin, jmin):
+                    acc, dedt, stiff, qmin, jmin, vsig):
     """Literal eq. 13: a_i = (1/m_i) sum_j K 5.25/(6 pi H_ij) f(q_ij) e_ij (no work on e)."""
     Kc = K * 5.25 / (6.0 * np.pi)
     for i in prange(n_real):
@@ -398,6 +401,7 @@ def _forces_literal(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, 
         kk = 0.0
         qm = np.inf
         jm = -1
+        best = c[i]
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             rij = r[k]
@@ -408,15 +412,16 @@ def _forces_literal(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, 
                 jm = j
             if rij <= 0.0 or rij >= max(H[i], H[j]):
                 continue
+            vr = 0.0
+            for d in range(dim):
+                vr += (v[i, d] - v[j, d]) * dx[k, d]
+            vr /= rij
+            best = max(best, signal_term(vr, c[i], c[j], beta))
             s = 0.0
             if q < 1.0 and q > a_core:
                 s = Kc * _f(q, a_core, b_core, B) / (Hij * m[i])
                 kk += abs(Kc * _df(q, a_core, b_core, B) / (Hij * Hij * m[i]))
             if dissipation:
-                vr = 0.0
-                for d in range(dim):
-                    vr += (v[i, d] - v[j, d]) * dx[k, d]
-                vr /= rij
                 av, heat = _dissipation(i, j, k, rij, vr, e, H, rho, omega, P, c, dim, kid,
                                         alpha, beta, alpha_u)
                 s += m[j] * av
@@ -425,6 +430,7 @@ def _forces_literal(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, 
             for d in range(dim):
                 acc[i, d] += s * dx[k, d] / rij
         dedt[i] = du
+        vsig[i] = best
         stiff[i] = kk
         qmin[i] = qm
         jmin[i] = jm
@@ -891,7 +897,7 @@ def force_kappa(params: Params) -> float:
     return KAPPA
 
 
-def forces(sim, nl, params: Params, a, dedt) -> float:
+def forces(sim, nl, params: Params, a, dedt, vsig) -> float:
     """P-SPH force; raises on a pair inside the hard core; returns the stiffness dt."""
     n = sim.n
     stiff = np.empty(n)
@@ -902,7 +908,7 @@ def forces(sim, nl, params: Params, a, dedt) -> float:
     fn(sim.xe, sim.ve, sim.me, sim.ee, sim.He, sim.rhoe, sim.omegae, sim.Pe, sim.ce,
        nl.start, nl.nbr, nl.dx, nl.r, n, sim.dim, sim.kid, amp, params.core_q, params.b_q,
        params.B, params.alpha, params.beta, params.alpha_u, params.dissipation, sim.energy,
-       a, dedt, stiff, qmin, jmin)
+       a, dedt, stiff, qmin, jmin, vsig)
     i = int(np.argmin(qmin)) if n else 0
     qm = float(qmin[i]) if n else np.inf
     st = params.stats
