@@ -76,3 +76,12 @@ settings:
   sod: {domain: [-0.5, 0.5], t: 0.15, x_cd: 1.004}
   blast: {left: {rho: 1.0, p: 1000.0, u: 0.0}, right: {rho: 1.0, p: 0.01, u: 0.0}, dt: 8.0e-5, t: 7.5e-4, x_cd: 0.1081}
   figure1: {h: 3.0, epsilon: 0.6, zeta: 1.25, sigma: 1.0}
+
+# Not the paper: PySPH 1.0b2 measured on its own set-ups (gamma 1.4, equal
+# masses; Sod 640 + 80 particles at t = 0.15, blast 400 at t = 0.0075; L1 over
+# [-0.4, 0.4]), the accuracy the suite's solvers were asked to match (issue 3).
+# GSPH's figure is without PySPH's hybrid blend and with its ADKE conduction.
+pysph_parity:
+  cite: "PySPH 1.0b2 on its own shock-tube set-ups, gamma 1.4"
+  l1_rho: {sod: {mpm: 2.38e-3, gsph: 2.80e-3}, blast: {mpm: 0.072, gsph: 0.097}}
+  target: {sod: {mpm: 2.4e-3, gsph: 2.8e-3}, blast: {mpm: 0.072, gsph: 0.097}}

@@ -44,6 +44,7 @@ from psph_bench import io
 from psph_bench.config import CONFIG_DIR, ConfigError
 
 SCHEME_ORDER = ("mpm", "gsph", "psph")
+PARITY = "pysph_"  # role prefix of the runs on PySPH's own set-ups
 STATUSES = ("stable", "inaccurate", "unstable", "infeasible", "timeout")
 #: Statuses that leave no measurement to put in a table.
 NO_RESULT = frozenset({"unstable", "infeasible", "timeout"})
@@ -132,6 +133,14 @@ def default_plan() -> Plan:
     runs: list[RunSpec] = []
     for case in ("sod", "blast"):
         runs += [RunSpec(case, f"{case}.yaml", s) for s in SCHEME_ORDER]
+    # PySPH's own set-ups (gamma 1.4): the accuracy targets of the solvers,
+    # and MPM with its optional Morris-Monaghan switch beside its default.
+    for case in ("sod", "blast"):
+        runs += [RunSpec(f"{PARITY}{case}", f"{case}.yaml", s, ("gamma=1.4",))
+                 for s in SCHEME_ORDER]
+        runs.append(RunSpec(f"{PARITY}{case}_switch", f"{case}.yaml", "mpm",
+                            ("gamma=1.4", "mpm.switch=morris_monaghan"),
+                            label="Morris-Monaghan switch"))
     runs += [RunSpec("settling", "settling.yaml", s) for s in SCHEME_ORDER]
     runs += [
         RunSpec(
@@ -1416,10 +1425,58 @@ def _extra_fmt(v: Any) -> str:
     return str(v)
 
 
-def _suite_sources(g: Gathered) -> list[tuple[RunSpec, Entry]]:
+def _suite_sources(g: Gathered, parity: bool = False) -> list[tuple[RunSpec, Entry]]:
+    """Runs with a result: the paper's suite, or (parity=True) the PySPH set-ups."""
     return [
-        (spec, g.entries[spec.id]) for spec in g.plan.runs if g.entries[spec.id].summary is not None
+        (spec, g.entries[spec.id]) for spec in g.plan.runs
+        if g.entries[spec.id].summary is not None and spec.role.startswith(PARITY) == parity
     ]
+
+
+def extra_parity(g: Gathered, paper: dict) -> Extra | None:
+    """L1(rho) on PySPH's set-ups against PySPH 1.0b2, and at the paper's gamma."""
+    ref = paper.get("pysph_parity")
+    recs = []
+    for parity in (True, False):
+        for spec, e in _suite_sources(g, parity):
+            s = e.summary
+            if s.get("case") != "riemann":
+                continue
+            case = spec.role.removeprefix(PARITY).removesuffix("_switch")
+            l1 = (s.get("metrics") or {}).get("l1_rho")
+            pysph = target = verdict = None
+            if parity and ref and not spec.label:
+                pysph = ref["l1_rho"].get(case, {}).get(spec.scheme)
+                target = ref["target"].get(case, {}).get(spec.scheme)
+                if target is not None:
+                    verdict = ("no result" if l1 is None
+                               else "met" if l1 <= target else "missed")
+            recs.append({
+                "case": case,
+                "γ": float(config_mod.load(spec.path(), list(spec.overrides))["gamma"]),
+                "scheme": scheme_label(spec.scheme),
+                "setting": spec.label or "default",
+                "status": s["status"],
+                "L1 ρ": l1,
+                "PySPH 1.0b2": pysph,
+                "target (≤)": target,
+                "verdict": verdict,
+                "summary": summary_relpath(s),
+            })
+    if not recs:
+        return None
+    return Extra(
+        "parity",
+        "Extra: accuracy against PySPH 1.0b2 on its own set-ups (and at the paper's γ)",
+        pd.DataFrame.from_records(recs),
+        [f"{ref['cite']}: Sod 640 + 80 equal-mass particles at t = 0.15, blast wave 400 "
+         "particles at t = 0.0075, L1(ρ) over [−0.4, 0.4]; PySPH's GSPH figure is without its "
+         "hybrid blend and with ADKE conduction, which the suite's default GSPH lacks."
+         if ref else "No PySPH reference values in paper_values.yaml.",
+         "Rows at γ = 1.46 are the paper-suite runs of Tables 3-6 (no PySPH figure exists).",
+         "The switch row is MPM with mpm.switch = morris_monaghan (α between 0.1 and 1); "
+         "the default keeps α = 1 (schemes.md)."],
+    )
 
 
 def extra_l1(g: Gathered) -> Extra:
@@ -2339,6 +2396,9 @@ def render(g: Gathered) -> tuple[dict[str, bytes], list[str]]:
     extras: list[Extra] = []
     if roles & {"sod", "blast"}:
         extras += [extra_l1(g), extra_features(g)]
+    parity = extra_parity(g, paper)
+    if parity is not None:
+        extras.append(parity)
     if "settling" in roles:
         extras.append(extra_settling(g))
     extras.append(extra_cost(g))

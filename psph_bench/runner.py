@@ -253,6 +253,9 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
         "hash": run_dir.name,
         "phase_s": dict(sim.phase_s) if sim is not None else {},
         "dt_binding": dict(sim.dt_binding) if sim is not None else {},
+        # Neighbour lists built, and kept across a step by the Verlet skin.
+        "neighbour_lists": ({"built": sim.list_builds, "kept": sim.list_reuses}
+                            if sim is not None else {}),
         "newton_iterations_per_particle_step": (sim.newton_iters / max(n * (steps + 1), 1)
                                                 if sim is not None else None),
         "energy_error": _energy_error(history),

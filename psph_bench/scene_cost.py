@@ -11,10 +11,11 @@ results are identical where the extra terms are zero:
 * the shock tube (1D, walls): the sorted 1D neighbour sweep against the
   general cell-list search with a periodic wrap (a box wide enough that no
   image reaches a particle); the neighbour lists must be identical;
-* the settling scene's periodic search against the same search in 3D slots
-  is not separable here: one compiled search serves 1D-3D (its cells carry
-  unused axes at one cell each), so there is no cheaper lower-dimension
-  variant to compare.
+* the shock tube again, against a path that carries every vector in three
+  dimensions (positions, velocities, dx and accelerations with y = z = 0,
+  the general 3D cell search and three-component force loops, as a code that
+  always works in 3D does; the kernel stays 1D): neighbour search plus MPM
+  force loop; the neighbours, r and a_x must be identical.
 
 Writes results/tables/scene_cost.{md,csv}. A measurement, not a test.
 """
@@ -100,6 +101,51 @@ def _tube_periodic_search() -> dict:
             "identical": identical}
 
 
+def _tube_three_vectors() -> dict:
+    from psph_bench import config, neighbours
+    from psph_bench.cases import riemann
+    from psph_bench.schemes import SCHEMES, mpm
+    from psph_bench.solver import SEARCH_SLACK, Simulation
+
+    cfg = config.load(config.CONFIG_DIR / "sod.yaml")
+    sim = Simulation(cfg, SCHEMES["mpm"], riemann.setup(cfg, "mpm"))
+    for _ in range(50):
+        sim.step(cfg["t_end"])
+    p = sim.params
+    H = sim.He * SEARCH_SLACK
+    pad = np.zeros((sim.xe.shape[0], 2))
+    x3 = np.ascontiguousarray(np.hstack([sim.xe, pad]))
+    v3 = np.ascontiguousarray(np.hstack([sim.ve, pad]))
+    lo3 = np.array([sim.box_lo[0], -1.0, -1.0])
+    hi3 = np.array([sim.box_hi[0], 1.0, 1.0])
+    out = {}
+    for name, x, v, lo, hi, per in (
+            ("1d", sim.xe, sim.ve, sim.box_lo, sim.box_hi, (False,)),
+            ("3d", x3, v3, lo3, hi3, (False, False, False))):
+        a = np.zeros((sim.n, x.shape[1]))
+        de = np.zeros(sim.n)
+
+        def call(x=x, v=v, lo=lo, hi=hi, per=per, a=a, de=de):
+            nl = neighbours.build(x, H, 1.0, lo, hi, per, n_query=sim.n)
+            a[:] = 0.0
+            mpm._forces(x, v, sim.me, sim.ee, sim.He, sim.rhoe, sim.omegae, sim.Pe, sim.ce,
+                        nl.start, nl.nbr, nl.dx, nl.r, sim.n, sim.dim, sim.kid,
+                        p.alpha, p.beta, p.alpha_u, sim.energy, a, de)
+            return nl
+
+        nl = call()
+        out[name] = (_best(call, 50), nl, a.copy(), de.copy())
+    (t1, n1, a1, d1), (t3, n3, a3, d3) = out["1d"], out["3d"]
+    identical = bool(np.array_equal(n1.start, n3.start) and np.array_equal(n1.nbr, n3.nbr)
+                     and np.array_equal(n1.r, n3.r) and np.array_equal(a1[:, 0], a3[:, 0])
+                     and np.array_equal(d1, d3) and not np.any(a3[:, 1:]))
+    return {"scene": "Sod (1D, walls, 720 particles + ghosts)",
+            "required": "1D vectors: sorted sweep + MPM force loop",
+            "all_terms": "3D vectors (y = z = 0): 3D cell search + 3-component force loop",
+            "required_us": 1e6 * t1, "all_terms_us": 1e6 * t3, "ratio": t3 / t1,
+            "identical": identical}
+
+
 def _markdown(df) -> list[str]:
     def cell(v):
         return f"{v:.3g}" if isinstance(v, float) else str(v)
@@ -116,7 +162,7 @@ def main(argv: list[str] | None = None) -> int:
     from psph_bench.io import atomic_write_text, code_version
 
     numba.set_num_threads(1)
-    rows = [_settling_energy_terms(), _tube_periodic_search()]
+    rows = [_settling_energy_terms(), _tube_periodic_search(), _tube_three_vectors()]
     df = pd.DataFrame(rows)
     out = Path(argv[0] if argv else "results/tables")
     out.mkdir(parents=True, exist_ok=True)

@@ -144,3 +144,34 @@ def test_fused_signal_speed_equals_reference(scheme):
                  float(cfg["mpm"]["beta"]), ref)
     assert np.array_equal(sim.vsig, ref)
     assert np.any(ref > 2.0 * sim.c)  # approaching pairs raise it above c_i + c_j's floor
+
+
+def test_three_vector_path_is_identical_on_a_tube():
+    """scene_cost's all-dimensions path: 1D tube carried in 3-vectors gives the same numbers."""
+    from psph_bench import neighbours
+    from psph_bench.schemes import mpm
+    from psph_bench.solver import SEARCH_SLACK
+
+    cfg = config.load(CONFIGS / "sod.yaml", ["particles.n=240"])
+    sim = Simulation(cfg, SCHEMES["mpm"], riemann.setup(cfg, "mpm"))
+    for _ in range(20):
+        sim.step(cfg["t_end"])
+    H = sim.He * SEARCH_SLACK
+    pad = np.zeros((sim.xe.shape[0], 2))
+    res = []
+    for x, v, lo, hi in ((sim.xe, sim.ve, sim.box_lo, sim.box_hi),
+                         (np.hstack([sim.xe, pad]), np.hstack([sim.ve, pad]),
+                          np.array([sim.box_lo[0], -1.0, -1.0]),
+                          np.array([sim.box_hi[0], 1.0, 1.0]))):
+        nl = neighbours.build(x, H, 1.0, lo, hi, (False,) * x.shape[1], n_query=sim.n)
+        a = np.zeros((sim.n, x.shape[1]))
+        de = np.zeros(sim.n)
+        p = sim.params
+        mpm._forces(x, v, sim.me, sim.ee, sim.He, sim.rhoe, sim.omegae, sim.Pe, sim.ce,
+                    nl.start, nl.nbr, nl.dx, nl.r, sim.n, sim.dim, sim.kid, p.alpha, p.beta,
+                    p.alpha_u, sim.energy, a, de)
+        res.append((nl, a, de))
+    (n1, a1, d1), (n3, a3, d3) = res
+    assert np.array_equal(n1.nbr, n3.nbr) and np.array_equal(n1.r, n3.r)
+    assert np.array_equal(a1[:, 0], a3[:, 0]) and np.array_equal(d1, d3)
+    assert not np.any(a3[:, 1:])

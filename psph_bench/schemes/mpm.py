@@ -98,7 +98,12 @@ def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
             alpha, beta, alpha_u, energy, switch, alpha_e, a, dedt, div, vsig):
     """The pair loop. ``switch``: pair alpha (alpha_e[i] + alpha_e[j])/2 from
     the extended per-particle ``alpha_e`` and div v_i written to ``div``;
-    otherwise the scalar ``alpha`` and neither array is touched."""
+    otherwise the scalar ``alpha`` and neither array is touched.
+
+    ``dim`` is the kernel's dimension; vectors carry dx.shape[1] components
+    (more than dim only in scene_cost's all-dimensions comparison, where the
+    extra components are zero and the results are bit-identical)."""
+    nv = dx.shape[1]
     for i in prange(n_real):
         Ai = P[i] / (omega[i] * rho[i] * rho[i])
         Hi1 = H[i] ** (dim + 1)
@@ -114,7 +119,7 @@ def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
             Fj = dw_q(rij / H[j], dim, kid) / H[j] ** (dim + 1)
             Aj = P[j] / (omega[j] * rho[j] * rho[j])
             vr = 0.0
-            for d in range(dim):
+            for d in range(nv):
                 vr += (v[i, d] - v[j, d]) * dx[k, d]
             vr /= rij
             best = max(best, signal_term(vr, c[i], c[j], beta))
@@ -127,7 +132,7 @@ def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
                 aij = alpha
             acc, heat = viscosity(vr, c[i], c[j], rho_bar, aij, beta, Fbar)
             s = -m[j] * (Ai * Fi + Aj * Fj) + m[j] * acc
-            for d in range(dim):
+            for d in range(nv):
                 a[i, d] += s * dx[k, d] / rij
             if energy:
                 du += m[j] * (Ai * vr * Fi + heat
