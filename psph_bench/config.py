@@ -17,7 +17,35 @@ import json
 from pathlib import Path
 from typing import Any
 
+import re
+
 import yaml
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that reads ``1e-4`` as a number (YAML 1.2), not a string.
+
+    PyYAML follows YAML 1.1, whose float pattern demands a dot (``1.0e-4``),
+    so ``time.dt: 1e-4`` would arrive as the string "1e-4" and be refused as
+    "must be a number": a trap for every user who writes numbers as numbers.
+    """
+
+
+_Loader.yaml_implicit_resolvers = {k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?(?:[eE][-+]?[0-9]+)?
+                |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                |[-+]?\.(?:inf|Inf|INF)
+                |\.(?:nan|NaN|NAN))$""", re.X),
+    list("-+0123456789."),
+)
+
+
+def read_yaml(text: str):
+    """Parse YAML text as the configs are read (numbers in any usual notation)."""
+    return yaml.load(text, Loader=_Loader)
+
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 CONFIG_DIR = REPO_ROOT / "configs"
@@ -31,7 +59,7 @@ CASE_KEYS: dict[str, set[str]] = {
 #: Choice-valued keys and the values they accept (schemes/cases are checked
 #: against their registries in :func:`validate`).
 CHOICES: dict[str, tuple[str, ...]] = {
-    "kernel": ("wendland_c4", "cubic_spline"),
+    "kernel": ("wendland_c4", "cubic_spline", "gaussian"),
     "mpm.switch": ("none", "morris_monaghan"),
     "gsph.riemann": ("exact", "hllc"),
     "gsph.v2": ("linear", "delta", "cubic"),
@@ -61,7 +89,7 @@ def _load_yaml(path: Path) -> dict:
     if path.is_dir():
         raise ConfigError(str(path), None, "is a directory, not a config file")
     try:
-        data = yaml.safe_load(path.read_text())
+        data = read_yaml(path.read_text())
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark
         line = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
@@ -145,7 +173,7 @@ def parse_set(item: str) -> tuple[str, Any]:
         raise ConfigError("--set", item, "expected KEY=VALUE")
     key, raw = item.split("=", 1)
     try:
-        value = yaml.safe_load(raw) if raw.strip() else ""
+        value = read_yaml(raw) if raw.strip() else ""
     except yaml.YAMLError as exc:
         raise ConfigError("--set", key, f"value is not valid YAML: {exc}") from None
     return key.strip(), value

@@ -129,3 +129,13 @@ def test_run_hash_changes_with_config():
     assert config.run_hash(a, "v") != config.run_hash(b, "v")
     assert config.run_hash(a, "v") == config.run_hash(c, "v")  # other schemes' keys
     assert config.run_hash(a, "v") != config.run_hash(a, "w")
+
+
+def test_exponent_numbers_without_a_dot(write_yaml):
+    """YAML 1.1 reads 1e-4 as a string; the configs read it as the number users mean."""
+    path = write_yaml("case: riemann\ntime: {dt: 1e-4}\n")
+    assert config.load(path)["time"]["dt"] == 1e-4
+    cfg = config.load(CONFIGS / "sod.yaml", ["density.tol=1e-7", "mpm.alpha=2"])
+    assert cfg["density"]["tol"] == 1e-7 and isinstance(cfg["mpm"]["alpha"], float)
+    assert config.read_yaml("1e5") == 1e5 and config.read_yaml("12") == 12
+    assert config.read_yaml("e5") == "e5"
