@@ -72,18 +72,43 @@ def profile(cfg: dict, x: np.ndarray):
     return rr + (rl - rr) * s, ur + (ul - ur) * s, pr + (pl - pr) * s, m
 
 
+def _positions(cfg: dict) -> tuple[np.ndarray, float]:
+    """Equal-mass positions: particle k at cumulative mass (k + 1/2) m, m = M / n.
+
+    A sharp jump is inverted in closed form, so each side is an exact lattice
+    of spacing m / rho_side, half a spacing from x0 and from its wall. (A
+    trapezoid rule across the jump's grid cell used to lose (rho_L - rho_R)
+    dx_grid / 2 of mass: Sod's left lattice came out 4e-5 too tight and the
+    two lattices 5 % of a spacing too far apart, which rang at the start.) A
+    tanh blend is integrated on a fine grid (Simpson's rule per cell, with
+    the blend resolved by thousands of points per width).
+    """
+    (rl, _, _), (rr, _, _) = states(cfg)
+    lo, hi = cfg["domain"]
+    x0, n = cfg["x0"], cfg["particles"]["n"]
+    targets = np.arange(n) + 0.5
+    if cfg["smooth"] <= 0:
+        m_left = rl * (x0 - lo)
+        m = (m_left + rr * (hi - x0)) / n
+        t = targets * m
+        # Clamp: round-off must not put a particle across x0 or a wall.
+        x = np.where(t < m_left, lo + t / rl, x0 + (t - m_left) / rr)
+        return np.clip(x, lo, hi), m
+    grid = np.linspace(lo, hi, 200001)
+    mid = 0.5 * (grid[1:] + grid[:-1])
+    rho_e, rho_m = profile(cfg, grid)[0], profile(cfg, mid)[0]
+    cell = (rho_e[:-1] + 4.0 * rho_m + rho_e[1:]) * np.diff(grid) / 6.0
+    M = np.concatenate([[0.0], np.cumsum(cell)])
+    m = M[-1] / n
+    return np.interp(targets * m, M, grid), m
+
+
 def setup(cfg: dict, scheme: str) -> Particles:
     sol = exact(cfg)  # infeasible on vacuum
     lo, hi = cfg["domain"]
     x0, n, t_end = cfg["x0"], cfg["particles"]["n"], cfg["t_end"]
-    # Cumulative mass on a grid that contains x0 (exact for a sharp jump).
-    grid = np.unique(np.concatenate([np.linspace(lo, hi, 20001), [x0]]))
-    rho_g, _, _, m = profile(cfg, grid)
-    M = np.concatenate([[0.0], np.cumsum(0.5 * (rho_g[1:] + rho_g[:-1]) * np.diff(grid))])
-    targets = (np.arange(n) + 0.5) * M[-1] / n
-    x = np.interp(targets, M, grid)
+    x, m = _positions(cfg)
     rho, u, p, _ = profile(cfg, x)
-    m = M[-1] / n
     gamma = cfg["gamma"]
     # The waves must not reach a wall before t_end (walls are not scored).
     waves = sol.wave_positions(t_end, x0)
