@@ -9,7 +9,7 @@ gamma: 1.46              # adiabatic index of the ideal gas (the paper: 1.46 in 
 t_end: 0.15              # end time of the run (code units)
 schemes: [mpm, gsph, psph]                 # schemes to run, in this order
 neighbours: {mpm: 6, gsph: 6, psph: 4}     # target N_ngb = n V_d H^d per scheme (metrics.md)
-kernel: wendland_c4      # smoothing kernel: wendland_c4 | cubic_spline (the paper: C4 only)
+kernel: wendland_c4      # smoothing kernel: wendland_c4 | cubic_spline | gaussian (PySPH's MPM kernel, cut at 3h); the paper: C4 only
 
 particles:
   n: 720                 # total particle count (riemann: split by mass, equal masses)

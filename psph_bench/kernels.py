@@ -1,6 +1,6 @@
 """Compactly supported SPH kernels, written in q = r/H with support radius H.
 
-Two kernels, both in SWIFT's convention (``src/kernel_hydro.h``): the support
+Three kernels, all in SWIFT's convention (``src/kernel_hydro.h``): the support
 is q in [0, 1) and W(r, H) = sigma_d f(q) / H^d.
 
 * Wendland C4 (Wendland 1995; Dehnen & Aly 2012, MNRAS 425, 1068, Table 1),
@@ -15,6 +15,17 @@ is q in [0, 1) and W(r, H) = sigma_d f(q) / H^d.
 
   - f(q) = 1 - 6q^2 + 6q^3 for q < 1/2, 2 (1-q)^3 for 1/2 <= q < 1
   - sigma_1 = 4/3, sigma_2 = 40/(7 pi), sigma_3 = 8/pi
+
+* Truncated Gaussian (PySPH's default kernel for MPM, ``pysph.base.kernels.
+  Gaussian``): exp(-(r/h)^2) cut at r = 3h, so H = 3h and f(q) = exp(-9 q^2).
+  It is renormalised over the truncated support (PySPH is not: its mass is
+  short by erfc(3) = 2.2e-5 in 1D, 4.4e-4 in 3D) and, like PySPH's, jumps by e^-9 = 1.2e-4
+  of its peak at q = 1. On a lattice it has almost no density bias (Poisson
+  summation: the first alias is suppressed by exp(-pi^2 h^2/dx^2)): 1e-5 at
+  PySPH's h = 1.2 dx (N_ngb = 7.2 in 1D), against C4's 7e-4 at 6.
+
+  - sigma_1 = 3 / (sqrt(pi) erf 3), sigma_2 = 9 / (pi (1 - e^-9)),
+    sigma_3 = 1 / (4 pi (sqrt(pi) erf(3) / 108 - e^-9 / 18))
 
 The normalisations are checked by quadrature in ``tests/test_kernels.py``.
 ``KERNEL_GAMMA`` holds gamma_K = H/h, where h = 2 sigma_K and sigma_K^2 =
@@ -36,7 +47,8 @@ from numba import njit
 
 WENDLAND_C4 = 0
 CUBIC_SPLINE = 1
-KERNEL_IDS = {"wendland_c4": WENDLAND_C4, "cubic_spline": CUBIC_SPLINE}
+GAUSSIAN = 2
+KERNEL_IDS = {"wendland_c4": WENDLAND_C4, "cubic_spline": CUBIC_SPLINE, "gaussian": GAUSSIAN}
 
 # gamma_K = H/h (Dehnen & Aly 2012, Table 1), keyed by (kernel id, dim).
 KERNEL_GAMMA = {
@@ -46,6 +58,9 @@ KERNEL_GAMMA = {
     (1, 1): 1.732051,
     (1, 2): 1.778002,
     (1, 3): 1.825742,
+    (2, 1): 2.121764,
+    (2, 2): 2.122500,
+    (2, 3): 2.123985,
 }
 
 # Volume of the unit ball, V_d: N_ngb = n V_d H^d (metrics.md, "Neighbour count").
@@ -57,6 +72,19 @@ _C4_NORM_3D = 495.0 / (32.0 * math.pi)
 _CS_NORM_1D = 4.0 / 3.0
 _CS_NORM_2D = 40.0 / (7.0 * math.pi)
 _CS_NORM_3D = 8.0 / math.pi
+_G_NORM_1D = 3.0 / (math.sqrt(math.pi) * math.erf(3.0))
+_G_NORM_2D = 9.0 / (math.pi * (1.0 - math.exp(-9.0)))
+_G_NORM_3D = 1.0 / (4.0 * math.pi * (math.sqrt(math.pi) * math.erf(3.0) / 108.0
+                                      - math.exp(-9.0) / 18.0))
+
+
+@njit(cache=True, inline="always")
+def _g_norm(dim):
+    if dim == 1:
+        return _G_NORM_1D
+    if dim == 2:
+        return _G_NORM_2D
+    return _G_NORM_3D
 
 
 @njit(cache=True, inline="always")
@@ -77,10 +105,12 @@ def w_q(q, dim, kid):
     ----------
     q : float, r/H >= 0
     dim : int, 1, 2 or 3
-    kid : int, ``WENDLAND_C4`` or ``CUBIC_SPLINE``
+    kid : int, ``WENDLAND_C4``, ``CUBIC_SPLINE`` or ``GAUSSIAN``
     """
     if q >= 1.0:
         return 0.0
+    if kid == GAUSSIAN:
+        return _g_norm(dim) * math.exp(-9.0 * q * q)
     if kid == WENDLAND_C4:
         t = 1.0 - q
         t2 = t * t
@@ -110,9 +140,12 @@ def dw_q(q, dim, kid):
     The C4 derivatives are factored so that they vanish linearly at q = 0
     (no 0/0 in grad W at the particle itself):
     1D: f' = -14 q (1-q)^4 (1 + 4q); 2D/3D: f' = -56/3 q (1-q)^5 (1 + 5q).
+    Gaussian: f' = -18 q exp(-9 q^2) (the jump at q = 1 carries no force).
     """
     if q >= 1.0:
         return 0.0
+    if kid == GAUSSIAN:
+        return _g_norm(dim) * (-18.0 * q) * math.exp(-9.0 * q * q)
     if kid == WENDLAND_C4:
         t = 1.0 - q
         t2 = t * t

@@ -45,6 +45,16 @@ from psph_bench.config import CONFIG_DIR, ConfigError
 
 SCHEME_ORDER = ("mpm", "gsph", "psph")
 PARITY = "pysph_"  # role prefix of the runs on PySPH's own set-ups
+# MPM settings run beside the default on PySPH's set-ups: role suffix ->
+# (label, overrides). PySPH 1.0b2's MPM uses alpha_u = 0.1 and a Gaussian
+# kernel at h = 1.2 dx (N_ngb = 7.2 in 1D); the suite's default is alpha_u = 1
+# (Price 2008) and the paper's C4 at 6.
+PARITY_SETTINGS = {
+    "switch": ("Morris-Monaghan switch", ("mpm.switch=morris_monaghan",)),
+    "alpha_u": ("PySPH's α_u = 0.1", ("mpm.alpha_u=0.1",)),
+    "gaussian": ("PySPH's α_u = 0.1 and kernel (Gaussian, h = 1.2 dx)",
+                 ("mpm.alpha_u=0.1", "kernel=gaussian", "neighbours.mpm=7.2")),
+}
 STATUSES = ("stable", "inaccurate", "unstable", "infeasible", "timeout")
 #: Statuses that leave no measurement to put in a table.
 NO_RESULT = frozenset({"unstable", "infeasible", "timeout"})
@@ -134,13 +144,13 @@ def default_plan() -> Plan:
     for case in ("sod", "blast"):
         runs += [RunSpec(case, f"{case}.yaml", s) for s in SCHEME_ORDER]
     # PySPH's own set-ups (gamma 1.4): the accuracy targets of the solvers,
-    # and MPM with its optional Morris-Monaghan switch beside its default.
+    # and MPM beside its default with the settings that separate it from
+    # PySPH's MPM (PARITY_SETTINGS), one at a time.
     for case in ("sod", "blast"):
         runs += [RunSpec(f"{PARITY}{case}", f"{case}.yaml", s, ("gamma=1.4",))
                  for s in SCHEME_ORDER]
-        runs.append(RunSpec(f"{PARITY}{case}_switch", f"{case}.yaml", "mpm",
-                            ("gamma=1.4", "mpm.switch=morris_monaghan"),
-                            label="Morris-Monaghan switch"))
+        runs += [RunSpec(f"{PARITY}{case}_{key}", f"{case}.yaml", "mpm", ("gamma=1.4", *sets),
+                         label=label) for key, (label, sets) in PARITY_SETTINGS.items()]
     runs += [RunSpec("settling", "settling.yaml", s) for s in SCHEME_ORDER]
     runs += [
         RunSpec(
@@ -1442,9 +1452,14 @@ def extra_parity(g: Gathered, paper: dict) -> Extra | None:
             s = e.summary
             if s.get("case") != "riemann":
                 continue
-            case = spec.role.removeprefix(PARITY).removesuffix("_switch")
+            case, _, key = spec.role.removeprefix(PARITY).partition("_")
             l1 = (s.get("metrics") or {}).get("l1_rho")
             pysph = target = verdict = None
+            same = {}
+            if parity and ref:
+                # PySPH 1.0b2 itself run with this row's setting, at two time steps.
+                same = (ref.get("measured", {}).get(case, {}).get(spec.scheme, {})
+                        .get(key or "default", {}))
             if parity and ref and not spec.label:
                 pysph = ref["l1_rho"].get(case, {}).get(spec.scheme)
                 target = ref["target"].get(case, {}).get(spec.scheme)
@@ -1461,6 +1476,8 @@ def extra_parity(g: Gathered, paper: dict) -> Extra | None:
                 "PySPH 1.0b2": pysph,
                 "target (≤)": target,
                 "verdict": verdict,
+                "PySPH, same setting, its dt": same.get("dt_default"),
+                "PySPH, same setting, dt/4": same.get("dt_quarter"),
                 "summary": summary_relpath(s),
             })
     if not recs:
@@ -1475,7 +1492,8 @@ def extra_parity(g: Gathered, paper: dict) -> Extra | None:
          if ref else "No PySPH reference values in paper_values.yaml.",
          "Rows at γ = 1.46 are the paper-suite runs of Tables 3-6 (no PySPH figure exists).",
          "The switch row is MPM with mpm.switch = morris_monaghan (α between 0.1 and 1); "
-         "the default keeps α = 1 (schemes.md)."],
+         "the default keeps α = 1 (schemes.md).",
+         *(ref.get("measured", {}).get("notes", []) if ref else [])],
     )
 
 

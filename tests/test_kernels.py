@@ -12,7 +12,8 @@ from scipy.integrate import quad
 from psph_bench import kernels as K
 
 DIMS = (1, 2, 3)
-KIDS = (K.WENDLAND_C4, K.CUBIC_SPLINE)
+KIDS = (K.WENDLAND_C4, K.CUBIC_SPLINE)  # the polynomial kernels (exact references below)
+ALL_KIDS = (*KIDS, K.GAUSSIAN)
 SURFACE = (0.0, 2.0, 2.0 * math.pi, 4.0 * math.pi)  # area of the unit sphere S_{d-1}
 
 
@@ -104,7 +105,7 @@ def test_second_moment(kid, dim):
     assert _radial_moment_quad(kid, dim, 2) == pytest.approx(exact, rel=1e-11)
 
 
-@pytest.mark.parametrize("kid", KIDS)
+@pytest.mark.parametrize("kid", ALL_KIDS)
 @pytest.mark.parametrize("dim", DIMS)
 def test_python_W_matches_w_q_and_scales(kid, dim):
     r = np.linspace(0.0, 1.3, 27)
@@ -119,7 +120,7 @@ def test_python_W_matches_w_q_and_scales(kid, dim):
 
 def test_unknown_kernel_and_dim():
     with pytest.raises(ValueError, match="unknown kernel"):
-        K.W(0.1, 1.0, 2, "gaussian")
+        K.W(0.1, 1.0, 2, "quintic")
     with pytest.raises(ValueError, match="dim"):
         K.W(0.1, 1.0, 4)
 
@@ -127,7 +128,7 @@ def test_unknown_kernel_and_dim():
 # --- derivatives --------------------------------------------------------------
 
 
-@pytest.mark.parametrize("kid", KIDS)
+@pytest.mark.parametrize("kid", ALL_KIDS)
 @pytest.mark.parametrize("dim", DIMS)
 def test_dw_q_finite_difference(kid, dim):
     eps = 1e-6
@@ -138,7 +139,7 @@ def test_dw_q_finite_difference(kid, dim):
     assert all(K.dw_q(q, dim, kid) <= 0.0 for q in np.linspace(0, 1, 101))
 
 
-@pytest.mark.parametrize("kid", KIDS)
+@pytest.mark.parametrize("kid", ALL_KIDS)
 @pytest.mark.parametrize("dim", DIMS)
 def test_dWdH_finite_difference(kid, dim):
     eps = 1e-6
@@ -201,7 +202,7 @@ def _bias_1d_direct(n_ngb, kid):
     return total / H - 1.0
 
 
-@pytest.mark.parametrize("kid", KIDS)
+@pytest.mark.parametrize("kid", ALL_KIDS)
 def test_lattice_bias_1d_direct_sum(kid):
     for n in (2.5, 3.7, 4.0, 4.8, 4.9, 6.0, 8.0, 12.3, 40.0):
         assert K.lattice_bias(1, n, kid) == pytest.approx(_bias_1d_direct(n, kid), abs=1e-14)
@@ -232,3 +233,48 @@ def test_lattice_bias_2d_hexagonal():
 
 def test_lattice_bias_3d_fcc_converges():
     assert abs(K.lattice_bias(3, 400.0)) < abs(K.lattice_bias(3, 100.0)) < 0.01
+
+
+# --- truncated Gaussian (PySPH's MPM kernel) -----------------------------------
+
+
+def _gauss_moment_quad(dim, k):
+    val, _ = quad(lambda q: SURFACE[dim] * q ** (dim - 1 + k) * K.w_q(q, dim, K.GAUSSIAN),
+                  0.0, 1.0, epsabs=1e-15, epsrel=1e-13, limit=200)
+    return val
+
+
+@pytest.mark.parametrize("dim", DIMS)
+def test_gaussian_normalisation_and_gamma(dim):
+    """Unit mass over the truncated support; gamma_K = H/(2 sigma) from the second moment."""
+    assert _gauss_moment_quad(dim, 0) == pytest.approx(1.0, rel=1e-12)
+    gamma = 1.0 / (2.0 * math.sqrt(_gauss_moment_quad(dim, 2) / dim))
+    assert K.KERNEL_GAMMA[(K.GAUSSIAN, dim)] == pytest.approx(gamma, rel=1e-6)
+    # The untruncated Gaussian's variance per dimension is h^2/2 = (H/3)^2/2, so
+    # gamma_K -> 3/sqrt(2); truncation at 3h moves it by 0.02 % (1D) to 0.13 % (3D).
+    assert gamma == pytest.approx(3.0 / math.sqrt(2.0), rel=2e-3)
+
+
+@pytest.mark.parametrize("dim", DIMS)
+def test_gaussian_shape_support_and_pysph_form(dim):
+    """exp(-(r/h)^2) with h = H/3, zero from q = 1, a jump of e^-9 of the peak there."""
+    g = K.GAUSSIAN
+    w0 = K.w_q(0.0, dim, g)
+    for q in (0.1, 0.33, 0.7):
+        assert K.w_q(q, dim, g) / w0 == pytest.approx(math.exp(-9.0 * q * q), rel=1e-14)
+    assert K.w_q(1.0, dim, g) == 0.0 and K.dw_q(1.0, dim, g) == 0.0
+    assert K.w_q(1.0 - 1e-12, dim, g) / w0 == pytest.approx(math.exp(-9.0), rel=1e-9)
+    w = np.array([K.w_q(q, dim, g) for q in np.linspace(0, 0.999, 200)])
+    assert np.all(w > 0) and np.all(np.diff(w) < 0)
+    # PySPH's Gaussian (1/(h sqrt(pi)))^d exp(-q_p^2), q_p = r/h, differs only by
+    # the renormalisation over the truncated support (the mass beyond 3h: 2.2e-5
+    # in 1D, 1.2e-4 in 2D, 4.4e-4 in 3D).
+    pysph_peak = (3.0 / math.sqrt(math.pi)) ** dim  # at H = 1, h = 1/3
+    assert w0 / pysph_peak == pytest.approx(1.0, abs=5e-4)
+
+
+def test_gaussian_lattice_bias_is_negligible():
+    """Poisson summation: the bias at PySPH's h = 1.2 dx is ~1e-5, far below C4's at 6."""
+    bias_g = K.lattice_bias(1, 7.2, K.GAUSSIAN)
+    assert abs(bias_g) < 2e-5
+    assert abs(bias_g) < 0.05 * K.lattice_bias(1, 6.0, K.WENDLAND_C4)

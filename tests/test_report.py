@@ -514,3 +514,37 @@ def test_time_to_accuracy_interpolates_log_log():
     assert df.loc[1e-2, "fastest run (s)"] == 4.0
     assert abs(df.loc[5e-3, "interpolated (s)"] - 16.0) < 1e-9
     assert df.loc[2e-3, "that run"] == "not reached"
+
+
+def test_parity_rows_and_pysph_measurements():
+    """Every PySPH-set-up row is a valid config; PySPH's same-setting figures land on it."""
+    from types import SimpleNamespace
+
+    plan = report.default_plan()
+    parity = [r for r in plan.runs if r.role.startswith(report.PARITY)]
+    for case in ("sod", "blast"):
+        for key in report.PARITY_SETTINGS:
+            spec = next(r for r in parity if r.role == f"{report.PARITY}{case}_{key}")
+            cfg = config_mod.load(spec.path(), list(spec.overrides))  # valid, gamma 1.4
+            assert cfg["gamma"] == 1.4 and spec.scheme == "mpm" and spec.label
+    gauss = next(r for r in parity if r.role == f"{report.PARITY}sod_gaussian")
+    assert config_mod.load(gauss.path(), list(gauss.overrides))["kernel"] == "gaussian"
+
+    runs = [r for r in parity if r.role.startswith(f"{report.PARITY}sod") and r.scheme == "mpm"]
+    entries = {r.id: SimpleNamespace(summary={
+        "case": "riemann", "status": "stable", "metrics": {"l1_rho": 2.5e-3 + i * 1e-4},
+        "config": "sod", "scheme": "mpm", "hash": f"h{i}"}) for i, r in enumerate(runs)}
+    g = SimpleNamespace(plan=SimpleNamespace(runs=runs), entries=entries)
+    paper = {"pysph_parity": {
+        "cite": "PySPH", "l1_rho": {"sod": {"mpm": 2.38e-3}}, "target": {"sod": {"mpm": 2.4e-3}},
+        "measured": {"notes": ["measured note"], "sod": {"mpm": {
+            "default": {"dt_default": 2.68e-3, "dt_quarter": 2.74e-3},
+            "gaussian": {"dt_default": 2.29e-3, "dt_quarter": 2.39e-3}}}}}}
+    ex = report.extra_parity(g, paper)
+    df = ex.df.set_index("setting")
+    assert df.loc["default", "verdict"] == "missed" and df.loc["default", "PySPH 1.0b2"] == 2.38e-3
+    assert df.loc["default", "PySPH, same setting, dt/4"] == 2.74e-3
+    glabel = report.PARITY_SETTINGS["gaussian"][0]
+    assert df.loc[glabel, "PySPH, same setting, its dt"] == 2.29e-3
+    assert pd.isna(df.loc[glabel, "verdict"])  # a setting row is not judged against the target
+    assert "measured note" in ex.notes
