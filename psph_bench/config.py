@@ -14,10 +14,9 @@ import copy
 import difflib
 import hashlib
 import json
+import re
 from pathlib import Path
 from typing import Any
-
-import re
 
 import yaml
 
