@@ -13,6 +13,7 @@ import numpy as np
 
 from psph_bench.config import ConfigError
 from psph_bench.eos import energy_for_sound_speed
+from psph_bench.neighbours import spatial_order
 from psph_bench.solver import Particles
 
 NAME = "settling"
@@ -48,13 +49,18 @@ def setup(cfg: dict, scheme: str) -> Particles:
 
         x = shared_start_positions(cfg, x)
     vol = float(np.prod(box))
+    # Number the random draw in cell order (ParticleIDs keep the draw index):
+    # the pair loops then read neighbours from nearby memory. Cells of two
+    # mean spacings, whatever the scheme, so every scheme numbers alike.
+    ids = spatial_order(x, np.zeros(d), box, 2.0 * (vol / n) ** (1.0 / d))
+    x = x[ids]
     m = cfg["rho0"] * vol / n
     e = energy_for_sound_speed(cfg["c0"], cfg["gamma"])
     return Particles(
         x=x, v=np.zeros((n, d)), m=np.full(n, m), e=np.full(n, e),
         spacing=np.full(n, (vol / n) ** (1.0 / d)), dim=d, box_lo=np.zeros(d), box_hi=box,
         periodic=(True,) * d, walls=False, energy=False, rho0=float(cfg["rho0"]),
-        damping_time=float(cfg["damping_time"]), ids=np.arange(n, dtype=np.int64),
+        damping_time=float(cfg["damping_time"]), ids=ids.astype(np.int64),
         info={"shared_start": bool(cfg["shared_start"])})
 
 
