@@ -78,13 +78,14 @@ _G_NORM_3D = 1.0 / (4.0 * math.pi * (math.sqrt(math.pi) * math.erf(3.0) / 108.0
                                       - math.exp(-9.0) / 18.0))
 
 
-@njit(cache=True, inline="always")
-def _g_norm(dim):
-    if dim == 1:
-        return _G_NORM_1D
-    if dim == 2:
-        return _G_NORM_2D
-    return _G_NORM_3D
+@njit(cache=True)
+def _gauss(q, dim, deriv):
+    """sigma_d f(q) or sigma_d f'(q) of the Gaussian: an ordinary call, not
+    inlined, so that every pair loop's compiled code stays as small as with
+    the two polynomial kernels (inlined, it cost 50 % more cold compile)."""
+    norm = _G_NORM_1D if dim == 1 else (_G_NORM_2D if dim == 2 else _G_NORM_3D)
+    w = norm * math.exp(-9.0 * q * q)
+    return -18.0 * q * w if deriv else w
 
 
 @njit(cache=True, inline="always")
@@ -109,8 +110,6 @@ def w_q(q, dim, kid):
     """
     if q >= 1.0:
         return 0.0
-    if kid == GAUSSIAN:
-        return _g_norm(dim) * math.exp(-9.0 * q * q)
     if kid == WENDLAND_C4:
         t = 1.0 - q
         t2 = t * t
@@ -121,6 +120,8 @@ def w_q(q, dim, kid):
         if dim == 2:
             return _C4_NORM_2D * f
         return _C4_NORM_3D * f
+    if kid == GAUSSIAN:
+        return _gauss(q, dim, False)
     if q < 0.5:
         f = 1.0 + q * q * (-6.0 + 6.0 * q)
     else:
@@ -144,8 +145,6 @@ def dw_q(q, dim, kid):
     """
     if q >= 1.0:
         return 0.0
-    if kid == GAUSSIAN:
-        return _g_norm(dim) * (-18.0 * q) * math.exp(-9.0 * q * q)
     if kid == WENDLAND_C4:
         t = 1.0 - q
         t2 = t * t
@@ -156,6 +155,8 @@ def dw_q(q, dim, kid):
         if dim == 2:
             return _C4_NORM_2D * g
         return _C4_NORM_3D * g
+    if kid == GAUSSIAN:
+        return _gauss(q, dim, True)
     if q < 0.5:
         g = q * (-12.0 + 18.0 * q)
     else:
