@@ -92,7 +92,7 @@ run:
   max_wall_s: 900.0      # wall-clock guard per run (status timeout beyond it)
   threads: 0             # numba threads; 0 = auto (1 below run.parallel_min particles, else all)
   parallel_min: 20000    # auto threading: below this many particles a step is too short to split
-  neighbour_skin: 0.5    # Verlet skin: open-box lists built at (1+skin) x search radius, kept while valid (0 = rebuild each step)
+  neighbour_skin: 0.5    # Verlet skin: lists built at (1+skin) x search radius, kept while valid (open or periodic boxes; 0 = rebuild each step)
 
 output:
   snapshots: 2           # number of snapshots written, evenly in time (>= 2: start and end)

@@ -13,3 +13,7 @@ seed: 1
 t_end: 4.0                # the longest a run may take: it stops once settled (stability.settle_ke_ratio)
 schemes: [mpm, gsph, psph]
 neighbours: {mpm: 180, gsph: 165, psph: 25}   # Table 1's choices; psph 25 is infeasible with eps_unit: support
+# A 2D list built with skin s holds (1 + s)^2 the pairs, and every pair loop
+# walks them all: at Table 1's counts 0.1 is fastest (an MPM step 27 -> 17 ms,
+# GSPH 76 -> 65 ms; 0.5, the 1D tube's best, is slower than no skin here).
+run: {neighbour_skin: 0.1}

@@ -724,7 +724,8 @@ def count_inside(nl: NeighbourList, H: np.ndarray, n_query: int) -> tuple[float,
 
 
 # --------------------------------------------------------------------------
-# Reuse across steps (Verlet skin), open boxes only.
+# Reuse across steps (Verlet skin): open boxes with mirror ghosts, and
+# periodic boxes (no ghosts) with image shifts carried per entry.
 
 
 @njit(cache=True)
@@ -778,6 +779,76 @@ def reuse_open(x, x0, H_need, H_build, kappa, src, wall, x_ext, start, nbr, dx, 
                     dx[k, a] = d
                     s += d * d
                 r[k] = np.sqrt(s)
+    return True
+
+
+@njit(cache=True)
+def image_shifts(x0, start, nbr, dx, L):
+    """Per-entry image shift s (integer per axis) of a list built at positions x0.
+
+    dx = (x0_i - x0_j) + s L on the axes with L > 0 (periodic; 0 elsewhere), so
+    s = rint((dx - (x0_i - x0_j)) / L): exact, since |s| is a small integer
+    and the rounding error of dx is far below L/2.
+    """
+    n, dim = start.shape[0] - 1, x0.shape[1]
+    s = np.zeros((nbr.shape[0], dim), np.int64)
+    for i in range(n):
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            for a in range(dim):
+                if L[a] > 0.0:
+                    s[k, a] = np.int64(np.rint((dx[k, a] - (x0[i, a] - x0[j, a])) / L[a]))
+    return s
+
+
+@njit(cache=True)
+def reuse_periodic(x, x0, dwrap, H_need, H_build, kappa, L, hi, start, nbr, shift, dx, r):
+    """``reuse_open`` for a periodic box without ghosts.
+
+    Particles wrapped since the build (``dwrap``: box lengths subtracted per
+    axis since then) have jumped by whole box lengths, so the displacement
+    test uses d_i = x_i - x0_i + dwrap_i L, and an entry's image shift becomes
+    s + dwrap_i - dwrap_j: the same image of j, the same physical pair. dx =
+    (x_i - x_j) + s L and r = sqrt(sum dx^2) are then formed as the cell
+    search forms them (s L as float(s) * L), so a kept list gives a fresh
+    list's numbers bit for bit. Rows stay in a fresh list's order (j, then
+    shift, lexicographic): every image of one j in row i has its shift moved
+    by the same integer vector, which keeps their order.
+    Returns False (nothing written) when the test fails or a position sits
+    on the upper face (a fresh build would wrap it to the lower one).
+    """
+    n, dim = x.shape
+    dmax = 0.0
+    for i in range(n):
+        s = 0.0
+        for a in range(dim):
+            if L[a] > 0.0 and x[i, a] >= hi[a]:
+                return False
+            d = x[i, a] - x0[i, a] + dwrap[i, a] * L[a]
+            s += d * d
+        if s > dmax:
+            dmax = s
+    dmax = np.sqrt(dmax)
+    for i in range(n):
+        s = 0.0
+        for a in range(dim):
+            d = x[i, a] - x0[i, a] + dwrap[i, a] * L[a]
+            s += d * d
+        if H_need[i] + (np.sqrt(s) + dmax) / kappa > H_build[i]:
+            return False
+    for i in range(n):
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            s = 0.0
+            for a in range(dim):
+                d = x[i, a] - x[j, a]
+                if L[a] > 0.0:
+                    d = d + np.float64(shift[k, a] + dwrap[i, a] - dwrap[j, a]) * L[a]
+                else:
+                    d = d + 0.0
+                dx[k, a] = d
+                s += d * d
+            r[k] = np.sqrt(s)
     return True
 
 

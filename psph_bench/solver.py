@@ -30,13 +30,15 @@ SEARCH_SLACK = 1.25
 
 
 class _KeptList(NamedTuple):
-    """A neighbour list and ghost set kept across steps (open boxes)."""
+    """A neighbour list (and ghost set, or image shifts) kept across steps."""
 
     x0: np.ndarray       # real positions at the build
     H_build: np.ndarray  # (real) radii the list was built with
-    src: np.ndarray      # ghost sources
+    src: np.ndarray      # ghost sources (open boxes)
     wall: np.ndarray     # the wall each ghost is reflected in
     nl: neighbours.NeighbourList
+    wraps0: np.ndarray | None = None  # periodic: wrap counts at the build
+    shift: np.ndarray | None = None   # periodic: image shift of every entry
 
 
 @dataclass
@@ -194,9 +196,15 @@ class Simulation:
         self.phase_s = {"neighbours": 0.0, "density": 0.0, "force": 0.0, "integrate": 0.0}
         self.dt_binding = {"cfl": 0, "force": 0, "scheme": 0, "fixed": 0, "output": 0}
         self.newton_iters = 0
-        # Verlet-skin reuse of the neighbour list (open boxes only: a periodic
-        # image shift can change when a particle wraps).
-        self.skin = float(cfg["run"]["neighbour_skin"]) if not any(self.periodic) else 0.0
+        # Verlet-skin reuse of the neighbour list: open boxes (with mirror
+        # ghosts) and periodic boxes without walls (image shifts follow the
+        # wrap counts); a box with both is rebuilt every step.
+        mixed = any(self.periodic) and self.p.walls
+        self.skin = 0.0 if mixed else float(cfg["run"]["neighbour_skin"])
+        # Box lengths subtracted from each position by _wrap (periodic axes).
+        self.wraps = np.zeros((self.n, self.dim), dtype=np.int64)
+        self._L = np.array([(self.box_hi[a] - self.box_lo[a]) if per else 0.0
+                            for a, per in enumerate(self.periodic)])
         self._kept: _KeptList | None = None
         self.list_builds = 0
         self.list_reuses = 0
@@ -221,30 +229,45 @@ class Simulation:
     def _neighbour_list(self, H_search: np.ndarray, kappa: float):
         """Positions with ghosts, and a list of every pair within kappa max(H_search).
 
-        With run.neighbour_skin > 0 (open boxes), the list is built at
-        H_b = (1 + skin) H_search and kept with its ghost set while it still
-        covers the step (the test in ``neighbours.reuse_open``). Kept entries
-        beyond the support are skipped by every pair loop, the rows stay in j
-        order and a kept ghost set is a superset of a fresh one in the same
-        order, so results are bit-identical to a rebuild every step.
+        With run.neighbour_skin > 0, the list is built at H_b = (1 + skin)
+        H_search and kept while it still covers the step (the test in
+        ``neighbours.reuse_open`` / ``reuse_periodic``): in an open box with
+        its ghost set, in a periodic one with every entry's image shift,
+        which follows the particles' wrap counts. Kept entries beyond the
+        support are skipped by every pair loop, the rows stay in j order and
+        a kept ghost set is a superset of a fresh one in the same order, so
+        results are bit-identical to a rebuild every step.
         """
         keep = self._kept
         if keep is not None:
-            x_ext = np.empty((self.n + keep.src.size, self.dim))
             nl = keep.nl
-            if neighbours.reuse_open(self.x, keep.x0, H_search, keep.H_build, kappa, keep.src,
-                                     keep.wall, x_ext, nl.start, nl.nbr, nl.dx, nl.r):
-                self.src, self.wall = keep.src, keep.wall
-                self.list_reuses += 1
-                return x_ext, nl
+            if keep.shift is not None:
+                if neighbours.reuse_periodic(self.x, keep.x0, self.wraps - keep.wraps0, H_search,
+                                             keep.H_build, kappa, self._L, self.box_hi,
+                                             nl.start, nl.nbr, keep.shift, nl.dx, nl.r):
+                    self.list_reuses += 1
+                    return self.x, nl
+            else:
+                x_ext = np.empty((self.n + keep.src.size, self.dim))
+                if neighbours.reuse_open(self.x, keep.x0, H_search, keep.H_build, kappa,
+                                         keep.src, keep.wall, x_ext, nl.start, nl.nbr, nl.dx,
+                                         nl.r):
+                    self.src, self.wall = keep.src, keep.wall
+                    self.list_reuses += 1
+                    return x_ext, nl
         H_build = H_search * (1.0 + self.skin) if self.skin > 0.0 else H_search
         depth = kappa * float(H_build.max()) * 1.0001
         x_ext = self._extend(self.x, depth)
         nl = neighbours.build(x_ext, self.ghost(H_build), kappa, self.box_lo, self.box_hi,
                               self.periodic, n_query=self.n)
         self.list_builds += 1
-        if self.skin > 0.0:
+        self._kept = None
+        if self.skin > 0.0 and not any(self.periodic):
             self._kept = _KeptList(self.x.copy(), H_build, self.src, self.wall, nl)
+        elif self.skin > 0.0:
+            self._kept = _KeptList(self.x.copy(), H_build, self.src, self.wall, nl,
+                                   self.wraps.copy(),
+                                   neighbours.image_shifts(self.x, nl.start, nl.nbr, nl.dx, self._L))
         return x_ext, nl
 
     def ghost(self, q: np.ndarray, parity: float = 1.0) -> np.ndarray:
@@ -393,7 +416,10 @@ class Simulation:
         for ax, per in enumerate(self.periodic):
             if per:
                 L = self.box_hi[ax] - self.box_lo[ax]
+                old = self.x[:, ax].copy()
                 self.x[:, ax] = self.box_lo[ax] + np.mod(self.x[:, ax] - self.box_lo[ax], L)
+                # Whole box lengths removed: the kept list's image shifts follow them.
+                self.wraps[:, ax] += np.rint((old - self.x[:, ax]) / L).astype(np.int64)
 
     # --- diagnostics --------------------------------------------------------------
     def energies(self) -> dict:

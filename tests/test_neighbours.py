@@ -287,3 +287,47 @@ def test_kept_list_covers_moved_particles_or_is_refused():
                             ref.r[ref.start[i]:ref.start[i + 1]], strict=True):
                 assert have[j] == r
     assert accepted >= 2 and refused >= 1
+
+
+@pytest.mark.parametrize("H0", [0.05, 0.3])  # 0.3: reach > L/2, rows hold images of one j
+def test_kept_periodic_list_follows_wraps_bit_for_bit(H0):
+    """reuse_periodic: after moves that wrap particles, each kept row, less the
+    entries out of reach, is the fresh cell search's row: same j's in the same
+    order, dx and r bit for bit."""
+    rng = np.random.default_rng(9)
+    n, box = 300, np.array([1.0, 0.7])
+    lo = np.zeros(2)
+    L = box.copy()
+    x0 = rng.random((n, 2)) * box
+    x0[:10, 0] = box[0] - 1e-5  # next to the upper x face
+    x0[10:20, 1] = 1e-5         # next to the lower y face
+    H = np.full(n, H0) * (1.0 + 0.5 * rng.random(n))
+    Hb = H * 1.4
+    nl = nbs.build(x0, Hb, 1.0, lo, box, (True, True))
+    shift = nbs.image_shifts(x0, nl.start, nl.nbr, nl.dx, L)
+    refused = accepted = wrapped = 0
+    dup = any(np.any(np.diff(nl.nbr[nl.start[i]:nl.start[i + 1]]) == 0) for i in range(n))
+    assert dup == (H0 > 0.2)
+    for scale in (2e-4, 5e-4, 1e-3, 0.1):
+        u = x0 + scale * rng.standard_normal(x0.shape)
+        u[:10, 0] = x0[:10, 0] + scale  # across the faces: these wrap
+        u[10:20, 1] = x0[10:20, 1] - scale
+        x = lo + np.mod(u - lo, box)
+        dwrap = np.rint((u - x) / box).astype(np.int64)
+        wrapped += int(np.any(dwrap != 0))
+        H_need = H * (1.0 + 0.05 * rng.random(n))
+        kept = nbs.NeighbourList(nl.start.copy(), nl.nbr.copy(), nl.dx.copy(), nl.r.copy())
+        if not nbs.reuse_periodic(x, x0, dwrap, H_need, Hb, 1.0, L, box, kept.start, kept.nbr,
+                                  shift, kept.dx, kept.r):
+            refused += 1
+            continue
+        accepted += 1
+        ref = nbs.build(x, H_need, 1.0, lo, box, (True, True))
+        for i in range(n):
+            ks = [k for k in range(kept.start[i], kept.start[i + 1])
+                  if kept.r[k] < max(H_need[i], H_need[kept.nbr[k]])]
+            rs = range(ref.start[i], ref.start[i + 1])
+            assert [kept.nbr[k] for k in ks] == [ref.nbr[k] for k in rs]
+            assert [kept.dx[k].tobytes() for k in ks] == [ref.dx[k].tobytes() for k in rs]
+            assert [kept.r[k] for k in ks] == [ref.r[k] for k in rs]
+    assert accepted >= 2 and refused >= 1 and wrapped >= 2

@@ -175,3 +175,27 @@ def test_three_vector_path_is_identical_on_a_tube():
     assert np.array_equal(n1.nbr, n3.nbr) and np.array_equal(n1.r, n3.r)
     assert np.array_equal(a1[:, 0], a3[:, 0]) and np.array_equal(d1, d3)
     assert not np.any(a3[:, 1:])
+
+
+@pytest.mark.parametrize("scheme", list(SCHEMES))
+def test_kept_periodic_list_is_bit_identical(scheme):
+    """In a periodic box, with particles crossing its faces, a kept list gives
+    exactly a per-step rebuild's state."""
+    out = {}
+    for skin in (0.0, 0.5):
+        cfg = config.load(CONFIGS / "settling.yaml",
+                          [f"neighbours.{scheme}={NGB[2][scheme]}", f"run.neighbour_skin={skin}"])
+        p = _lattice(2, 16, seed=7, periodic=True)  # reach (1 + skin) sqrt(2) H < L/2
+        # Translate the lattice so one particle sits just inside the upper x
+        # face, and drift everything towards it: particles wrap from step 1.
+        p.x[:, 0] += p.box_hi[0] - p.x[:, 0].max() - 1e-7
+        p.v[:, 0] += 0.5
+        sim = Simulation(cfg, SCHEMES[scheme], p)
+        for _ in range(25):
+            sim.step(1.0)
+        out[skin] = (sim, (sim.x, sim.v, sim.e, sim.H, sim.a, sim.dedt))
+    kept, fresh = out[0.5][0], out[0.0][0]
+    assert fresh.list_reuses == 0 and kept.list_reuses > kept.list_builds >= 1
+    assert np.any(kept.wraps != 0)  # particles crossed faces while a list was kept
+    for a, b in zip(out[0.5][1], out[0.0][1], strict=True):
+        assert np.array_equal(a, b)
