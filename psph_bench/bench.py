@@ -5,6 +5,10 @@ loop seconds), pair interactions per second, steps, the per-phase time
 breakdown, and compile time measured apart (cold: an empty numba cache;
 cached: the on-disk cache), each on 1 and 2 threads. Every measurement runs
 in a fresh subprocess so thread counts and caches cannot leak between them.
+The timed loop is repeated (``REPEATS``, each from a fresh set-up) and the
+fastest repeat is reported, as ``timeit`` does: on a shared machine the
+slow repeats measure the neighbours, not the code; every repeat's seconds
+are kept in ``loop_s_repeats`` so the spread shows.
 This is a benchmark, never a test: nothing here asserts a speed.
 """
 
@@ -31,6 +35,8 @@ CASES = {
     "settle2d_1e5": ("configs/settling.yaml", ["particles.n=100000", "box=[1.0, 1.0]"], 4),
 }
 NGB_2D = {"mpm": 50, "gsph": 50, "psph": 18}
+# Timed repeats per measurement (1e5 particles: one, its set-up alone takes seconds).
+REPEATS = {"sod1d": 5, "settle2d_1e3": 3, "settle2d_1e4": 3, "settle2d_1e5": 1}
 
 
 def _measure(case: str, scheme: str) -> dict:
@@ -49,27 +55,33 @@ def _measure(case: str, scheme: str) -> dict:
         over.append(f"neighbours.{scheme}={NGB_2D[scheme]}")
     over.append(f"run.threads={os.environ.get('NUMBA_NUM_THREADS', '1')}")
     cfg = config.load(path, over)
+    repeats, best = [], None
     with _compile_timer() as comp:
-        t0 = time.perf_counter()
-        particles = CASE_MODULES[cfg["case"]].setup(cfg, scheme)
-        sim = Simulation(cfg, SCHEMES[scheme], particles)
-        setup_s = time.perf_counter() - t0
-        compile_setup = comp[0]
-        # One step compiles whatever the loop alone uses; excluded from the timing.
-        sim.step(cfg["t_end"])
-        c1 = comp[0]
-        for k in sim.phase_s:
-            sim.phase_s[k] = 0.0
-        n0 = sim.step_count
-        t0 = time.perf_counter()
-        if steps is None:
-            while sim.t < cfg["t_end"] * (1 - 1e-14):
-                sim.step(cfg["t_end"])
-        else:
-            for _ in range(steps):
-                sim.step(cfg["t_end"])
-        loop = time.perf_counter() - t0 - (comp[0] - c1)
-    nsteps = sim.step_count - n0
+        for rep in range(REPEATS[case]):
+            t0 = time.perf_counter()
+            particles = CASE_MODULES[cfg["case"]].setup(cfg, scheme)
+            s = Simulation(cfg, SCHEMES[scheme], particles)
+            if rep == 0:
+                setup_s = time.perf_counter() - t0
+                compile_setup = comp[0]
+            # One step compiles whatever the loop alone uses; excluded from the timing.
+            s.step(cfg["t_end"])
+            c1 = comp[0]
+            for k in s.phase_s:
+                s.phase_s[k] = 0.0
+            n0 = s.step_count
+            t0 = time.perf_counter()
+            if steps is None:
+                while s.t < cfg["t_end"] * (1 - 1e-14):
+                    s.step(cfg["t_end"])
+            else:
+                for _ in range(steps):
+                    s.step(cfg["t_end"])
+            loop_s = time.perf_counter() - t0 - (comp[0] - c1)
+            repeats.append(loop_s)
+            if best is None or loop_s < best[0]:
+                best = (loop_s, s, s.step_count - n0)
+    loop, sim, nsteps = best
     pairs = int(sim.nl.nbr.size)
     # I/O: one snapshot of the final state, as the runner writes it.
     from psph_bench.io import write_snapshot
@@ -86,6 +98,7 @@ def _measure(case: str, scheme: str) -> dict:
         io_s = time.perf_counter() - t0
     return {"case": case, "scheme": scheme, "dimension": sim.dim, "n_particles": sim.n,
             "threads": get_num_threads(), "steps": nsteps, "loop_s": loop,
+            "loop_s_repeats": repeats,
             "particle_updates_per_s": sim.n * nsteps / loop,
             "pair_interactions_per_s": pairs * nsteps / loop, "pairs_per_step": pairs,
             "compile_s": comp[0], "compile_in_setup_s": compile_setup, "setup_s": setup_s,

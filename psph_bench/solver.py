@@ -41,6 +41,46 @@ class _KeptList(NamedTuple):
     shift: np.ndarray | None = None   # periodic: image shift of every entry
 
 
+@njit(cache=True)
+def _extend_block(e, H, rho, omega, P, c, src):
+    """The six scalar fields the pair loops read, each extended by its ghosts'
+    copies (rows of one (6, n + n_ghost) block: one compiled gather per step)."""
+    n, ng = e.shape[0], src.shape[0]
+    out = np.empty((6, n + ng))
+    for k in range(n):
+        out[0, k] = e[k]
+        out[1, k] = H[k]
+        out[2, k] = rho[k]
+        out[3, k] = omega[k]
+        out[4, k] = P[k]
+        out[5, k] = c[k]
+    for g in range(ng):
+        j = src[g]
+        out[0, n + g] = e[j]
+        out[1, n + g] = H[j]
+        out[2, n + g] = rho[j]
+        out[3, n + g] = omega[j]
+        out[4, n + g] = P[j]
+        out[5, n + g] = c[j]
+    return out
+
+
+@njit(cache=True)
+def _extend_vector(q, src):
+    """An (n, d) vector field and its ghosts' mirror copies (axis-0 component negated)."""
+    n, d = q.shape
+    out = np.empty((n + src.shape[0], d))
+    for k in range(n):
+        for a in range(d):
+            out[k, a] = q[k, a]
+    for g in range(src.shape[0]):
+        j = src[g]
+        out[n + g, 0] = -q[j, 0]
+        for a in range(1, d):
+            out[n + g, a] = q[j, a]
+    return out
+
+
 @dataclass
 class Particles:
     """What a case's setup hands to the solver (real particles only).
@@ -211,6 +251,8 @@ class Simulation:
         self._m_ext: tuple = (None, None)
         self.n_at_bound = 0
         self.threads = _set_threads(cfg, self.n)
+        self._density_tol = float(cfg["density"]["tol"])
+        self._density_max_iter = int(cfg["density"]["max_iter"])
         self.params = scheme.setup(cfg, self)
         self.kappa = float(scheme.force_kappa(self.params))
         self._forces()
@@ -283,14 +325,11 @@ class Simulation:
         """Extend an (N, d) vector field: the wall-normal component flips."""
         if self.src.size == 0:
             return q
-        g = q[self.src].copy()
-        g[:, 0] = -g[:, 0]
-        return np.concatenate([q, g])
+        return _extend_vector(np.ascontiguousarray(q), self.src)
 
     # --- forces ---------------------------------------------------------------
     def _forces(self, v_hat: np.ndarray | None = None, e_hat: np.ndarray | None = None):
         """Density, EOS and the scheme's force at the current positions."""
-        cfg = self.cfg
         v_hat = self.v if v_hat is None else v_hat
         e_hat = self.e if e_hat is None else e_hat
         t0 = _time.perf_counter()
@@ -310,8 +349,8 @@ class Simulation:
             flags = np.empty(self.n, dtype=np.int64)
             H = self.H.copy()
             solve_density(m_ext, H, H_search, self.H_lo, self.H_hi, nl.start, nl.nbr, nl.r,
-                          self.n, self.dim, self.kid, self.eta, float(cfg["density"]["tol"]),
-                          int(cfg["density"]["max_iter"]), rho, omega, iters, flags)
+                          self.n, self.dim, self.kid, self.eta, self._density_tol,
+                          self._density_max_iter, rho, omega, iters, flags)
             t0 = _time.perf_counter()
             self.phase_s["density"] += t0 - t1
             n_wider, n_bound, n_iters = _density_tallies(flags, iters)
@@ -334,10 +373,8 @@ class Simulation:
         self.xe = x_ext
         self.ve = self.ghost_vector(np.ascontiguousarray(v_hat))
         self.me = m_ext
-        block = np.stack((e_hat, H, rho, omega, P, c))
-        if self.src.size:
-            block = np.concatenate((block, block[:, self.src]), axis=1)
-        self.ee, self.He, self.rhoe, self.omegae, self.Pe, self.ce = block
+        self.ee, self.He, self.rhoe, self.omegae, self.Pe, self.ce = _extend_block(
+            e_hat, H, rho, omega, P, c, self.src)
         self.nl = nl
         self.check_state()
         a = np.zeros((self.n, self.dim))
