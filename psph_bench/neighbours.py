@@ -782,7 +782,7 @@ def reuse_open(x, x0, H_need, H_build, kappa, src, wall, x_ext, start, nbr, dx, 
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def image_shifts(x0, start, nbr, dx, L):
     """Per-entry image shift s (integer per axis) of a list built at positions x0.
 
@@ -792,7 +792,7 @@ def image_shifts(x0, start, nbr, dx, L):
     """
     n, dim = start.shape[0] - 1, x0.shape[1]
     s = np.zeros((nbr.shape[0], dim), np.int64)
-    for i in range(n):
+    for i in prange(n):  # rows are disjoint
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             for a in range(dim):
@@ -801,8 +801,9 @@ def image_shifts(x0, start, nbr, dx, L):
     return s
 
 
-@njit(cache=True)
-def reuse_periodic(x, x0, dwrap, H_need, H_build, kappa, L, hi, start, nbr, shift, dx, r):
+@njit(cache=True, parallel=True)
+def reuse_periodic(x, x0, dwrap, H_need, H_build, kappa, L, hi, start, nbr, shift, shift_ready,
+                   dx, r):
     """``reuse_open`` for a periodic box without ghosts.
 
     Particles wrapped since the build (``dwrap``: box lengths subtracted per
@@ -815,7 +816,9 @@ def reuse_periodic(x, x0, dwrap, H_need, H_build, kappa, L, hi, start, nbr, shif
     shift, lexicographic): every image of one j in row i has its shift moved
     by the same integer vector, which keeps their order.
     Returns False (nothing written) when the test fails or a position sits
-    on the upper face (a fresh build would wrap it to the lower one).
+    on the upper face (a fresh build would wrap it to the lower one). On the
+    first reuse (``shift_ready`` False) ``shift`` is filled from the build's
+    dx first (``image_shifts``), so a list never reused costs nothing extra.
     """
     n, dim = x.shape
     dmax = 0.0
@@ -836,7 +839,9 @@ def reuse_periodic(x, x0, dwrap, H_need, H_build, kappa, L, hi, start, nbr, shif
             s += d * d
         if H_need[i] + (np.sqrt(s) + dmax) / kappa > H_build[i]:
             return False
-    for i in range(n):
+    if not shift_ready:
+        shift[:, :] = image_shifts(x0, start, nbr, dx, L)
+    for i in prange(n):  # rows are disjoint: no races
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             s = 0.0

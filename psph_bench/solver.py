@@ -39,6 +39,7 @@ class _KeptList(NamedTuple):
     nl: neighbours.NeighbourList
     wraps0: np.ndarray | None = None  # periodic: wrap counts at the build
     shift: np.ndarray | None = None   # periodic: image shift of every entry
+    shift_ready: bool = False         # periodic: shift filled (at the first reuse)
 
 
 @njit(cache=True)
@@ -283,10 +284,13 @@ class Simulation:
         keep = self._kept
         if keep is not None:
             nl = keep.nl
-            if keep.shift is not None:
+            if keep.wraps0 is not None:
                 if neighbours.reuse_periodic(self.x, keep.x0, self.wraps - keep.wraps0, H_search,
                                              keep.H_build, kappa, self._L, self.box_hi,
-                                             nl.start, nl.nbr, keep.shift, nl.dx, nl.r):
+                                             nl.start, nl.nbr, keep.shift, keep.shift_ready,
+                                             nl.dx, nl.r):
+                    if not keep.shift_ready:
+                        self._kept = keep._replace(shift_ready=True)
                     self.list_reuses += 1
                     return self.x, nl
             else:
@@ -309,7 +313,7 @@ class Simulation:
         elif self.skin > 0.0:
             self._kept = _KeptList(self.x.copy(), H_build, self.src, self.wall, nl,
                                    self.wraps.copy(),
-                                   neighbours.image_shifts(self.x, nl.start, nl.nbr, nl.dx, self._L))
+                                   np.empty((nl.nbr.shape[0], self.dim), dtype=np.int64))
         return x_ext, nl
 
     def ghost(self, q: np.ndarray, parity: float = 1.0) -> np.ndarray:

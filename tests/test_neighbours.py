@@ -317,10 +317,13 @@ def test_kept_periodic_list_follows_wraps_bit_for_bit(H0):
         wrapped += int(np.any(dwrap != 0))
         H_need = H * (1.0 + 0.05 * rng.random(n))
         kept = nbs.NeighbourList(nl.start.copy(), nl.nbr.copy(), nl.dx.copy(), nl.r.copy())
+        ready = accepted % 2 == 1  # alternately: shifts given, or filled by the first reuse
+        sh = shift.copy() if ready else np.zeros_like(shift)
         if not nbs.reuse_periodic(x, x0, dwrap, H_need, Hb, 1.0, L, box, kept.start, kept.nbr,
-                                  shift, kept.dx, kept.r):
+                                  sh, ready, kept.dx, kept.r):
             refused += 1
             continue
+        assert np.array_equal(sh, shift)
         accepted += 1
         ref = nbs.build(x, H_need, 1.0, lo, box, (True, True))
         for i in range(n):
