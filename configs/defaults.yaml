@@ -44,7 +44,8 @@ density:
 mpm:
   alpha: 1.0             # artificial viscosity alpha (fixed; the maximum alpha_max when the switch is on)
   beta: 2.0              # signal-velocity beta (Price's code: 2)
-  alpha_u: 1.0           # artificial conductivity alpha_u (Price 2008)
+  alpha_u: 0.1           # artificial conductivity alpha_u (PySPH's; Price 2008 has 1, which the
+                         # report's dissipation study measures worse on 7 of 9 shock-tube metrics)
   switch: none           # per-particle alpha switch (MPM only; P-SPH keeps mpm.alpha): none | morris_monaghan
   alpha_min: 0.1         # floor alpha_min of the switch (alpha_i starts at mpm.alpha)
   switch_decay: 0.1      # C in the switch's decay time tau_i = h_i / (C c_i), h_i = H_i/2
@@ -68,6 +69,8 @@ psph:
   coupling: pressure     # pressure (SPH pressures through the potential's force) | literal (eq. 13)
   eps_unit: support      # eps measured in units of: support (H) | spacing (mean particle spacing)
   dissipation: true      # keep MPM's artificial viscosity and conductivity
+  alpha_u: 1.0           # P-SPH's conductivity alpha_u (MPM's term, Price 2008's value; the
+                         # dissipation study: 0.1 leaves the blast wave inaccurate, r2 < 0.9)
   xi_mode: spacing       # closest approach xi: spacing | radius (eq. 15 generalised)
   control_relax: averaged  # control's Jacobi step: averaged (per-pair / max close-pair count) | plain (sum)
   prepass: true          # hard-core pre-pass of the start (pairs closer than 0.9 eps + margin pushed apart)

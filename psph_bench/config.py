@@ -302,6 +302,11 @@ def validate(cfg: dict, source: str) -> None:
         raise ConfigError(source, "psph.epsilon", "must be in (0, 1.1]")
     if ps["zeta"] <= 0:
         raise ConfigError(source, "psph.zeta", "must be > 0")
+    # Negative coefficients would turn dissipation into anti-diffusion.
+    for key in ("mpm.alpha", "mpm.alpha_min", "mpm.alpha_u", "psph.alpha_u"):
+        section, name = key.split(".")
+        if cfg[section][name] < 0:
+            raise ConfigError(source, key, f"must be >= 0, got {cfg[section][name]!r}")
     CASES[cfg["case"]].validate(cfg, source)
 
 
@@ -331,7 +336,7 @@ def for_scheme(cfg: dict, scheme: str) -> dict:
     run["neighbours"] = {scheme: cfg["neighbours"][scheme]}
     run[scheme] = copy.deepcopy(cfg[scheme])
     # Every scheme reads mpm.beta (time-step signal speed); P-SPH reads MPM's
-    # dissipation parameters too.
+    # viscosity parameters too (its conductivity is psph.alpha_u).
     run["mpm"] = copy.deepcopy(cfg["mpm"])
     if cfg.get("shared_start") and scheme != "psph":
         # The shared start is P-SPH's pre-passed configuration: what it

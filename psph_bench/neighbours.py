@@ -742,22 +742,8 @@ def reuse_open(x, x0, H_need, H_build, kappa, src, wall, x_ext, start, nbr, dx, 
     sorted sweep's), so a kept list gives exactly a fresh list's sums.
     """
     n, dim = x.shape
-    dmax = 0.0
-    for i in range(n):
-        s = 0.0
-        for a in range(dim):
-            d = x[i, a] - x0[i, a]
-            s += d * d
-        if s > dmax:
-            dmax = s
-    dmax = np.sqrt(dmax)
-    for i in range(n):
-        s = 0.0
-        for a in range(dim):
-            d = x[i, a] - x0[i, a]
-            s += d * d
-        if H_need[i] + (np.sqrt(s) + dmax) / kappa > H_build[i]:
-            return False
+    if not _skin_holds(x, x0, _NO_WRAP, _NO_BOX, H_need, H_build, kappa, False):
+        return False
     for i in range(n):
         for a in range(dim):
             x_ext[i, a] = x[i, a]
@@ -783,22 +769,53 @@ def reuse_open(x, x0, H_need, H_build, kappa, src, wall, x_ext, start, nbr, dx, 
 
 
 @njit(cache=True, parallel=True)
-def image_shifts(x0, start, nbr, dx, L):
-    """Per-entry image shift s (integer per axis) of a list built at positions x0.
+def image_shifts(x0, start, nbr, dx, L, s):
+    """Write into ``s`` (int64, one row per entry) each entry's image shift
+    (an integer per axis) in a list built at positions x0.
 
     dx = (x0_i - x0_j) + s L on the axes with L > 0 (periodic; 0 elsewhere), so
     s = rint((dx - (x0_i - x0_j)) / L): exact, since |s| is a small integer
     and the rounding error of dx is far below L/2.
     """
     n, dim = start.shape[0] - 1, x0.shape[1]
-    s = np.zeros((nbr.shape[0], dim), np.int64)
     for i in prange(n):  # rows are disjoint
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             for a in range(dim):
-                if L[a] > 0.0:
-                    s[k, a] = np.int64(np.rint((dx[k, a] - (x0[i, a] - x0[j, a])) / L[a]))
-    return s
+                s[k, a] = (np.int64(np.rint((dx[k, a] - (x0[i, a] - x0[j, a])) / L[a]))
+                           if L[a] > 0.0 else 0)
+
+
+# Stand-ins for the wrap counts and box of an open box (never read there).
+_NO_WRAP = np.zeros((0, 0), np.int64)
+_NO_BOX = np.zeros(0)
+
+
+@njit(cache=True)
+def _skin_holds(x, x0, dwrap, L, H_need, H_build, kappa, periodic):
+    """The skin test of ``reuse_open`` / ``reuse_periodic``: True while a list
+    built at x0 with radii H_build still holds every pair within kappa H_need.
+
+    Displacements d_i = x_i - x0_i (+ dwrap_i L in a periodic box, undoing
+    the whole-box jumps of wrapped particles); the test is
+    H_need_i + (d_i + d_max)/kappa <= H_build_i for every i.
+    """
+    n, dim = x.shape
+    d = np.empty(n)
+    dmax = 0.0
+    for i in range(n):
+        s = 0.0
+        for a in range(dim):
+            e = x[i, a] - x0[i, a]
+            if periodic:
+                e = e + dwrap[i, a] * L[a]
+            s += e * e
+        d[i] = np.sqrt(s)
+        dmax = max(dmax, d[i])
+    for i in range(n):
+        if H_need[i] + (d[i] + dmax) / kappa > H_build[i]:
+            return False
+    return True
 
 
 @njit(cache=True, parallel=True)
@@ -821,26 +838,14 @@ def reuse_periodic(x, x0, dwrap, H_need, H_build, kappa, L, hi, start, nbr, shif
     dx first (``image_shifts``), so a list never reused costs nothing extra.
     """
     n, dim = x.shape
-    dmax = 0.0
     for i in range(n):
-        s = 0.0
         for a in range(dim):
             if L[a] > 0.0 and x[i, a] >= hi[a]:
                 return False
-            d = x[i, a] - x0[i, a] + dwrap[i, a] * L[a]
-            s += d * d
-        if s > dmax:
-            dmax = s
-    dmax = np.sqrt(dmax)
-    for i in range(n):
-        s = 0.0
-        for a in range(dim):
-            d = x[i, a] - x0[i, a] + dwrap[i, a] * L[a]
-            s += d * d
-        if H_need[i] + (np.sqrt(s) + dmax) / kappa > H_build[i]:
-            return False
+    if not _skin_holds(x, x0, dwrap, L, H_need, H_build, kappa, True):
+        return False
     if not shift_ready:
-        shift[:, :] = image_shifts(x0, start, nbr, dx, L)
+        image_shifts(x0, start, nbr, dx, L, shift)
     for i in prange(n):  # rows are disjoint: no races
         for k in range(start[i], start[i + 1]):
             j = nbr[k]

@@ -46,14 +46,25 @@ from psph_bench.config import CONFIG_DIR, ConfigError
 SCHEME_ORDER = ("mpm", "gsph", "psph")
 PARITY = "pysph_"  # role prefix of the runs on PySPH's own set-ups
 # MPM settings run beside the default on PySPH's set-ups: role suffix ->
-# (label, overrides). PySPH 1.0b2's MPM uses alpha_u = 0.1 and a Gaussian
-# kernel at h = 1.2 dx (N_ngb = 7.2 in 1D); the suite's default is alpha_u = 1
-# (Price 2008) and the paper's C4 at 6.
+# (label, overrides). The suite's MPM default is the paper's C4 kernel at
+# N_ngb 6 with PySPH's alpha_u = 0.1; PySPH 1.0b2's own MPM adds a Gaussian
+# kernel at h = 1.2 dx (N_ngb = 7.2 in 1D) and its alpha switch.
 PARITY_SETTINGS = {
     "switch": ("Morris-Monaghan switch", ("mpm.switch=morris_monaghan",)),
-    "alpha_u": ("PySPH's α_u = 0.1", ("mpm.alpha_u=0.1",)),
-    "gaussian": ("PySPH's α_u = 0.1 and kernel (Gaussian, h = 1.2 dx)",
-                 ("mpm.alpha_u=0.1", "kernel=gaussian", "neighbours.mpm=7.2")),
+    "price2008": ("Price 2008's α_u = 1", ("mpm.alpha_u=1.0",)),
+    "gaussian": ("PySPH's kernel (Gaussian, h = 1.2 dx)",
+                 ("kernel=gaussian", "neighbours.mpm=7.2")),
+}
+STUDY = "dissipation_"  # role prefix of the conductivity study's runs
+#: The conductivity study: each scheme that has an alpha_u, its key, and the
+#: values run on both shock tubes at the paper's gamma (the defaults' evidence).
+STUDY_ALPHA_U = {"mpm": "mpm.alpha_u", "psph": "psph.alpha_u"}
+STUDY_VALUES = (0.1, 0.3, 1.0)
+#: The metrics the study compares (lower is better for each) and their labels.
+STUDY_METRICS = {
+    "l1_rho": "L1 ρ", "l1_u": "L1 u", "l1_p": "L1 P", "l1_e": "L1 e",
+    "entropy_error": "entropy", "w_rt_rho": "W_rt ρ", "w_cd_rho": "W_cd ρ",
+    "w_sw_rho": "W_sw ρ", "precursor": "precursor",
 }
 STATUSES = ("stable", "inaccurate", "unstable", "infeasible", "timeout")
 #: Statuses that leave no measurement to put in a table.
@@ -151,6 +162,11 @@ def default_plan() -> Plan:
                  for s in SCHEME_ORDER]
         runs += [RunSpec(f"{PARITY}{case}_{key}", f"{case}.yaml", "mpm", ("gamma=1.4", *sets),
                          label=label) for key, (label, sets) in PARITY_SETTINGS.items()]
+    # The conductivity study behind the alpha_u defaults (extra_dissipation).
+    for case in ("sod", "blast"):
+        runs += [RunSpec(f"{STUDY}{case}_{v:g}", f"{case}.yaml", s, (f"{key}={v}",),
+                         label=f"α_u = {v:g}")
+                 for s, key in STUDY_ALPHA_U.items() for v in STUDY_VALUES]
     runs += [RunSpec("settling", "settling.yaml", s) for s in SCHEME_ORDER]
     runs += [
         RunSpec(
@@ -1436,10 +1452,13 @@ def _extra_fmt(v: Any) -> str:
 
 
 def _suite_sources(g: Gathered, parity: bool = False) -> list[tuple[RunSpec, Entry]]:
-    """Runs with a result: the paper's suite, or (parity=True) the PySPH set-ups."""
+    """Runs with a result: the paper's suite, or (parity=True) the PySPH set-ups.
+
+    The conductivity study's runs are neither (extra_dissipation reads them)."""
     return [
         (spec, g.entries[spec.id]) for spec in g.plan.runs
         if g.entries[spec.id].summary is not None and spec.role.startswith(PARITY) == parity
+        and not spec.role.startswith(STUDY)
     ]
 
 
@@ -1478,6 +1497,7 @@ def extra_parity(g: Gathered, paper: dict) -> Extra | None:
                 "verdict": verdict,
                 "PySPH, same setting, its dt": same.get("dt_default"),
                 "PySPH, same setting, dt/4": same.get("dt_quarter"),
+                "PySPH, same setting, dt/10": same.get("dt_tenth"),
                 "summary": summary_relpath(s),
             })
     if not recs:
@@ -1494,6 +1514,63 @@ def extra_parity(g: Gathered, paper: dict) -> Extra | None:
          "The switch row is MPM with mpm.switch = morris_monaghan (α between 0.1 and 1); "
          "the default keeps α = 1 (schemes.md).",
          *(ref.get("measured", {}).get("notes", []) if ref else [])],
+    )
+
+
+def extra_dissipation(g: Gathered) -> Extra | None:
+    """The conductivity study: each alpha_u on both shock tubes, per scheme.
+
+    The notes count, per case and scheme, at which alpha_u each metric is
+    lowest: the evidence for the defaults (mpm.alpha_u, psph.alpha_u), read
+    from the runs rather than typed in."""
+    recs = []
+    for spec in g.plan.runs:
+        e = g.entries[spec.id]
+        if not spec.role.startswith(STUDY) or e.summary is None:
+            continue
+        s = e.summary
+        key = STUDY_ALPHA_U[spec.scheme]
+        value = float(spec.overrides[0].partition("=")[2])
+        default = float(config_mod.get(config_mod.load(spec.path()), key))
+        m = s.get("metrics") or {}
+        recs.append({
+            "case": spec.role.removeprefix(STUDY).partition("_")[0],
+            "scheme": scheme_label(spec.scheme),
+            "α_u": value,
+            "default": "yes" if value == default else "",
+            "status": s["status"],
+            "r² ρ": m.get("r2_rho"),
+            **{label: m.get(k) for k, label in STUDY_METRICS.items()},
+            "summary": summary_relpath(s),
+        })
+    if not recs:
+        return None
+    df = pd.DataFrame.from_records(recs)
+    notes = [
+        f"Each scheme's conductivity coefficient ({', '.join(STUDY_ALPHA_U.values())}) at "
+        f"{', '.join(f'{v:g}' for v in STUDY_VALUES)} on the paper-suite configs (γ = 1.46), "
+        "everything else at its default; every metric here is an error (lower is better).",
+    ]
+    for (case, scheme), grp in df.groupby(["case", "scheme"], sort=False):
+        best: dict[float, list[str]] = {}
+        for label in STUDY_METRICS.values():
+            col = grp[label].astype(float)
+            if col.notna().any() and col.nunique() > 1:
+                best.setdefault(float(grp.loc[col.idxmin(), "α_u"]), []).append(label)
+        n = sum(len(v) for v in best.values())
+        parts = [f"α_u = {v:g} on {len(ls)} ({', '.join(ls)})" for v, ls in
+                 sorted(best.items(), key=lambda kv: -len(kv[1]))]
+        weak = grp[grp["status"] != "stable"]
+        tail = ("" if weak.empty else "; not stable at " + ", ".join(
+            f"α_u = {r['α_u']:g} ({r['status']}, r² ρ = {_extra_fmt(r['r² ρ'])})"
+            for _, r in weak.iterrows()))
+        notes.append(f"{case}, {scheme}: lowest of the {n} distinct metrics at "
+                     + "; ".join(parts) + tail + ".")
+    return Extra(
+        "dissipation",
+        "Extra: the conductivity study behind the α_u defaults",
+        df,
+        notes,
     )
 
 
@@ -2414,9 +2491,9 @@ def render(g: Gathered) -> tuple[dict[str, bytes], list[str]]:
     extras: list[Extra] = []
     if roles & {"sod", "blast"}:
         extras += [extra_l1(g), extra_features(g)]
-    parity = extra_parity(g, paper)
-    if parity is not None:
-        extras.append(parity)
+    for x in (extra_parity(g, paper), extra_dissipation(g)):
+        if x is not None:
+            extras.append(x)
     if "settling" in roles:
         extras.append(extra_settling(g))
     extras.append(extra_cost(g))

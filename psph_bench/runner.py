@@ -59,22 +59,30 @@ def load_summary(run_dir: Path) -> dict | None:
 
 @contextmanager
 def _compile_timer():
-    """Accumulate numba compile time (seconds) in the yielded list."""
+    """Accumulate numba compile time (seconds) in the yielded list.
+
+    A function's compile triggers its callees' compiles inside it, and numba
+    reports each; only the outermost interval counts, or the callees' time
+    would count twice (it did: a short run then showed a negative loop time).
+    """
     from numba.core import event
 
     acc = [0.0]
 
     class _Listener(event.Listener):
         def __init__(self):
-            self.t0 = {}
+            self.depth = 0
+            self.t0 = 0.0
 
         def on_start(self, ev):
-            self.t0[id(ev.data.get("dispatcher", ev))] = _time.perf_counter()
+            if self.depth == 0:
+                self.t0 = _time.perf_counter()
+            self.depth += 1
 
         def on_end(self, ev):
-            t0 = self.t0.pop(id(ev.data.get("dispatcher", ev)), None)
-            if t0 is not None:
-                acc[0] += _time.perf_counter() - t0
+            self.depth -= 1
+            if self.depth == 0:
+                acc[0] += _time.perf_counter() - self.t0
 
     listener = _Listener()
     event.register("numba:compile", listener)

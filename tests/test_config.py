@@ -51,6 +51,8 @@ BAD = [
     ("case: riemann\nbox: [1, 1]\n", "box", "does not apply to case 'riemann'"),
     ("case: settling\ndimension: 2\nbox: [1.0, -0.6]\n", "box", "must be > 0"),
     ("case: riemann\ngsph: {riemann: roe}\n", "gsph.riemann", "must be one of"),
+    ("case: riemann\nmpm: {alpha_u: -0.1}\n", "mpm.alpha_u", "must be >= 0"),
+    ("case: riemann\npsph: {alpha_u: -1.0}\n", "psph.alpha_u", "must be >= 0"),
 ]
 
 

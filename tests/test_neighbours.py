@@ -304,7 +304,9 @@ def test_kept_periodic_list_follows_wraps_bit_for_bit(H0):
     H = np.full(n, H0) * (1.0 + 0.5 * rng.random(n))
     Hb = H * 1.4
     nl = nbs.build(x0, Hb, 1.0, lo, box, (True, True))
-    shift = nbs.image_shifts(x0, nl.start, nl.nbr, nl.dx, L)
+    shift = np.full((nl.nbr.shape[0], 2), -99, np.int64)  # every entry must be written
+    nbs.image_shifts(x0, nl.start, nl.nbr, nl.dx, L, shift)
+    assert not np.any(shift == -99)
     refused = accepted = wrapped = 0
     dup = any(np.any(np.diff(nl.nbr[nl.start[i]:nl.start[i + 1]]) == 0) for i in range(n))
     assert dup == (H0 > 0.2)
@@ -318,7 +320,7 @@ def test_kept_periodic_list_follows_wraps_bit_for_bit(H0):
         H_need = H * (1.0 + 0.05 * rng.random(n))
         kept = nbs.NeighbourList(nl.start.copy(), nl.nbr.copy(), nl.dx.copy(), nl.r.copy())
         ready = accepted % 2 == 1  # alternately: shifts given, or filled by the first reuse
-        sh = shift.copy() if ready else np.zeros_like(shift)
+        sh = shift.copy() if ready else np.full_like(shift, -99)
         if not nbs.reuse_periodic(x, x0, dwrap, H_need, Hb, 1.0, L, box, kept.start, kept.nbr,
                                   sh, ready, kept.dx, kept.r):
             refused += 1

@@ -101,3 +101,31 @@ def test_timeout_guard(tmp_path):
     cfg = config.load(CONFIGS / "sod.yaml", ["particles.n=100", "run.max_wall_s=0.001"])
     s = run_one(cfg, "mpm", tmp_path)
     assert s["status"] == "timeout" and "max_wall_s" in s["status_reason"]
+
+
+def test_compile_timer_counts_nested_compiles_once():
+    """A function compiles its callees inside its own compile; the timer
+    counts that time once, so it never exceeds the wall time around the call."""
+    import time
+
+    from numba import njit
+
+    from psph_bench.runner import _compile_timer
+
+    @njit
+    def inner(x):
+        return x * 2.0
+
+    @njit
+    def middle(x):
+        return inner(x) + 1.0
+
+    @njit
+    def outer(x):
+        return middle(x) - 0.5
+
+    with _compile_timer() as acc:
+        t0 = time.perf_counter()
+        outer(1.0)
+        wall = time.perf_counter() - t0
+    assert 0.0 < acc[0] <= wall

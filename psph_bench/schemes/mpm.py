@@ -4,7 +4,8 @@ Momentum: dv_i/dt = -sum_j m_j [P_i/(Omega_i rho_i^2) grad_i W_ij(H_i)
 + P_j/(Omega_j rho_j^2) grad_i W_ij(H_j)] + artificial viscosity; energy:
 de_i/dt = P_i/(Omega_i rho_i^2) sum_j m_j v_ij . grad_i W_ij(H_i) + viscous
 heating + artificial conductivity (Price 2008). Parameters: ``mpm.alpha``,
-``mpm.beta`` (2, as Price's code), ``mpm.alpha_u``.
+``mpm.beta`` (2, as Price's code), ``mpm.alpha_u`` (0.1 as PySPH: Price 2008's
+1 over-conducts in shock tubes, see the report's dissipation study).
 
 Viscosity switch (``mpm.switch``). ``none`` (the default): one fixed
 alpha = ``mpm.alpha`` for every pair. ``morris_monaghan``: a per-particle

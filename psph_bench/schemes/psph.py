@@ -17,7 +17,9 @@ MPM's symmetric pressure term, with H_ij = (H_i + H_j)/2, e_ij = x_ij/r_ij,
 
 (A f plays the part of MPM's -W'/H^(d+1) >= 0, so the pairwise work cancels and
 E_kin + E_int is conserved), plus MPM's artificial viscosity and conductivity
-(``psph.dissipation``). The dimensionless A is fixed once per run on the
+(``psph.dissipation``; viscosity ``mpm.alpha``, ``mpm.beta``; conductivity
+its own ``psph.alpha_u``, 1 as Price 2008, because the report's dissipation
+study finds MPM's 0.1 leaves P-SPH's blast wave inaccurate). The dimensionless A is fixed once per run on the
 reference lattice (1D uniform, 2D hexagonal, 3D fcc) at the H that the
 density-H solve gives there: sum_j r_j A f(q_j) = sum_j r_j |W'(q_j)|.
 
@@ -340,10 +342,20 @@ def _dissipation(i, j, k, rij, vr, e, H, rho, omega, P, c, dim, kid, alpha, beta
 
 
 @njit(cache=True, parallel=True)
-def _forces_pressure(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid,
-                     A, a_core, b_core, B, alpha, beta, alpha_u, dissipation, energy,
-                     acc, dedt, stiff, qmin, jmin, vsig):
-    """Pressure coupling; every pair term is symmetric in (i, j), so i and j get opposite terms."""
+def _forces(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid,
+            literal, amp, a_core, b_core, B, alpha, beta, alpha_u, dissipation, energy,
+            acc, dedt, stiff, qmin, jmin, vsig):
+    """The P-SPH pair loop: the potential's force, MPM's dissipation, the
+    stiffness sum and the closest pair of each row.
+
+    Pressure coupling (``literal`` False, ``amp`` = A): every pair term is
+    symmetric in (i, j), so i and j get opposite terms. Literal eq. 13
+    (``literal`` True, ``amp`` = K): a_i = (1/m_i) sum_j K 5.25/(6 pi H_ij)
+    f(q_ij) e_ij, and no work on e. One loop for both, so that the parts the
+    couplings share (the closest pair, the signal speed, the dissipation) are
+    written once; the branch is uniform over a run.
+    """
+    Kc = amp * 5.25 / (6.0 * np.pi)
     for i in prange(n_real):
         Ai = P[i] / (rho[i] * rho[i])
         du = 0.0
@@ -368,59 +380,17 @@ def _forces_pressure(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real,
             best = max(best, signal_term(vr, c[i], c[j], beta))
             s = 0.0
             if q < 1.0 and q > a_core:
-                Hd1 = Hij ** (dim + 1)
-                pij = Ai + P[j] / (rho[j] * rho[j])
-                G = A * _f(q, a_core, b_core, B) / Hd1
-                s = m[j] * pij * G
-                kk += abs(m[j] * pij * A * _df(q, a_core, b_core, B) / (Hd1 * Hij))
-                if energy:
-                    du -= m[j] * Ai * G * vr
-            if dissipation:
-                av, heat = _dissipation(i, j, k, rij, vr, e, H, rho, omega, P, c, dim, kid,
-                                        alpha, beta, alpha_u)
-                s += m[j] * av
-                if energy:
-                    du += m[j] * heat
-            for d in range(dim):
-                acc[i, d] += s * dx[k, d] / rij
-        dedt[i] = du
-        vsig[i] = best
-        stiff[i] = kk
-        qmin[i] = qm
-        jmin[i] = jm
-
-
-@njit(cache=True, parallel=True)
-def _forces_literal(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid,
-                    K, a_core, b_core, B, alpha, beta, alpha_u, dissipation, energy,
-                    acc, dedt, stiff, qmin, jmin, vsig):
-    """Literal eq. 13: a_i = (1/m_i) sum_j K 5.25/(6 pi H_ij) f(q_ij) e_ij (no work on e)."""
-    Kc = K * 5.25 / (6.0 * np.pi)
-    for i in prange(n_real):
-        du = 0.0
-        kk = 0.0
-        qm = np.inf
-        jm = -1
-        best = c[i]
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            rij = r[k]
-            Hij = 0.5 * (H[i] + H[j])
-            q = rij / Hij
-            if q < qm:
-                qm = q
-                jm = j
-            if rij <= 0.0 or rij >= max(H[i], H[j]):
-                continue
-            vr = 0.0
-            for d in range(dim):
-                vr += (v[i, d] - v[j, d]) * dx[k, d]
-            vr /= rij
-            best = max(best, signal_term(vr, c[i], c[j], beta))
-            s = 0.0
-            if q < 1.0 and q > a_core:
-                s = Kc * _f(q, a_core, b_core, B) / (Hij * m[i])
-                kk += abs(Kc * _df(q, a_core, b_core, B) / (Hij * Hij * m[i]))
+                if literal:
+                    s = Kc * _f(q, a_core, b_core, B) / (Hij * m[i])
+                    kk += abs(Kc * _df(q, a_core, b_core, B) / (Hij * Hij * m[i]))
+                else:
+                    Hd1 = Hij ** (dim + 1)
+                    pij = Ai + P[j] / (rho[j] * rho[j])
+                    G = amp * _f(q, a_core, b_core, B) / Hd1
+                    s = m[j] * pij * G
+                    kk += abs(m[j] * pij * amp * _df(q, a_core, b_core, B) / (Hd1 * Hij))
+                    if energy:
+                        du -= m[j] * Ai * G * vr
             if dissipation:
                 av, heat = _dissipation(i, j, k, rij, vr, e, H, rho, omega, P, c, dim, kid,
                                         alpha, beta, alpha_u)
@@ -888,7 +858,7 @@ def setup(cfg: dict, sim) -> Params:
         dissipation=bool(ps["dissipation"]), eps=eps, eps_unit=str(ps["eps_unit"]),
         eps_q=eps_q, core_q=a, b_q=b, B=B, zeta=zeta, sigma=float(ps["sigma"]),
         q0=q0(eps_q, zeta), A=cal.A, K=K, alpha=float(mp["alpha"]), beta=float(mp["beta"]),
-        alpha_u=float(mp["alpha_u"]), stiffness=float(cfg["time"]["stiffness"]),
+        alpha_u=float(ps["alpha_u"]), stiffness=float(cfg["time"]["stiffness"]),
         control=control, eta_c=float(ps["eta"]), control_relax=str(ps["control_relax"]), xi_mode=str(ps["xi_mode"]), xi=float(xi),
         stats=stats)
 
@@ -903,12 +873,11 @@ def forces(sim, nl, params: Params, a, dedt, vsig) -> float:
     stiff = np.empty(n)
     qmin = np.empty(n)
     jmin = np.empty(n, np.int64)
-    fn = _forces_literal if params.literal else _forces_pressure
     amp = params.K if params.literal else params.A
-    fn(sim.xe, sim.ve, sim.me, sim.ee, sim.He, sim.rhoe, sim.omegae, sim.Pe, sim.ce,
-       nl.start, nl.nbr, nl.dx, nl.r, n, sim.dim, sim.kid, amp, params.core_q, params.b_q,
-       params.B, params.alpha, params.beta, params.alpha_u, params.dissipation, sim.energy,
-       a, dedt, stiff, qmin, jmin, vsig)
+    _forces(sim.xe, sim.ve, sim.me, sim.ee, sim.He, sim.rhoe, sim.omegae, sim.Pe, sim.ce,
+            nl.start, nl.nbr, nl.dx, nl.r, n, sim.dim, sim.kid, params.literal, amp,
+            params.core_q, params.b_q, params.B, params.alpha, params.beta, params.alpha_u,
+            params.dissipation, sim.energy, a, dedt, stiff, qmin, jmin, vsig)
     i = int(np.argmin(qmin)) if n else 0
     qm = float(qmin[i]) if n else np.inf
     st = params.stats
