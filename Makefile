@@ -21,9 +21,10 @@ test: $(STAMP)
 test-slow: $(STAMP)
 	$(BIN)/pytest -m slow
 
+# ruff check only: the code keeps its hand-laid argument lists and aligned
+# physics expressions, which ruff format would reflow (2,300 changed lines).
 lint: $(STAMP)
 	$(BIN)/ruff check psph_bench tests
-	$(BIN)/ruff format --check psph_bench tests
 
 bench: $(STAMP)
 	$(BIN)/python -m psph_bench.bench
