@@ -60,6 +60,8 @@ STUDY = "dissipation_"  # role prefix of the conductivity study's runs
 #: values run on both shock tubes at the paper's gamma (the defaults' evidence).
 STUDY_ALPHA_U = {"mpm": "mpm.alpha_u", "psph": "psph.alpha_u"}
 STUDY_VALUES = (0.1, 0.3, 1.0)
+#: A metric whose values over the study differ by at most this fraction is a tie.
+STUDY_TIE = 0.001
 #: The metrics the study compares (lower is better for each) and their labels.
 STUDY_METRICS = {
     "l1_rho": "L1 ρ", "l1_u": "L1 u", "l1_p": "L1 P", "l1_e": "L1 e",
@@ -1553,18 +1555,26 @@ def extra_dissipation(g: Gathered) -> Extra | None:
     ]
     for (case, scheme), grp in df.groupby(["case", "scheme"], sort=False):
         best: dict[float, list[str]] = {}
+        same = []
         for label in STUDY_METRICS.values():
             col = grp[label].astype(float)
-            if col.notna().any() and col.nunique() > 1:
+            if not col.notna().any():
+                continue
+            lo, hi = col.min(), col.max()
+            if hi - lo <= STUDY_TIE * max(abs(hi), abs(lo)):
+                same.append(label)  # no α_u dependence worth the name
+            else:
                 best.setdefault(float(grp.loc[col.idxmin(), "α_u"]), []).append(label)
         n = sum(len(v) for v in best.values())
         parts = [f"α_u = {v:g} on {len(ls)} ({', '.join(ls)})" for v, ls in
                  sorted(best.items(), key=lambda kv: -len(kv[1]))]
+        if same:
+            parts.append(f"within {STUDY_TIE:.1%} at every α_u: {', '.join(same)}")
         weak = grp[grp["status"] != "stable"]
         tail = ("" if weak.empty else "; not stable at " + ", ".join(
             f"α_u = {r['α_u']:g} ({r['status']}, r² ρ = {_extra_fmt(r['r² ρ'])})"
             for _, r in weak.iterrows()))
-        notes.append(f"{case}, {scheme}: lowest of the {n} distinct metrics at "
+        notes.append(f"{case}, {scheme}: of the {n} metrics that α_u moves, the lowest at "
                      + "; ".join(parts) + tail + ".")
     return Extra(
         "dissipation",

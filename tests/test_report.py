@@ -575,7 +575,8 @@ def test_dissipation_study_runs_and_verdicts():
         entries[r.id] = SimpleNamespace(summary={
             "case": "riemann", "config": "sod", "scheme": r.scheme, "hash": f"h{i}",
             "status": "inaccurate" if (r.scheme, v) == ("psph", 0.1) else "stable",
-            "metrics": {"l1_rho": l1, "w_cd_rho": wcd, "l1_p": l1p, "r2_rho": 0.8}})
+            "metrics": {"l1_rho": l1, "w_cd_rho": wcd, "l1_p": l1p, "r2_rho": 0.8,
+                        "precursor": 0.2 * (1.0 + 1e-5 * v)}})  # a tie
     g = SimpleNamespace(plan=SimpleNamespace(runs=runs), entries=entries)
     assert report._suite_sources(g) == [] and report._suite_sources(g, parity=True) == []
     ex = report.extra_dissipation(g)
@@ -584,7 +585,7 @@ def test_dissipation_study_runs_and_verdicts():
     default = df[(df["scheme"] == "MPM") & (df["default"] == "yes")]["α_u"].tolist()
     assert default == [config_mod.defaults()["mpm"]["alpha_u"]]
     mpm_note = next(n for n in ex.notes if n.startswith("sod, MPM"))
-    assert "lowest of the 3 distinct metrics at α_u = 0.1 on 2 (L1 ρ, W_cd ρ); α_u = 1 on 1 (L1 P)" \
-        in mpm_note
+    assert "of the 3 metrics that α_u moves, the lowest at α_u = 0.1 on 2 (L1 ρ, W_cd ρ); " \
+        "α_u = 1 on 1 (L1 P); within 0.1% at every α_u: precursor" in mpm_note
     psph_note = next(n for n in ex.notes if n.startswith("sod, P-SPH"))
     assert "not stable at α_u = 0.1 (inaccurate" in psph_note
