@@ -299,6 +299,48 @@ def test_incompressibility_control_conserves_momentum_and_separates_pairs():
     np.testing.assert_allclose(v2, v1[perm], atol=1e-13)
 
 
+def test_safe_fraction_matches_the_full_support_check():
+    """The guard's short list (radius core max H) finds the same lambda as a
+    check of every pair within the support, over steps that breach the core at
+    some fractions and not at others."""
+    rng = np.random.default_rng(7)
+    box = np.array([1.0, 0.6])
+    n = 300
+    x = rng.random((n, 2)) * box
+    H = np.sqrt(box.prod() / n) * (2.0 + rng.random(n))
+    core = 0.9 * EPS
+    while True:  # a start outside the core: drop one particle of each close pair
+        nl = neighbours.build(x, H, 1.0, np.zeros(2), box, (True, True))
+        rows = np.repeat(np.arange(len(x)), np.diff(nl.start))
+        close = nl.r / (0.5 * (H[rows] + H[nl.nbr])) <= 1.1 * core
+        if not close.any():
+            break
+        keep = np.ones(len(x), bool)
+        keep[np.maximum(rows, nl.nbr)[close]] = False
+        x, H = x[keep], H[keep]
+    n = len(x)
+
+    def reference(dxo):
+        lam = 1.0
+        for _ in range(7):
+            xt = np.mod(x + lam * dxo, box)
+            nl = neighbours.build(xt, H, 1.0, np.zeros(2), box, (True, True))
+            rows = np.repeat(np.arange(n), np.diff(nl.start))
+            q = nl.r / (0.5 * (H[rows] + H[nl.nbr]))
+            if q.size == 0 or q.min() > core:
+                return lam
+            lam *= 0.5
+        return 0.0
+
+    seen = set()
+    for scale in (0.0, 0.05, 0.2, 0.5, 1.0, 2.0):
+        dxo = scale * np.sqrt(box.prod() / n) * rng.standard_normal((n, 2))
+        lam = psph._safe_fraction(x, dxo, H, core, np.zeros(2), box, (True, True))
+        assert lam == reference(dxo)
+        seen.add(lam)
+    assert len(seen) >= 2  # both outcomes exercised
+
+
 def test_settling_runs_at_a_feasible_count():
     # The default control (xi_mode: spacing) breaches the hard core in the first step
     # of a pre-passed random start (see the report); this checks the run machinery.

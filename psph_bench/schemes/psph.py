@@ -671,6 +671,12 @@ def _safe_fraction(x, dxo, H, core, box_lo, box_hi, periodic, halvings: int = 6)
     of one close pair into a third particle's core (measured: a first-step
     breach at q = 0.38 with the unguarded step, 15 neighbours).
     """
+    # A pair with q_ij <= core has r_ij <= core (H_i + H_j)/2 <= core max(H_i, H_j),
+    # so a list at that radius (nudged up: the list's test is strict) holds
+    # every pair the test can find: the same answer as a list at the full
+    # support, with about core^dim of its pairs (profiled: five full builds a
+    # step were 70 % of a 2D P-SPH step).
+    kappa = core * (1.0 + 1e-9)
     lam = 1.0
     for _ in range(halvings + 1):
         xt = x + lam * dxo
@@ -678,7 +684,7 @@ def _safe_fraction(x, dxo, H, core, box_lo, box_hi, periodic, halvings: int = 6)
             if per:
                 L = box_hi[ax] - box_lo[ax]
                 xt[:, ax] = box_lo[ax] + np.mod(xt[:, ax] - box_lo[ax], L)
-        nl = neighbours.build(xt, H, 1.0, box_lo, box_hi, periodic)
+        nl = neighbours.build(xt, H, kappa, box_lo, box_hi, periodic)
         q, _, _ = _pair_q(nl, H, x.shape[0])
         if q.size == 0 or float(q.min()) > core:
             return lam
