@@ -1267,7 +1267,8 @@ def table1(g: Gathered, paper: dict) -> Table:
             "status": "stable" if main[0] is not None else "none",
             "summary": str(ref.relative_to(g.root)) if ref is not None else "",
             "run_dir": "",
-            "code_version": io.code_version(),
+            # The versions of the scheme's sweep runs, not this report's code.
+            "code_version": _sweep_scheme_versions(g.sweeps["table1"], s) if has_sweep else "",
         }
         rng_cells[s] = {
             **common,
@@ -1373,6 +1374,12 @@ def _main_variant(variants: list[str]) -> str:
     return variants[0]
 
 
+def _sweep_scheme_versions(sw: SweepData, scheme: str) -> str:
+    """The code versions of one scheme's runs in a sweep, joined."""
+    rows = sw.rows[sw.rows["scheme"] == scheme]["_summary"]
+    return ", ".join(sorted({str(s.get("code_version")) for s in rows if s}))
+
+
 def _sweep_versions(sw: SweepData) -> list[str]:
     vs = sorted({str(s.get("code_version")) for s in sw.rows["_summary"] if s})
     return [f"code version {', '.join(vs)}"] if vs else []
@@ -1476,11 +1483,13 @@ def extra_parity(g: Gathered, paper: dict) -> Extra | None:
             case, _, key = spec.role.removeprefix(PARITY).partition("_")
             l1 = (s.get("metrics") or {}).get("l1_rho")
             pysph = target = verdict = None
-            same = {}
+            same, own = {}, {}
             if parity and ref:
-                # PySPH 1.0b2 itself run with this row's setting, at two time steps.
-                same = (ref.get("measured", {}).get(case, {}).get(spec.scheme, {})
-                        .get(key or "default", {}))
+                # PySPH 1.0b2 itself run with this row's setting, at three time steps.
+                measured = ref.get("measured", {}).get(case, {}).get(spec.scheme, {})
+                same = measured.get(key or "default", {})
+                if not spec.label:  # PySPH's own scheme at a refined step
+                    own = measured.get("own", {})
             if parity and ref and not spec.label:
                 pysph = ref["l1_rho"].get(case, {}).get(spec.scheme)
                 target = ref["target"].get(case, {}).get(spec.scheme)
@@ -1495,6 +1504,7 @@ def extra_parity(g: Gathered, paper: dict) -> Extra | None:
                 "status": s["status"],
                 "L1 ρ": l1,
                 "PySPH 1.0b2": pysph,
+                "PySPH 1.0b2, its dt/20": own.get("dt_twentieth"),
                 "target (≤)": target,
                 "verdict": verdict,
                 "PySPH, same setting, its dt": same.get("dt_default"),

@@ -539,12 +539,14 @@ def test_parity_rows_and_pysph_measurements():
         "cite": "PySPH", "l1_rho": {"sod": {"mpm": 2.38e-3}}, "target": {"sod": {"mpm": 2.4e-3}},
         "measured": {"notes": ["measured note"], "sod": {"mpm": {
             "default": {"dt_default": 2.68e-3, "dt_quarter": 2.74e-3, "dt_tenth": 2.76e-3},
+            "own": {"dt_twentieth": 2.59e-3},
             "gaussian": {"dt_default": 2.29e-3, "dt_quarter": 2.39e-3}}}}}}
     ex = report.extra_parity(g, paper)
     df = ex.df.set_index("setting")
     assert df.loc["default", "verdict"] == "missed" and df.loc["default", "PySPH 1.0b2"] == 2.38e-3
     assert df.loc["default", "PySPH, same setting, dt/4"] == 2.74e-3
     assert df.loc["default", "PySPH, same setting, dt/10"] == 2.76e-3
+    assert df.loc["default", "PySPH 1.0b2, its dt/20"] == 2.59e-3
     glabel = report.PARITY_SETTINGS["gaussian"][0]
     assert df.loc[glabel, "PySPH, same setting, its dt"] == 2.29e-3
     assert pd.isna(df.loc[glabel, "verdict"])  # a setting row is not judged against the target
