@@ -260,6 +260,33 @@ def _count(n_query, nchunk, maxc, xs, Hs, js, cstart, nc, m, tc, tk, shimg, kapp
     return counts
 
 
+@njit(cache=True)
+def _sort_candidates(nk, key0, qv0, key, qv):
+    """key[:nk], qv[:nk] = key0, qv0 ordered by key (keys are unique: one
+    entry per particle and image).
+
+    Short sets (most cells of a short-range list, such as P-SPH's control
+    lists) by insertion, without the allocation an argsort makes per cell:
+    a build at 0.8 spacings went 0.65 -> 0.38 ms at 980 particles in 2D.
+    """
+    if nk > 32:
+        perm = np.argsort(key0[:nk])
+        for t in range(nk):
+            key[t] = key0[perm[t]]
+            qv[t] = qv0[perm[t]]
+        return
+    for t in range(nk):
+        k = key0[t]
+        q = qv0[t]
+        u = t
+        while u > 0 and key[u - 1] > k:
+            key[u] = key[u - 1]
+            qv[u] = qv[u - 1]
+            u -= 1
+        key[u] = k
+        qv[u] = q
+
+
 @njit(cache=True, parallel=True)
 def _fill(
     n_query, nchunk, maxc, xs, Hs, js, cstart, nc, m, tc, tk, shimg, kappa, bits, start, nbr, dx, r
@@ -284,10 +311,8 @@ def _fill(
             if cstart[c + 1] == cstart[c]:
                 continue
             nk = _gather(c, cstart, nc, m, tc, tk, js, bits, key0, qv0)
-            perm = np.argsort(key0[:nk])
+            _sort_candidates(nk, key0, qv0, key, qv)
             for t in range(nk):
-                key[t] = key0[perm[t]]
-                qv[t] = qv0[perm[t]]
                 sj[t] = key[t] >> (3 * bits)
             _load(nk, key, qv, xs, Hs, shimg, mask, sx, sh, sH)
             for p in range(cstart[c], cstart[c + 1]):

@@ -336,3 +336,18 @@ def test_kept_periodic_list_follows_wraps_bit_for_bit(H0):
             assert [kept.dx[k].tobytes() for k in ks] == [ref.dx[k].tobytes() for k in rs]
             assert [kept.r[k] for k in ks] == [ref.r[k] for k in rs]
     assert accepted >= 2 and refused >= 1 and wrapped >= 2
+
+
+@pytest.mark.parametrize("nk", [0, 1, 2, 7, 32, 33, 200])
+def test_candidate_sort_orders_by_key(nk):
+    """Both branches of the per-cell candidate sort (insertion up to 32, argsort
+    above) give the argsort order, with each position carried along."""
+    rng = np.random.default_rng(nk)
+    key0 = rng.permutation(10 * nk + 1)[:nk].astype(np.int64)  # unique keys
+    qv0 = rng.integers(0, 1000, nk).astype(np.int64)
+    key = np.full(nk + 3, -1, np.int64)
+    qv = np.full(nk + 3, -1, np.int64)
+    nbs._sort_candidates(nk, key0, qv0, key, qv)
+    o = np.argsort(key0)
+    assert np.array_equal(key[:nk], key0[o]) and np.array_equal(qv[:nk], qv0[o])
+    assert np.all(key[nk:] == -1)  # nothing written past nk
