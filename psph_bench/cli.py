@@ -65,7 +65,10 @@ def list_cmd() -> None:
 def exact(config: Path = typer.Argument(..., help="a riemann-case config"),
           points: int = typer.Option(11, "--points", help="profile points over the domain"),
           json_out: bool = typer.Option(False, "--json", help="print one JSON object"),
-          set_: list[str] = typer.Option([], "--set", help="override KEY=VALUE")) -> None:
+          set_: list[str] = typer.Option([], "--set", help="override KEY=VALUE"),
+          plot: Path = typer.Option(None, "--plot",
+                                    help="also draw ρ, u, P, e to this file (.png, .pdf, .svg)"),
+          ) -> None:
     """The exact solution of a Riemann-problem case at t_end."""
     from psph_bench import config as config_mod
     from psph_bench.errors import Infeasible
@@ -83,6 +86,8 @@ def exact(config: Path = typer.Argument(..., help="a riemann-case config"),
     except Infeasible as exc:
         raise ConfigError(str(config), "left/right", exc.reason) from None
     out = exact_json(sol, cfg["t_end"], cfg["x0"], cfg["domain"], points)
+    if plot is not None:
+        _plot_exact(sol, cfg, plot)
     if json_out:
         typer.echo(json.dumps(out))
         return
@@ -94,6 +99,28 @@ def exact(config: Path = typer.Argument(..., help="a riemann-case config"),
     typer.echo(f"{'x':>10s} {'rho':>10s} {'u':>10s} {'p':>10s}")
     for row in zip(out["x"], out["rho"], out["u"], out["p"], strict=True):
         typer.echo(" ".join(f"{v:10.5g}" for v in row))
+
+
+PLOT_FORMATS = ("png", "pdf", "svg")
+
+
+def _plot_exact(sol, cfg: dict, path: Path) -> None:
+    """Draw the exact solution to ``path``, whole or not at all (atomic rename)."""
+    fmt = path.suffix.lower().lstrip(".")
+    if fmt not in PLOT_FORMATS:
+        raise ConfigError("--plot", None, f"'{path}': the file name must end in "
+                          + ", ".join("." + f for f in PLOT_FORMATS))
+    if not path.parent.is_dir():
+        raise ConfigError("--plot", None, f"'{path}': directory '{path.parent}' does not exist")
+    from psph_bench import figures, io
+    from psph_bench.cases import riemann
+
+    fig = figures.fig_exact(sol, cfg["t_end"], cfg["x0"], cfg["domain"], riemann.window(cfg),
+                            cfg["_name"])
+    try:
+        io.atomic_write_bytes(path, figures.png_bytes(fig, fmt))
+    except OSError as exc:
+        raise ConfigError("--plot", None, f"cannot write '{path}': {exc.strerror}") from None
 
 
 def _schemes_for(cfg: dict, names: list[str], source: str) -> list[str]:

@@ -64,11 +64,11 @@ def label(scheme: str) -> str:
     return LABELS.get(scheme, scheme.upper())
 
 
-def png_bytes(fig: Figure) -> bytes:
-    """Render a figure to PNG bytes (and close it)."""
+def png_bytes(fig: Figure, fmt: str = "png") -> bytes:
+    """Render a figure to PNG (or ``fmt``: pdf, svg) bytes, and close it."""
     buf = _stdio.BytesIO()
     try:
-        fig.savefig(buf, format="png")
+        fig.savefig(buf, format=fmt)
     finally:
         plt.close(fig)
     return buf.getvalue()
@@ -470,6 +470,49 @@ def fig_shock(panels: list[dict], info: dict, title: str) -> Figure:
         )
         fig.get_layout_engine().set(rect=(0, 0.075, 1, 0.93))
         fig.suptitle(f"{title} at t = {t:g} (γ = {info['gamma']:g})")
+    return fig
+
+
+def fig_exact(sol, t: float, x0: float, domain, window, title: str) -> Figure:
+    """The exact Riemann solution at time t: density, velocity, pressure and
+    specific internal energy (``psph exact --plot``), with every wave marked."""
+    lo, hi = float(domain[0]), float(domain[1])
+    xe = np.linspace(lo, hi, 4001)
+    fields = sol.sample(xe, t, x0)
+    names = ("density ρ", "velocity u", "pressure P", "internal energy e")
+    waves = sol.wave_positions(t, x0)
+    tagged = _wave_tags(waves, lo, hi)
+    top = max((lv for *_, lv in tagged), default=0)
+    with style():
+        fig, axes = plt.subplots(2, 2, figsize=(9.0, 6.4), sharex=True, squeeze=False)
+        for ax, y, name in zip(axes.ravel(), fields, names, strict=True):
+            ax.axvspan(lo, window[0], color="#cccccc", alpha=0.45, lw=0)
+            ax.axvspan(window[1], hi, color="#cccccc", alpha=0.45, lw=0)
+            for w in waves:
+                for xv in {w["x_head"], w["x_tail"]}:
+                    ax.axvline(xv, color="#555555", lw=0.8, ls=(0, (2, 2)), zorder=1)
+            ax.plot(xe, y, color=EXACT_COLOUR, lw=1.3, zorder=3)
+            ax.grid(axis="x", visible=False)
+            ax.set_ylabel(name)
+            ax.set_xlim(lo, hi)
+            trans = ax.get_xaxis_transform()
+            for xv, tag, level in tagged:
+                ax.text(xv, 1.01 + 0.05 * level, tag, transform=trans, ha="center",
+                        va="bottom", fontsize=7.5, color="#444444")
+            ax.set_title(" ", pad=4 + 10 * (1 + top))  # room for the wave tags
+        for ax in axes[1, :]:
+            ax.set_xlabel("x")
+        handles = [
+            Line2D([], [], color=EXACT_COLOUR, lw=1.3, label="exact solution"),
+            Line2D([], [], color="#555555", lw=0.8, ls=(0, (2, 2)),
+                   label="wave positions (RH/RT rarefaction head/tail, CD contact, SW shock)"),
+            Patch(color="#cccccc", alpha=0.45, label="outside the evaluation window"),
+        ]
+        fig.legend(handles=handles, loc="lower center", ncol=2, bbox_to_anchor=(0.5, -0.005),
+                   fontsize=8.5)
+        fig.get_layout_engine().set(rect=(0, 0.07, 1, 0.94))
+        fig.suptitle(f"{title}: exact solution at t = {t:g} (γ = {sol.gamma:g}); "
+                     f"p* = {sol.p_star:.4g}, u* = {sol.u_star:.4g}")
     return fig
 
 

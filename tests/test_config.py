@@ -112,6 +112,20 @@ def test_exact_json(cli):
     assert len(out["x"]) == 5 and len(out["rho"]) == 5
 
 
+def test_exact_plot_whole_or_nothing(cli, tmp_path):
+    out = tmp_path / "sod_exact.png"
+    res = cli("exact", CONFIGS / "sod.yaml", "--plot", out)
+    assert res.exit_code == 0, res.output
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["sod_exact.png"]  # no temporary left
+    for bad, words in ((tmp_path / "x.gif", "must end in"),
+                       (tmp_path / "missing" / "x.png", "does not exist")):
+        res = cli("exact", CONFIGS / "sod.yaml", "--plot", bad)
+        assert res.exit_code == 2 and "--plot" in res.output and words in res.output
+        assert "Traceback" not in res.output
+    assert [p.name for p in tmp_path.iterdir()] == ["sod_exact.png"]
+
+
 def test_exact_rejects_settling(cli):
     res = cli("exact", CONFIGS / "settling.yaml")
     assert res.exit_code == 2 and "riemann" in res.output
