@@ -27,6 +27,7 @@ from matplotlib.colors import ListedColormap  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch, Rectangle  # noqa: E402
+from matplotlib.transforms import Bbox  # noqa: E402
 
 STYLE = Path(__file__).with_name("psph.mplstyle")
 #: Okabe-Ito colours, one per scheme, in every figure.
@@ -674,6 +675,7 @@ def fig_tradeoff(df, case: str) -> Figure:
     """L1(ρ) against loop wall time, log-log, one line per scheme, Pareto front marked."""
     with style():
         fig, ax = plt.subplots(figsize=(7.6, 5.2))
+        tags = []
         groups = [
             c
             for c in ("variant", "neighbours")
@@ -703,14 +705,14 @@ def fig_tradeoff(df, case: str) -> Figure:
             if "N" in sub.columns:
                 for _, r in sub.iterrows():
                     if np.isfinite(r["wall_s"]) and np.isfinite(r["l1_rho"]):
-                        ax.annotate(
+                        tags.append(ax.annotate(
                             f"{int(r['N'])}",
                             (r["wall_s"], r["l1_rho"]),
                             textcoords="offset points",
-                            xytext=(5, 4),
+                            xytext=LABEL_OFFSETS[0],
                             fontsize=7,
                             color=colour(scheme),
-                        )
+                        ))
         front = df[df["pareto"]].sort_values("wall_s")
         if not front.empty:
             ax.step(
@@ -739,7 +741,37 @@ def fig_tradeoff(df, case: str) -> Figure:
         ax.set_ylabel("L1(ρ) in the evaluation window")
         ax.set_title(f"Speed–accuracy trade-off: {case} (labels: particle count N)")
         ax.legend(fontsize=8)
+        _declutter(fig, tags)
     return fig
+
+
+# Where a point's label may go (offset points), in order of preference.
+LABEL_OFFSETS = ((6, 1), (6, -9), (-20, 1), (-20, -9), (1, 7), (1, -15), (10, 9), (10, -17))
+
+
+def _declutter(fig: Figure, tags: list) -> None:
+    """Move each point label to the first offset where it overlaps no marker
+    and no label placed before it; a label with no free place is hidden (its
+    line's other labels still give the sequence)."""
+    if not tags:
+        return
+    fig.canvas.draw()  # run the layout so that extents are final
+    renderer = fig.canvas.get_renderer()
+    ax = tags[0].axes
+    r = 4.5 * fig.dpi / 72  # a marker's half-size in pixels (markers are 6 points)
+    placed = [Bbox.from_extents(px - r, py - r, px + r, py + r)
+              for line in ax.get_lines() if line.get_marker() not in (None, "None", "")
+              for px, py in ax.transData.transform(line.get_xydata())
+              if np.isfinite(px) and np.isfinite(py)]
+    for t in tags:
+        for off in LABEL_OFFSETS:
+            t.xyann = off
+            box = t.get_window_extent(renderer)
+            if not any(box.overlaps(b) for b in placed):
+                placed.append(box)
+                break
+        else:
+            t.set_visible(False)
 
 
 def _num_key(v: str):
