@@ -49,6 +49,8 @@ mpm:
   switch: none           # per-particle alpha switch (MPM only; P-SPH keeps mpm.alpha): none | morris_monaghan
   alpha_min: 0.1         # floor alpha_min of the switch (alpha_i starts at mpm.alpha)
   switch_decay: 0.1      # C in the switch's decay time tau_i = h_i / (C c_i), h_i = H_i/2
+  dissipation_kernel: mean  # kernel gradient of the AV/AC terms: mean (of the grad-h corrected
+                         # gradients at H_i and H_j, schemes.md) | hbar (at (H_i+H_j)/2, no Omega: PySPH)
 
 gsph:
   riemann: exact         # per-pair Riemann solver: exact (Newton, <= 20 iterations) | hllc

@@ -60,6 +60,7 @@ CASE_KEYS: dict[str, set[str]] = {
 CHOICES: dict[str, tuple[str, ...]] = {
     "kernel": ("wendland_c4", "cubic_spline", "gaussian"),
     "mpm.switch": ("none", "morris_monaghan"),
+    "mpm.dissipation_kernel": ("mean", "hbar"),
     "gsph.riemann": ("exact", "hllc"),
     "gsph.v2": ("linear", "delta", "cubic"),
     "gsph.v2_length": ("gaussian", "pysph"),

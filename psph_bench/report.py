@@ -33,7 +33,7 @@ import sys
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -54,12 +54,29 @@ PARITY_SETTINGS = {
     "price2008": ("Price 2008's α_u = 1", ("mpm.alpha_u=1.0",)),
     "gaussian": ("PySPH's kernel (Gaussian, h = 1.2 dx)",
                  ("kernel=gaussian", "neighbours.mpm=7.2")),
+    # PySPH's discretisation whole: its kernel and its dissipation kernel average.
+    "pysph_form": ("PySPH's kernel and dissipation average (hbar)",
+                   ("kernel=gaussian", "neighbours.mpm=7.2", "mpm.dissipation_kernel=hbar")),
 }
-STUDY = "dissipation_"  # role prefix of the conductivity study's runs
-#: The conductivity study: each scheme that has an alpha_u, its key, and the
-#: values run on both shock tubes at the paper's gamma (the defaults' evidence).
-STUDY_ALPHA_U = {"mpm": "mpm.alpha_u", "psph": "psph.alpha_u"}
-STUDY_VALUES = (0.1, 0.3, 1.0)
+STUDY = "dissipation_"  # role prefix of the dissipation studies' runs
+
+
+class Study(NamedTuple):
+    """One dissipation parameter run at each of its values on both shock tubes
+    at the paper's gamma, everything else at its default: a default's evidence."""
+
+    label: str                  # the parameter as the table names it
+    keys: dict[str, str]        # scheme -> its config key
+    values: tuple               # the values run
+
+
+#: The studies behind the dissipation defaults (extra_dissipation): the
+#: conductivity coefficient (mpm.alpha_u 0.1, psph.alpha_u 1) and MPM's
+#: kernel average in the dissipation terms (mpm.dissipation_kernel mean).
+STUDIES = (
+    Study("α_u", {"mpm": "mpm.alpha_u", "psph": "psph.alpha_u"}, (0.1, 0.3, 1.0)),
+    Study("dissipation kernel", {"mpm": "mpm.dissipation_kernel"}, ("mean", "hbar")),
+)
 #: A metric whose values over the study differ by at most this fraction is a tie.
 STUDY_TIE = 0.001
 #: The metrics the study compares (lower is better for each) and their labels.
@@ -164,11 +181,11 @@ def default_plan() -> Plan:
                  for s in SCHEME_ORDER]
         runs += [RunSpec(f"{PARITY}{case}_{key}", f"{case}.yaml", "mpm", ("gamma=1.4", *sets),
                          label=label) for key, (label, sets) in PARITY_SETTINGS.items()]
-    # The conductivity study behind the alpha_u defaults (extra_dissipation).
+    # The dissipation studies behind the defaults (extra_dissipation).
     for case in ("sod", "blast"):
-        runs += [RunSpec(f"{STUDY}{case}_{v:g}", f"{case}.yaml", s, (f"{key}={v}",),
-                         label=f"α_u = {v:g}")
-                 for s, key in STUDY_ALPHA_U.items() for v in STUDY_VALUES]
+        runs += [RunSpec(f"{STUDY}{case}_{key}={v}", f"{case}.yaml", s, (f"{key}={v}",),
+                         label=f"{st.label} = {_study_value(v)}")
+                 for st in STUDIES for s, key in st.keys.items() for v in st.values]
     runs += [RunSpec("settling", "settling.yaml", s) for s in SCHEME_ORDER]
     runs += [
         RunSpec(
@@ -1504,7 +1521,7 @@ def extra_parity(g: Gathered, paper: dict) -> Extra | None:
                 "status": s["status"],
                 "L1 ρ": l1,
                 "PySPH 1.0b2": pysph,
-                "PySPH 1.0b2, its dt/20": own.get("dt_twentieth"),
+                "PySPH 1.0b2, its dt/40": own.get("dt_fortieth"),
                 "target (≤)": target,
                 "verdict": verdict,
                 "PySPH, same setting, its dt": same.get("dt_default"),
@@ -1529,26 +1546,38 @@ def extra_parity(g: Gathered, paper: dict) -> Extra | None:
     )
 
 
-def extra_dissipation(g: Gathered) -> Extra | None:
-    """The conductivity study: each alpha_u on both shock tubes, per scheme.
+def _study_value(v):
+    return f"{v:g}" if isinstance(v, float) else str(v)
 
-    The notes count, per case and scheme, at which alpha_u each metric is
-    lowest: the evidence for the defaults (mpm.alpha_u, psph.alpha_u), read
-    from the runs rather than typed in."""
+
+def _study_of(spec: RunSpec) -> tuple[Study, str, object]:
+    """The study a study run belongs to, its key and its value (typed as the study's)."""
+    key, _, raw = spec.overrides[0].partition("=")
+    st = next(st for st in STUDIES if st.keys.get(spec.scheme) == key)
+    return st, key, type(st.values[0])(raw)
+
+
+def extra_dissipation(g: Gathered) -> Extra | None:
+    """The dissipation studies: each parameter of STUDIES at each of its values
+    on both shock tubes, per scheme.
+
+    The notes count, per case, scheme and parameter, at which value each metric
+    is lowest: the evidence for the defaults (mpm.alpha_u, psph.alpha_u,
+    mpm.dissipation_kernel), read from the runs rather than typed in."""
     recs = []
     for spec in g.plan.runs:
         e = g.entries[spec.id]
         if not spec.role.startswith(STUDY) or e.summary is None:
             continue
         s = e.summary
-        key = STUDY_ALPHA_U[spec.scheme]
-        value = float(spec.overrides[0].partition("=")[2])
-        default = float(config_mod.get(config_mod.load(spec.path()), key))
+        st, key, value = _study_of(spec)
+        default = config_mod.get(config_mod.load(spec.path()), key)
         m = s.get("metrics") or {}
         recs.append({
             "case": spec.role.removeprefix(STUDY).partition("_")[0],
             "scheme": scheme_label(spec.scheme),
-            "α_u": value,
+            "parameter": key,
+            "value": _study_value(value),
             "default": "yes" if value == default else "",
             "status": s["status"],
             "r² ρ": m.get("r2_rho"),
@@ -1559,12 +1588,16 @@ def extra_dissipation(g: Gathered) -> Extra | None:
         return None
     df = pd.DataFrame.from_records(recs)
     notes = [
-        f"Each scheme's conductivity coefficient ({', '.join(STUDY_ALPHA_U.values())}) at "
-        f"{', '.join(f'{v:g}' for v in STUDY_VALUES)} on the paper-suite configs (γ = 1.46), "
-        "everything else at its default; every metric here is an error (lower is better).",
+        "Each parameter at each value on the paper-suite configs (γ = 1.46), everything else "
+        "at its default: " + "; ".join(
+            f"{', '.join(st.keys.values())} at {', '.join(map(_study_value, st.values))}"
+            for st in STUDIES)
+        + ". Every metric here is an error (lower is better). mpm.dissipation_kernel: the "
+        "kernel gradient of the viscosity and conductivity terms, mean = ½(F_i(H_i)/Ω_i + "
+        "F_j(H_j)/Ω_j) (schemes.md, Phantom), hbar = F(r, (H_i + H_j)/2) without Ω (PySPH).",
     ]
-    for (case, scheme), grp in df.groupby(["case", "scheme"], sort=False):
-        best: dict[float, list[str]] = {}
+    for (case, scheme, key), grp in df.groupby(["case", "scheme", "parameter"], sort=False):
+        best: dict[str, list[str]] = {}
         same = []
         for label in STUDY_METRICS.values():
             col = grp[label].astype(float)
@@ -1572,23 +1605,27 @@ def extra_dissipation(g: Gathered) -> Extra | None:
                 continue
             lo, hi = col.min(), col.max()
             if hi - lo <= STUDY_TIE * max(abs(hi), abs(lo)):
-                same.append(label)  # no α_u dependence worth the name
+                same.append(label)  # no dependence on the parameter worth the name
             else:
-                best.setdefault(float(grp.loc[col.idxmin(), "α_u"]), []).append(label)
+                best.setdefault(grp.loc[col.idxmin(), "value"], []).append(label)
         n = sum(len(v) for v in best.values())
-        parts = [f"α_u = {v:g} on {len(ls)} ({', '.join(ls)})" for v, ls in
+        parts = [f"{v} on {len(ls)} ({', '.join(ls)})" for v, ls in
                  sorted(best.items(), key=lambda kv: -len(kv[1]))]
         if same:
-            parts.append(f"within {STUDY_TIE:.1%} at every α_u: {', '.join(same)}")
+            parts.append(f"within {STUDY_TIE:.1%} at every value: {', '.join(same)}")
         weak = grp[grp["status"] != "stable"]
         tail = ("" if weak.empty else "; not stable at " + ", ".join(
-            f"α_u = {r['α_u']:g} ({r['status']}, r² ρ = {_extra_fmt(r['r² ρ'])})"
+            f"{r['value']} ({r['status']}, r² ρ = {_extra_fmt(r['r² ρ'])})"
             for _, r in weak.iterrows()))
-        notes.append(f"{case}, {scheme}: of the {n} metrics that α_u moves, the lowest at "
-                     + "; ".join(parts) + tail + ".")
+        spread = ""
+        if "L1 ρ" in grp and grp["L1 ρ"].notna().sum() > 1:
+            l1 = grp["L1 ρ"].astype(float)
+            spread = f" L1 ρ spans {l1.min():.4g}-{l1.max():.4g} ({l1.max() / l1.min() - 1:.1%})."
+        notes.append(f"{case}, {scheme}, {key}: of the {n} metrics that it moves, the lowest at "
+                     + "; ".join(parts) + tail + "." + spread)
     return Extra(
         "dissipation",
-        "Extra: the conductivity study behind the α_u defaults",
+        "Extra: the dissipation studies behind the defaults (α_u, MPM's kernel average)",
         df,
         notes,
     )

@@ -211,8 +211,11 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
         try:
             particles = case.setup(cfg, scheme)
             sim = Simulation(cfg, sch, particles)
-            c_init = compile_acc[0]
             on_step(sim)  # statistics row 0: the initial state
+            # Read together: a compile between the two readings (on_step's
+            # first call compiles the neighbour count) would be subtracted
+            # from a loop it was never part of (a cold run showed -0.08 s).
+            c_init = compile_acc[0]
             t_loop = _time.perf_counter()
             try:
                 settled = getattr(case, "settled", None)

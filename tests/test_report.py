@@ -539,14 +539,14 @@ def test_parity_rows_and_pysph_measurements():
         "cite": "PySPH", "l1_rho": {"sod": {"mpm": 2.38e-3}}, "target": {"sod": {"mpm": 2.4e-3}},
         "measured": {"notes": ["measured note"], "sod": {"mpm": {
             "default": {"dt_default": 2.68e-3, "dt_quarter": 2.74e-3, "dt_tenth": 2.76e-3},
-            "own": {"dt_twentieth": 2.59e-3},
+            "own": {"dt_fortieth": 2.6e-3},
             "gaussian": {"dt_default": 2.29e-3, "dt_quarter": 2.39e-3}}}}}}
     ex = report.extra_parity(g, paper)
     df = ex.df.set_index("setting")
     assert df.loc["default", "verdict"] == "missed" and df.loc["default", "PySPH 1.0b2"] == 2.38e-3
     assert df.loc["default", "PySPH, same setting, dt/4"] == 2.74e-3
     assert df.loc["default", "PySPH, same setting, dt/10"] == 2.76e-3
-    assert df.loc["default", "PySPH 1.0b2, its dt/20"] == 2.59e-3
+    assert df.loc["default", "PySPH 1.0b2, its dt/40"] == 2.6e-3
     glabel = report.PARITY_SETTINGS["gaussian"][0]
     assert df.loc[glabel, "PySPH, same setting, its dt"] == 2.29e-3
     assert pd.isna(df.loc[glabel, "verdict"])  # a setting row is not judged against the target
@@ -554,40 +554,48 @@ def test_parity_rows_and_pysph_measurements():
 
 
 def test_dissipation_study_runs_and_verdicts():
-    """The alpha_u study: valid configs at each value, kept out of the suite's
-    tables, and notes that count where each metric is lowest from the runs."""
+    """The dissipation studies: valid configs at each value, kept out of the
+    suite's tables, and notes that count where each metric is lowest from the runs."""
     from types import SimpleNamespace
 
     plan = report.default_plan()
     study = [r for r in plan.runs if r.role.startswith(report.STUDY)]
-    assert len(study) == 2 * len(report.STUDY_ALPHA_U) * len(report.STUDY_VALUES)
+    assert len(study) == 2 * sum(len(st.keys) * len(st.values) for st in report.STUDIES)
     for r in study:
-        key, _, v = r.overrides[0].partition("=")
-        assert key == report.STUDY_ALPHA_U[r.scheme]
-        assert config_mod.get(config_mod.load(r.path(), list(r.overrides)), key) == float(v)
+        st, key, v = report._study_of(r)
+        assert key == st.keys[r.scheme] and v in st.values
+        assert config_mod.get(config_mod.load(r.path(), list(r.overrides)), key) == v
     # MPM on Sod: alpha_u 0.1 best on L1 rho and W_cd, 1.0 best on L1 P; P-SPH's
-    # 0.1 run is inaccurate. The other metrics are absent (not counted).
+    # 0.1 run is inaccurate. The other metrics are absent (not counted). The
+    # kernel-average study: hbar lower on L1 rho only, the rest a tie.
     assert len({r.id for r in plan.runs}) == len(plan.runs)  # the report keys entries by id
     runs = [r for r in study if r.role.startswith(f"{report.STUDY}sod")]
-    by_value = {0.1: (1.0, 2.0, 3.0), 0.3: (2.0, 3.0, 2.0), 1.0: (3.0, 4.0, 1.0)}
+    by_value = {0.1: (1.0, 2.0, 3.0), 0.3: (2.0, 3.0, 2.0), 1.0: (3.0, 4.0, 1.0),
+                "mean": (1.0, 2.0, 3.0), "hbar": (0.9, 2.0, 3.0)}
     entries = {}
     for i, r in enumerate(runs):
-        v = float(r.overrides[0].partition("=")[2])
+        v = report._study_of(r)[2]
         l1, wcd, l1p = by_value[v]
         entries[r.id] = SimpleNamespace(summary={
             "case": "riemann", "config": "sod", "scheme": r.scheme, "hash": f"h{i}",
             "status": "inaccurate" if (r.scheme, v) == ("psph", 0.1) else "stable",
             "metrics": {"l1_rho": l1, "w_cd_rho": wcd, "l1_p": l1p, "r2_rho": 0.8,
-                        "precursor": 0.2 * (1.0 + 1e-5 * v)}})  # a tie
+                        "precursor": 0.2 * (1.0 + 1e-5 * (v if isinstance(v, float) else 1))}})
     g = SimpleNamespace(plan=SimpleNamespace(runs=runs), entries=entries)
     assert report._suite_sources(g) == [] and report._suite_sources(g, parity=True) == []
     ex = report.extra_dissipation(g)
     df = ex.df
     assert len(df) == len(runs)
-    default = df[(df["scheme"] == "MPM") & (df["default"] == "yes")]["α_u"].tolist()
-    assert default == [config_mod.defaults()["mpm"]["alpha_u"]]
-    mpm_note = next(n for n in ex.notes if n.startswith("sod, MPM"))
-    assert "of the 3 metrics that α_u moves, the lowest at α_u = 0.1 on 2 (L1 ρ, W_cd ρ); " \
-        "α_u = 1 on 1 (L1 P); within 0.1% at every α_u: precursor" in mpm_note
+    mine = df[(df["scheme"] == "MPM") & (df["default"] == "yes")]
+    assert mine.set_index("parameter")["value"].to_dict() == {
+        "mpm.alpha_u": f"{config_mod.defaults()['mpm']['alpha_u']:g}",
+        "mpm.dissipation_kernel": config_mod.defaults()["mpm"]["dissipation_kernel"]}
+    mpm_note = next(n for n in ex.notes if n.startswith("sod, MPM, mpm.alpha_u"))
+    assert "of the 3 metrics that it moves, the lowest at 0.1 on 2 (L1 ρ, W_cd ρ); " \
+        "1 on 1 (L1 P); within 0.1% at every value: precursor" in mpm_note
+    assert "L1 ρ spans 1-3 (200.0%)" in mpm_note
+    kern = next(n for n in ex.notes if n.startswith("sod, MPM, mpm.dissipation_kernel"))
+    assert "of the 1 metrics that it moves, the lowest at hbar on 1 (L1 ρ); within 0.1% at " \
+        "every value: L1 P, W_cd ρ, precursor" in kern
     psph_note = next(n for n in ex.notes if n.startswith("sod, P-SPH"))
-    assert "not stable at α_u = 0.1 (inaccurate" in psph_note
+    assert "not stable at 0.1 (inaccurate" in psph_note

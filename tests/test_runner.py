@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -129,3 +130,23 @@ def test_compile_timer_counts_nested_compiles_once():
         outer(1.0)
         wall = time.perf_counter() - t0
     assert 0.0 < acc[0] <= wall
+
+
+@pytest.mark.slow
+def test_cold_run_keeps_compile_out_of_the_loop_time(tmp_path):
+    """A run with an empty numba cache compiles everything it calls: its loop
+    time stays positive and loop + compile fit inside the run's total (a
+    compile between the compile-counter reading and the loop clock's start
+    once made a cold Sod run's loop time -0.08 s)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
+    out = subprocess.run(
+        [str(Path(sys.executable).parent / "psph"), "run", str(CONFIGS / "sod.yaml"), "--scheme", "mpm",
+         "--set", "particles.n=200", "--results", str(tmp_path / "r"), "--json", "--quiet"],
+        env=env, capture_output=True, text=True, check=True)
+    s = json.loads(out.stdout.strip().splitlines()[-1])
+    assert s["compile_s"] > 1.0  # it really compiled
+    assert 0.0 < s["wall_s"] and s["wall_s"] + s["compile_s"] <= s["total_s"]

@@ -46,6 +46,7 @@ LABEL = "MPM"
 PAPER = "Price (2012) variational SPH, grad-h, AV + AC (Perea & Cordero eq. 10)"
 KAPPA = 1.0
 SWITCHES = ("none", "morris_monaghan")
+DISSIPATION_KERNELS = ("mean", "hbar")
 
 # Placeholder for the per-particle arrays the switch-off path never reads.
 _UNUSED = np.zeros(0)
@@ -58,6 +59,7 @@ class Params(NamedTuple):
     switch: str = "none"
     alpha_min: float = 0.1
     switch_decay: float = 0.1
+    hbar_kernel: bool = False  # mpm.dissipation_kernel == "hbar"
     # Switch state, real particles only (length 0 with the switch off);
     # the arrays are mutated in place, the tuple is never rebuilt.
     alpha_i: np.ndarray = _UNUSED    # per-particle alpha_i
@@ -75,8 +77,13 @@ def setup(cfg: dict, sim) -> Params:
     alpha, beta, alpha_u = float(c["alpha"]), float(c["beta"]), float(c["alpha_u"])
     switch = str(c["switch"])
     alpha_min, decay = float(c["alpha_min"]), float(c["switch_decay"])
+    kernel = str(c["dissipation_kernel"])
+    if kernel not in DISSIPATION_KERNELS:
+        raise Infeasible(f"mpm.dissipation_kernel = {kernel!r} is not one of "
+                         f"{', '.join(DISSIPATION_KERNELS)}")
+    hbar = kernel == "hbar"
     if switch == "none":
-        return Params(alpha, beta, alpha_u, switch, alpha_min, decay)
+        return Params(alpha, beta, alpha_u, switch, alpha_min, decay, hbar)
     if switch not in SWITCHES:
         raise Infeasible(f"mpm.switch = {switch!r} is not one of {', '.join(SWITCHES)}")
     if not 0.0 <= alpha_min <= alpha:
@@ -85,7 +92,7 @@ def setup(cfg: dict, sim) -> Params:
     if not decay > 0.0:
         raise Infeasible(f"mpm.switch_decay = {decay:g} must be > 0")
     n = sim.n
-    return Params(alpha, beta, alpha_u, switch, alpha_min, decay,
+    return Params(alpha, beta, alpha_u, switch, alpha_min, decay, hbar,
                   alpha_i=np.full(n, alpha), div=np.zeros(n), compress=np.zeros(n),
                   inv_tau=np.zeros(n))
 
@@ -96,10 +103,13 @@ def force_kappa(params: Params) -> float:
 
 @njit(cache=True, parallel=True)
 def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid,
-            alpha, beta, alpha_u, energy, switch, alpha_e, a, dedt, div, vsig):
+            alpha, beta, alpha_u, energy, switch, hbar, alpha_e, a, dedt, div, vsig):
     """The pair loop. ``switch``: pair alpha (alpha_e[i] + alpha_e[j])/2 from
     the extended per-particle ``alpha_e`` and div v_i written to ``div``;
-    otherwise the scalar ``alpha`` and neither array is touched.
+    otherwise the scalar ``alpha`` and neither array is touched. ``hbar``:
+    the dissipation terms' kernel gradient is taken at Hbar = (H_i + H_j)/2
+    without Omega (PySPH's form) instead of the mean of the grad-h corrected
+    gradients at H_i and H_j (schemes.md).
 
     ``dim`` is the kernel's dimension; vectors carry dx.shape[1] components
     (more than dim only in scene_cost's all-dimensions comparison, where the
@@ -124,7 +134,11 @@ def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
                 vr += (v[i, d] - v[j, d]) * dx[k, d]
             vr /= rij
             best = max(best, signal_term(vr, c[i], c[j], beta))
-            Fbar = 0.5 * (Fi / omega[i] + Fj / omega[j])
+            if hbar:
+                Hb = 0.5 * (H[i] + H[j])
+                Fbar = dw_q(rij / Hb, dim, kid) / Hb ** (dim + 1) if rij < Hb else 0.0
+            else:
+                Fbar = 0.5 * (Fi / omega[i] + Fj / omega[j])
             rho_bar = 0.5 * (rho[i] + rho[j])
             if switch:
                 aij = 0.5 * (alpha_e[i] + alpha_e[j])
@@ -148,7 +162,8 @@ def _forces(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
             alpha, beta, alpha_u, energy, a, dedt):
     """The fixed-alpha force loop (the signature scene_cost.py times)."""
     _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid,
-            alpha, beta, alpha_u, energy, False, _UNUSED, a, dedt, _UNUSED, np.empty(n_real))
+            alpha, beta, alpha_u, energy, False, False, _UNUSED, a, dedt, _UNUSED,
+            np.empty(n_real))
 
 
 def forces(sim, nl, params: Params, a, dedt, vsig) -> float:
@@ -156,7 +171,8 @@ def forces(sim, nl, params: Params, a, dedt, vsig) -> float:
     alpha_e = sim.ghost(params.alpha_i) if on else _UNUSED
     _gather(sim.xe, sim.ve, sim.me, sim.ee, sim.He, sim.rhoe, sim.omegae, sim.Pe, sim.ce,
             nl.start, nl.nbr, nl.dx, nl.r, sim.n, sim.dim, sim.kid,
-            params.alpha, params.beta, params.alpha_u, sim.energy, on, alpha_e, a, dedt,
+            params.alpha, params.beta, params.alpha_u, sim.energy, on, params.hbar_kernel,
+            alpha_e, a, dedt,
             params.div if on else _UNUSED, vsig)
     if on:
         # Frozen coefficients of the alpha ODE for the next after_drift.
