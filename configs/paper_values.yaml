@@ -89,7 +89,7 @@ pysph_parity:
   # (pysph.examples.gas_dynamics.sod_shocktube --scheme mpm) with the setting
   # of each suite row, scored as the suite scores (mean |rho - exact| over the
   # particles in [-0.4, 0.4], the suite's exact solver). dt_default: PySPH's
-  # fixed dt = 1e-4; dt_quarter: --timestep 2.5e-5; dt_tenth: 1e-5.
+  # fixed dt = 1e-4; dt_quarter: --timestep 2.5e-5; dt_tenth: 1e-5; dt_fortieth: 2.5e-6.
   # Fixed-alpha settings set alpha1 = 1 and alpha2 = alpha_u on the particles
   # with --no-update-alpha1 --no-update-alpha2 (PySPH starts both at 0, so
   # without that they stay 0); the C4 rows use --kernel WendlandQuinticC4_1D
@@ -100,13 +100,13 @@ pysph_parity:
       mpm:
         default: {dt_default: 2.410e-3, dt_quarter: 2.492e-3, dt_tenth: 2.517e-3}     # C4, N 6, alpha 1, alpha_u 0.1
         price2008: {dt_default: 2.682e-3, dt_quarter: 2.742e-3, dt_tenth: 2.759e-3}   # C4, N 6, alpha 1, alpha_u 1
-        gaussian: {dt_default: 2.294e-3, dt_quarter: 2.390e-3, dt_tenth: 2.420e-3}    # Gaussian h 1.2 dx, alpha 1, alpha_u 0.1
+        gaussian: {dt_default: 2.294e-3, dt_quarter: 2.390e-3, dt_tenth: 2.420e-3, dt_fortieth: 2.434e-3}    # Gaussian h 1.2 dx, alpha 1, alpha_u 0.1
         # the same PySPH runs: PySPH has only the hbar dissipation average, so its
         # Gaussian runs are already its whole discretisation
-        pysph_form: {dt_default: 2.294e-3, dt_quarter: 2.390e-3, dt_tenth: 2.420e-3}
+        pysph_form: {dt_default: 2.294e-3, dt_quarter: 2.390e-3, dt_tenth: 2.420e-3, dt_fortieth: 2.434e-3}
         # PySPH's MPM as it ships (the l1_rho figure above is its dt_default)
         own: {dt_default: 2.382e-3, dt_quarter: 2.538e-3, dt_tenth: 2.580e-3, dt_twentieth: 2.594e-3, dt_fortieth: 2.603e-3}
     notes:
-      - "PySPH, same setting: PySPH 1.0b2 itself run with the row's setting (kernel, N_ngb, fixed α = 1 and α_u) at its fixed dt = 1e-4, at dt = 2.5e-5 and at dt = 1e-5, scored the suite's way (configs/paper_values.yaml says how)."
+      - "PySPH, same setting: PySPH 1.0b2 itself run with the row's setting (kernel, N_ngb, fixed α = 1 and α_u) at its fixed dt = 1e-4, at dt = 2.5e-5 and at dt = 1e-5 (and, for the Gaussian rows, 2.5e-6), scored the suite's way (configs/paper_values.yaml says how)."
       - "PySPH's own MPM as it ships (Gaussian kernel at h = 1.2 dx, α switch relaxing to 1, α_u switch relaxing to 0.1) measures 2.382e-3 at its dt = 1e-4 (the 2.4e-3 target), 2.538e-3 at dt = 2.5e-5, 2.580e-3 at 1e-5, 2.594e-3 at 5e-6 and 2.603e-3 at 2.5e-6: the target is PySPH's time-step error, and PySPH's own MPM converges to about 2.6e-3 (the steps still shrink by about 0.6 per halving, which puts the limit near 2.62e-3). The suite's runs are converged in dt (CFL 0.3, 0.1 and dt = 1e-4 agree to 0.3 %)."
-      - "At the same setting and PySPH's dt = 1e-5 the two codes agree to 2-2.5 % (the suite higher). Most of that gap is the kernel average in the dissipation terms: the suite's F̄_ij averages the grad-h corrected gradients at H_i and H_j (schemes.md, as Phantom), PySPH's takes one gradient at (h_i + h_j)/2 without Ω. The row with PySPH's dissipation average (mpm.dissipation_kernel = hbar) is the suite running PySPH's discretisation whole; its PySPH columns are the Gaussian row's runs, PySPH having only that average."
+      - "At the same setting and PySPH's dt = 1e-5 the two codes agree to 2-2.5 % (the suite higher). Most of that gap is the kernel average in the dissipation terms: the suite's F̄_ij averages the grad-h corrected gradients at H_i and H_j (schemes.md, as Phantom), PySPH's takes one gradient at (h_i + h_j)/2 without Ω. The row with PySPH's dissipation average (mpm.dissipation_kernel = hbar) is the suite running PySPH's discretisation whole; its PySPH columns are the Gaussian row's runs, PySPH having only that average. There the two codes agree to 0.4 % once PySPH's step is small enough: PySPH 2.434e-3 at dt = 2.5e-6 (still rising as dt shrinks), the suite 2.443e-3."

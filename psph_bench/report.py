@@ -68,15 +68,20 @@ class Study(NamedTuple):
     label: str                  # the parameter as the table names it
     keys: dict[str, str]        # scheme -> its config key
     values: tuple               # the values run
+    design: Any = None          # schemes.md's value (the same for every scheme)
 
 
 #: The studies behind the dissipation defaults (extra_dissipation): the
 #: conductivity coefficient (mpm.alpha_u 0.1, psph.alpha_u 1) and MPM's
 #: kernel average in the dissipation terms (mpm.dissipation_kernel mean).
 STUDIES = (
-    Study("α_u", {"mpm": "mpm.alpha_u", "psph": "psph.alpha_u"}, (0.1, 0.3, 1.0)),
-    Study("dissipation kernel", {"mpm": "mpm.dissipation_kernel"}, ("mean", "hbar")),
+    Study("α_u", {"mpm": "mpm.alpha_u", "psph": "psph.alpha_u"}, (0.1, 0.3, 1.0), 1.0),
+    Study("dissipation kernel", {"mpm": "mpm.dissipation_kernel"}, ("mean", "hbar"), "mean"),
 )
+#: A default leaves schemes.md's value only for one that lowers L1(rho) by more
+#: than this fraction on both shock tubes, stable on both: the bar that keeps
+#: a one-percent difference from rewriting the design.
+STUDY_DEPART = 0.05
 #: A metric whose values over the study differ by at most this fraction is a tie.
 STUDY_TIE = 0.001
 #: The metrics the study compares (lower is better for each) and their labels.
@@ -1502,7 +1507,7 @@ def extra_parity(g: Gathered, paper: dict) -> Extra | None:
             pysph = target = verdict = None
             same, own = {}, {}
             if parity and ref:
-                # PySPH 1.0b2 itself run with this row's setting, at three time steps.
+                # PySPH 1.0b2 itself run with this row's setting, at up to four time steps.
                 measured = ref.get("measured", {}).get(case, {}).get(spec.scheme, {})
                 same = measured.get(key or "default", {})
                 if not spec.label:  # PySPH's own scheme at a refined step
@@ -1527,6 +1532,7 @@ def extra_parity(g: Gathered, paper: dict) -> Extra | None:
                 "PySPH, same setting, its dt": same.get("dt_default"),
                 "PySPH, same setting, dt/4": same.get("dt_quarter"),
                 "PySPH, same setting, dt/10": same.get("dt_tenth"),
+                "PySPH, same setting, dt/40": same.get("dt_fortieth"),
                 "summary": summary_relpath(s),
             })
     if not recs:
@@ -1555,6 +1561,49 @@ def _study_of(spec: RunSpec) -> tuple[Study, str, object]:
     key, _, raw = spec.overrides[0].partition("=")
     st = next(st for st in STUDIES if st.keys.get(spec.scheme) == key)
     return st, key, type(st.values[0])(raw)
+
+
+def _study_verdict(grp: pd.DataFrame, scheme: str, key: str) -> str:
+    """Whether the default keeps schemes.md's value or leaves it, against STUDY_DEPART."""
+    st = next(st for st in STUDIES if key in st.keys.values())
+    design = _study_value(st.design)
+    default = grp.loc[grp["default"] == "yes", "value"]
+    default = default.iloc[0] if len(default) else None
+
+    def gain(v: str) -> dict[str, float] | None:
+        """Per case, the fractional L1(rho) drop from the design value to v (None: unusable)."""
+        out = {}
+        for case, c in grp.groupby("case", sort=False):
+            a, b = c[c["value"] == design], c[c["value"] == v]
+            if a.empty or b.empty or (b["status"] != "stable").any():
+                return None
+            out[case] = 1.0 - float(b["L1 ρ"].iloc[0]) / float(a["L1 ρ"].iloc[0])
+        return out
+
+    def said(d: dict[str, float]) -> str:
+        return " and ".join(f"{-x:+.1%} on {case}" for case, x in d.items())
+
+    gains = {v: gain(v) for v in grp["value"].unique() if v != design}
+    clears = {v: d for v, d in gains.items() if d and min(d.values()) > STUDY_DEPART}
+    head = f"{scheme}, {key}: the default {default}"
+    if default != design:
+        d = gains.get(default)
+        why = (f"changes L1 ρ by {said(d)} against schemes.md's {design}" if d else
+               "has no stable comparison on both tubes")
+        ok = default in clears
+        return (f"{head} leaves schemes.md's {design}: it {why}"
+                + ("" if ok else f", short of the {STUDY_DEPART:.0%} bar on both tubes") + ".")
+    if clears:
+        v, d = max(clears.items(), key=lambda kv: min(kv[1].values()))
+        return (f"{head} is schemes.md's, but {v} changes L1 ρ by {said(d)}, past the "
+                f"{STUDY_DEPART:.0%} bar on both tubes: the default should move.")
+    best = {v: d for v, d in gains.items() if d}
+    tail = ""
+    if best:
+        v, d = max(best.items(), key=lambda kv: min(kv[1].values()))
+        tail = f" (the best, {v}: {said(d)})"
+    return (f"{head} keeps schemes.md's value: no other value stable on both tubes lowers "
+            f"L1 ρ by more than {STUDY_DEPART:.0%} on both{tail}.")
 
 
 def extra_dissipation(g: Gathered) -> Extra | None:
@@ -1623,6 +1672,8 @@ def extra_dissipation(g: Gathered) -> Extra | None:
             spread = f" L1 ρ spans {l1.min():.4g}-{l1.max():.4g} ({l1.max() / l1.min() - 1:.1%})."
         notes.append(f"{case}, {scheme}, {key}: of the {n} metrics that it moves, the lowest at "
                      + "; ".join(parts) + tail + "." + spread)
+    notes += [_study_verdict(grp, scheme, key) for (scheme, key), grp in
+              df.groupby(["scheme", "parameter"], sort=False)]
     return Extra(
         "dissipation",
         "Extra: the dissipation studies behind the defaults (α_u, MPM's kernel average)",
