@@ -104,23 +104,49 @@ def exact(config: Path = typer.Argument(..., help="a riemann-case config"),
 PLOT_FORMATS = ("png", "pdf", "svg")
 
 
-def _plot_exact(sol, cfg: dict, path: Path) -> None:
-    """Draw the exact solution to ``path``, whole or not at all (atomic rename)."""
-    fmt = path.suffix.lower().lstrip(".")
-    if fmt not in PLOT_FORMATS:
-        raise ConfigError("--plot", None, f"'{path}': the file name must end in "
+def _check_figure_path(path: Path, option: str) -> None:
+    """A figure file name the suite can write (ConfigError before any work otherwise)."""
+    if path.suffix.lower().lstrip(".") not in PLOT_FORMATS:
+        raise ConfigError(option, None, f"'{path}': the file name must end in "
                           + ", ".join("." + f for f in PLOT_FORMATS))
     if not path.parent.is_dir():
-        raise ConfigError("--plot", None, f"'{path}': directory '{path.parent}' does not exist")
+        raise ConfigError(option, None, f"'{path}': directory '{path.parent}' does not exist")
+
+
+def _write_figure(fig, path: Path, option: str) -> None:
+    """Render and write a figure whole or not at all (atomic rename)."""
     from psph_bench import figures, io
+
+    try:
+        io.atomic_write_bytes(path, figures.png_bytes(fig, path.suffix.lower().lstrip(".")))
+    except OSError as exc:
+        raise ConfigError(option, None, f"cannot write '{path}': {exc.strerror}") from None
+
+
+def _plot_exact(sol, cfg: dict, path: Path) -> None:
+    """Draw the exact solution to ``path``."""
+    from psph_bench import figures
     from psph_bench.cases import riemann
 
+    _check_figure_path(path, "--plot")
     fig = figures.fig_exact(sol, cfg["t_end"], cfg["x0"], cfg["domain"], riemann.window(cfg),
                             cfg["_name"])
-    try:
-        io.atomic_write_bytes(path, figures.png_bytes(fig, fmt))
-    except OSError as exc:
-        raise ConfigError("--plot", None, f"cannot write '{path}': {exc.strerror}") from None
+    _write_figure(fig, path, "--plot")
+
+
+@app.command()
+@_guard
+def plot(runs: list[Path] = typer.Argument(..., help="completed run directories"),
+         out: Path = typer.Option(Path("psph_plot.png"), "--out",
+                                  help="figure file (.png, .pdf, .svg)")) -> None:
+    """Draw finished runs: a riemann run against its exact solution, a settling
+    run's start and settled state; several runs of one problem side by side."""
+    from psph_bench import plot as plot_mod
+
+    _check_figure_path(out, "--out")
+    fig = plot_mod.figure([plot_mod.load(p) for p in runs])
+    _write_figure(fig, out, "--out")
+    typer.echo(f"wrote {out}")
 
 
 def _schemes_for(cfg: dict, names: list[str], source: str) -> list[str]:

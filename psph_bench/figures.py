@@ -359,8 +359,8 @@ def fig_shock(panels: list[dict], info: dict, title: str) -> Figure:
     rho_e, u_e, _, _ = sol.sample(xe, t, x0)
     waves = sol.wave_positions(t, x0)
     with style():
-        fig, axes = plt.subplots(
-            2, n, figsize=(4.3 * n, 6.6), sharex=True, sharey="row", squeeze=False
+        fig, axes = plt.subplots(  # one panel alone is widened to hold the legend
+            2, n, figsize=(max(4.3 * n, 7.0), 6.6), sharex=True, sharey="row", squeeze=False
         )
         for j, p in enumerate(panels):
             for i, (fld, ye, name) in enumerate(
@@ -453,8 +453,10 @@ def fig_shock(panels: list[dict], info: dict, title: str) -> Figure:
             ),
             Patch(color="#cccccc", alpha=0.45, label="outside the evaluation window"),
         ]
+        drawn = []  # one legend entry per scheme, however many panels show it
         for p in panels:
-            if p.get("x") is not None:
+            if p.get("x") is not None and p["scheme"] not in drawn:
+                drawn.append(p["scheme"])
                 handles.append(
                     Line2D(
                         [],

@@ -1,0 +1,151 @@
+"""``psph plot``: finished runs drawn as the report draws its figures.
+
+A riemann run: density and velocity against the exact solution, one panel per
+run (Figure 3's layout). A settling run: its start and its settled state
+(Figure 2's layout). Several runs of one problem go side by side, each titled
+by what sets it apart (scheme, and every configuration key that differs), so
+``psph plot results/runs/sod/mpm/*`` compares whatever a sweep varied.
+
+Reads only completed run directories (``DONE`` present) and changes nothing
+in them; the figure is written whole or not at all.
+"""
+
+from __future__ import annotations
+
+import json
+import textwrap
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from psph_bench import io
+from psph_bench.config import ConfigError
+
+#: Keys that decide which problem a riemann run solves: runs drawn together
+#: must agree on them (the exact solution is drawn once).
+RIEMANN_PROBLEM = ("gamma", "t_end", "domain", "x0", "left", "right")
+SETTLING_PROBLEM = ("box",)
+#: Keys never shown as a difference between runs (bookkeeping, not physics).
+QUIET = ("schemes", "run.", "output.")
+LABELS = {"mpm": "MPM", "gsph": "GSPH", "psph": "P-SPH"}
+
+
+@dataclass
+class Run:
+    path: Path
+    summary: dict
+    cfg: dict
+
+    @property
+    def scheme(self) -> str:
+        return str(self.summary["scheme"])
+
+    def snapshot(self, which: int) -> dict | None:
+        names = self.summary.get("snapshots") or []
+        p = self.path / names[which] if names else None
+        return io.read_snapshot(p) if p is not None and p.exists() else None
+
+
+def load(path: Path) -> Run:
+    """A completed run directory (ConfigError otherwise)."""
+    if not (path / "DONE").is_file():
+        raise ConfigError(str(path), None, "not a completed run directory (no DONE file)")
+    try:
+        summary = json.loads((path / "summary.json").read_text())
+        cfg = yaml.safe_load((path / "config.resolved.yaml").read_text())
+    except (OSError, ValueError, yaml.YAMLError) as exc:
+        raise ConfigError(str(path), None, f"unreadable run directory: {exc}") from None
+    return Run(path, summary, cfg)
+
+
+def _flat(d: dict, prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def _differences(runs: list[Run]) -> list[str]:
+    """Per run, the configuration keys (own scheme's neighbours only) that differ."""
+    flats = []
+    for r in runs:
+        f = {k: v for k, v in _flat(r.cfg).items()
+             if not k.startswith(QUIET) and not (k.startswith("neighbours.")
+                                                 and k != f"neighbours.{r.scheme}")}
+        f["neighbours"] = f.pop(f"neighbours.{r.scheme}", None)
+        flats.append(f)
+    keys = sorted({k for f in flats for k in f})
+    varied = [k for k in keys if len({json.dumps(f.get(k), sort_keys=True) for f in flats}) > 1]
+    return [", ".join(f"{k} {f.get(k)}" for k in varied) for f in flats]
+
+
+def _check_same_problem(runs: list[Run], keys: tuple[str, ...]) -> None:
+    first = runs[0]
+    for r in runs[1:]:
+        for k in keys:
+            if r.cfg.get(k) != first.cfg.get(k):
+                raise ConfigError(str(r.path), k, f"{r.cfg.get(k)!r} differs from "
+                                  f"{first.cfg.get(k)!r} in {first.path}: psph plot draws "
+                                  "runs of one problem together")
+
+
+def figure(runs: list[Run]):
+    """The figure for these runs (all riemann or all settling, one problem)."""
+    from psph_bench import figures
+    from psph_bench.cases import riemann
+
+    cases = {r.summary.get("case") for r in runs}
+    if len(cases) > 1:
+        names = ", ".join(sorted(map(str, cases)))
+        raise ConfigError(str(runs[-1].path), "case",
+                          f"runs of different cases ({names}) cannot share a figure")
+    case = cases.pop()
+    diffs = _differences(runs) if len(runs) > 1 else [""] * len(runs)
+    panels: list[dict] = []
+    for r, sub in zip(runs, diffs, strict=True):
+        s = r.summary
+        panel: dict[str, Any] = {"scheme": r.scheme, "title": LABELS.get(r.scheme, r.scheme),
+                                 "subtitle": sub, "status": s["status"],
+                                 "reason": s.get("status_reason", ""), "used_status": s["status"]}
+        if s["status"] != "stable" and s.get("status_reason"):
+            why = f"{s['status']}: {s['status_reason']}"
+            panel["subtitle"] = "\n".join(filter(None, [sub, textwrap.shorten(why, 70)]))
+        if case == "riemann":
+            last = r.snapshot(-1)
+            if last is not None:
+                panel.update(x=last["x"][:, 0], rho=last["rho"], u=last["v"][:, 0],
+                             time=float(last["time"]))
+            panel["metrics"] = s.get("metrics") or {}
+        elif case == "settling":
+            first, last = r.snapshot(0), r.snapshot(-1)
+            op = s.get("order_parameter") or {}
+            panel.update(box=tuple(float(b) for b in r.cfg["box"]),
+                         x0=None if first is None else first["x"],
+                         x1=None if last is None else last["x"],
+                         sig0=op.get("initial"), sig1=op.get("final"),
+                         n_ngb=s.get("neighbours_target"), n=s.get("n_particles"))
+        else:
+            raise ConfigError(str(r.path), "case", f"psph plot cannot draw case {case!r}")
+        panels.append(panel)
+    name = runs[0].summary.get("config", case)
+    if case == "settling":
+        _check_same_problem(runs, SETTLING_PROBLEM)
+        return figures.fig_settling(panels, f"{name}: start and settled state")
+    _check_same_problem(runs, RIEMANN_PROBLEM)
+    cfg = runs[0].cfg
+    # A run that stopped early (unstable, timeout) left its last snapshot before
+    # t_end: the exact solution is drawn at the snapshots' time when they agree.
+    times = {p["time"] for p in panels if p.get("time") is not None}
+    t = times.pop() if len(times) == 1 else float(cfg["t_end"])
+    for p in panels:
+        if p.get("time") is not None and abs(p["time"] - t) > 1e-12 * max(t, 1.0):
+            p["subtitle"] = "\n".join(filter(None, [p["subtitle"], f"snapshot at t = {p['time']:.4g}"]))
+    info = {"sol": riemann.exact(cfg), "t": t, "x0": float(cfg["x0"]),
+            "domain": tuple(cfg["domain"]), "window": riemann.window(cfg),
+            "gamma": cfg["gamma"], "name": name}
+    return figures.fig_shock(panels, info, name)

@@ -1,0 +1,51 @@
+"""``psph plot``: finished runs drawn against the exact solution, side by side,
+titled by what differs; bad input exits 2 and writes nothing."""
+
+from __future__ import annotations
+
+import pytest
+
+from psph_bench import config, plot
+from psph_bench.runner import run_one
+from tests.conftest import CONFIGS
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    root = tmp_path_factory.mktemp("plot_runs")
+    out = {}
+    for name, base, sets in (("n100", "sod.yaml", ["particles.n=100"]),
+                             ("n160", "sod.yaml", ["particles.n=160"]),
+                             ("blast", "blast.yaml", ["particles.n=100"])):
+        cfg = config.load(CONFIGS / base, [*sets, "t_end=0.02" if base == "sod.yaml"
+                                           else "t_end=0.002"])
+        s = run_one(cfg, "mpm", root)
+        assert s["status"] in ("stable", "inaccurate"), s["status_reason"]
+        out[name] = root / "runs" / cfg["_name"] / "mpm" / s["hash"]
+    return out
+
+
+def test_runs_side_by_side_titled_by_difference(cli, runs, tmp_path):
+    a, b = plot.load(runs["n100"]), plot.load(runs["n160"])
+    assert plot._differences([a, b]) == ["particles.n 100", "particles.n 160"]
+    out = tmp_path / "cmp.png"
+    res = cli("plot", runs["n100"], runs["n160"], "--out", out)
+    assert res.exit_code == 0, res.output
+    assert out.read_bytes()[:8] == PNG
+    before = sorted(p.name for p in runs["n100"].iterdir())
+    assert "cmp.png" not in before  # the run directory is left as it was
+
+
+@pytest.mark.parametrize("make_args,words", [
+    (lambda r, t: [r["n100"], r["blast"], "--out", t / "x.png"], "'t_end'"),
+    (lambda r, t: [t, "--out", t / "x.png"], "no DONE"),
+    (lambda r, t: [r["n100"], "--out", t / "x.gif"], "must end in"),
+    (lambda r, t: [r["n100"], "--out", t / "no" / "x.png"], "does not exist"),
+])
+def test_bad_input_exits_2_and_writes_nothing(cli, runs, tmp_path, make_args, words):
+    res = cli("plot", *make_args(runs, tmp_path))
+    assert res.exit_code == 2 and words in res.output, res.output
+    assert "Traceback" not in res.output
+    assert not list(tmp_path.glob("x.*"))
