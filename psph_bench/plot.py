@@ -3,8 +3,9 @@
 A riemann run: density and velocity against the exact solution, one panel per
 run (Figure 3's layout). A settling run: its start and its settled state
 (Figure 2's layout). Several runs of one problem go side by side, each titled
-by what sets it apart (scheme, and every configuration key that differs), so
-``psph plot results/runs/sod/mpm/*`` compares whatever a sweep varied.
+by what sets it apart (scheme, and every configuration key that differs), so the
+runs of a resolution or CFL sweep compare at a glance. Runs of different
+problems (another gamma, t_end or initial state) are refused, not overlaid.
 
 Reads only completed run directories (``DONE`` present) and changes nothing
 in them; the figure is written whole or not at all.
