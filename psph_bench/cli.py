@@ -174,6 +174,8 @@ def _format_summary(s: dict) -> str:
     if op:
         head += (f"\n    order parameter {op['initial']:.2f} -> {op['final']:.2f} % "
                  f"(floor {op['floor']:.2f} %)")
+    if s.get("run_dir"):
+        head += f"\n    run directory {s['run_dir']} (psph plot draws it)"
     if s.get("reused"):
         head += "\n    (already done: reused; --force reruns)"
     return head

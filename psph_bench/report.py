@@ -2574,6 +2574,18 @@ def report_markdown(
 # ---------------------------------------------------------------------------
 
 
+def _portable_summary(run_dir: Path, root: Path) -> bytes:
+    """A run's summary.json for results/summaries/: its run_dir relative to the
+    results root (the machine's absolute path means nothing to a reader of the
+    committed copy), everything else as the run wrote it."""
+    s = json.loads((run_dir / "summary.json").read_text())
+    try:
+        s["run_dir"] = Path(s["run_dir"]).resolve().relative_to(root.resolve()).as_posix()
+    except (KeyError, ValueError):
+        pass  # a run outside the results root keeps its path
+    return json.dumps(s, indent=1).encode()  # as the runner writes it
+
+
 def render(g: Gathered) -> tuple[dict[str, bytes], list[str]]:
     """Every output file (path relative to the results root -> bytes), and notes."""
     from psph_bench import figures as figs
@@ -2748,13 +2760,13 @@ def render(g: Gathered) -> tuple[dict[str, bytes], list[str]]:
     # Every used run's summary, so committed cells trace to run and code version.
     for e in g.entries.values():
         if e.summary is not None:
-            out[summary_relpath(e.summary)] = (e.run_dir / "summary.json").read_bytes()
+            out[summary_relpath(e.summary)] = _portable_summary(e.run_dir, g.root)
     for sw in g.sweeps.values():
         for _, r in sw.rows.iterrows():
             s = r["_summary"]
             if s:
                 rd = _resolve_run_dir(r["run_dir"], g.root)
-                out[summary_relpath(s)] = (rd / "summary.json").read_bytes()
+                out[summary_relpath(s)] = _portable_summary(rd, g.root)
         out[f"summaries/sweeps/{sw.name}/index.csv"] = (
             sw.rows.drop(columns=["_summary"]).to_csv(index=False, lineterminator="\n").encode()
         )
