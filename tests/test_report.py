@@ -599,3 +599,17 @@ def test_dissipation_study_runs_and_verdicts():
         "every value: L1 P, W_cd ρ, precursor" in kern
     psph_note = next(n for n in ex.notes if n.startswith("sod, P-SPH"))
     assert "not stable at 0.1 (inaccurate" in psph_note
+
+
+def test_committed_summary_copies_carry_relative_run_dirs(tmp_path):
+    """results/summaries/ is committed: a copy names its run relative to the
+    results root, never by this machine's absolute path; the rest is as written."""
+    rd = tmp_path / "runs" / "sod" / "mpm" / "abc"
+    rd.mkdir(parents=True)
+    s = {"case": "riemann", "run_dir": str(rd), "wall_s": 0.1234567890123}
+    (rd / "summary.json").write_text(json.dumps(s, indent=1))
+    out = json.loads(report._portable_summary(rd, tmp_path))
+    assert out == {**s, "run_dir": "runs/sod/mpm/abc"}
+    s["run_dir"] = "/elsewhere/runs/x"  # outside the root: kept
+    (rd / "summary.json").write_text(json.dumps(s, indent=1))
+    assert json.loads(report._portable_summary(rd, tmp_path))["run_dir"] == "/elsewhere/runs/x"
