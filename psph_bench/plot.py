@@ -72,17 +72,28 @@ def _flat(d: dict, prefix: str = "") -> dict[str, Any]:
 
 
 def _differences(runs: list[Run]) -> list[str]:
-    """Per run, the configuration keys (own scheme's neighbours only) that differ."""
+    """Per run, the configuration keys that differ between the runs, wrapped
+    for a panel title. A scheme's own section (``mpm.*``, ...) is compared only
+    among that scheme's runs, and the neighbour count only as the run's own."""
+    from psph_bench.schemes import SCHEMES
+
     flats = []
     for r in runs:
         f = {k: v for k, v in _flat(r.cfg).items()
-             if not k.startswith(QUIET) and not (k.startswith("neighbours.")
-                                                 and k != f"neighbours.{r.scheme}")}
-        f["neighbours"] = f.pop(f"neighbours.{r.scheme}", None)
+             if not k.startswith(QUIET) and not k.startswith("neighbours.")
+             and not any(k.startswith(f"{o}.") for o in SCHEMES if o != r.scheme)}
+        f["neighbours"] = r.cfg.get("neighbours", {}).get(r.scheme)
         flats.append(f)
-    keys = sorted({k for f in flats for k in f})
-    varied = [k for k in keys if len({json.dumps(f.get(k), sort_keys=True) for f in flats}) > 1]
-    return [", ".join(f"{k} {f.get(k)}" for k in varied) for f in flats]
+
+    def varied(k: str) -> bool:
+        owner = k.partition(".")[0] if k.partition(".")[0] in SCHEMES else None
+        vals = {json.dumps(f[k], sort_keys=True) for r, f in zip(runs, flats, strict=True)
+                if k in f and (owner is None or r.scheme == owner)}
+        return len(vals) > 1
+
+    keys = [k for k in sorted({k for f in flats for k in f}) if varied(k)]
+    return [textwrap.fill(", ".join(f"{k} {f[k]}" for k in keys if k in f), 46)
+            for f in flats]
 
 
 def _check_same_problem(runs: list[Run], keys: tuple[str, ...]) -> None:
@@ -113,7 +124,8 @@ def figure(runs: list[Run]):
         panel: dict[str, Any] = {"scheme": r.scheme, "title": LABELS.get(r.scheme, r.scheme),
                                  "subtitle": sub, "status": s["status"],
                                  "reason": s.get("status_reason", ""), "used_status": s["status"]}
-        if s["status"] != "stable" and s.get("status_reason"):
+        if s["status"] != "stable" and s.get("status_reason") and s.get("snapshots"):
+            # (a run without snapshots shows its reason in the empty panel)
             why = f"{s['status']}: {s['status_reason']}"
             panel["subtitle"] = "\n".join(filter(None, [sub, textwrap.shorten(why, 70)]))
         if case == "riemann":

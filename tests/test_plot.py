@@ -30,6 +30,12 @@ def runs(tmp_path_factory):
 def test_runs_side_by_side_titled_by_difference(cli, runs, tmp_path):
     a, b = plot.load(runs["n100"]), plot.load(runs["n160"])
     assert plot._differences([a, b]) == ["particles.n 100", "particles.n 160"]
+    # Another scheme's section is not a difference; its neighbour count is.
+    c = plot.Run(b.path, {**b.summary, "scheme": "gsph"},
+                 {**{k: v for k, v in b.cfg.items() if k != "mpm"},
+                  "gsph": {"order": 2}, "neighbours": {"gsph": 7}})
+    assert plot._differences([a, c]) == ["neighbours 6, particles.n 100",
+                                         "neighbours 7, particles.n 160"]
     out = tmp_path / "cmp.png"
     res = cli("plot", runs["n100"], runs["n160"], "--out", out)
     assert res.exit_code == 0, res.output
