@@ -29,6 +29,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import sys
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -2566,7 +2567,31 @@ def report_markdown(
     ]
     L += ["## Metric definitions (metrics.md)", ""]
     L += [f"* **{k}**: {v}" for k, v in METRIC_NOTES] + [""]
+    at = L.index("## Verdicts at a glance")
+    L[at:at] = _contents(L) + [""]
     return "\n".join(L)
+
+
+def _anchor(heading: str, seen: dict[str, int]) -> str:
+    """The anchor GitHub gives a heading: lower case, only word characters,
+    spaces and hyphens kept, spaces to hyphens, repeats numbered."""
+    slug = re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-")
+    n = seen.get(slug, 0)
+    seen[slug] = n + 1
+    return slug if n == 0 else f"{slug}-{n}"
+
+
+def _contents(lines: list[str]) -> list[str]:
+    """A linked contents list of the report's ## and ### headings."""
+    out = ["## Contents", ""]
+    seen: dict[str, int] = {"contents": 1}
+    for line in "\n".join(lines).splitlines():  # entries may hold several lines
+        m = re.match(r"^(##|###) (.+)$", line)
+        if m:
+            text = m.group(2)
+            indent = "" if m.group(1) == "##" else "  "
+            out.append(f"{indent}* [{text.replace('`', '')}](#{_anchor(text, seen)})")
+    return out
 
 
 # ---------------------------------------------------------------------------

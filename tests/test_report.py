@@ -613,3 +613,19 @@ def test_committed_summary_copies_carry_relative_run_dirs(tmp_path):
     s["run_dir"] = "/elsewhere/runs/x"  # outside the root: kept
     (rd / "summary.json").write_text(json.dumps(s, indent=1))
     assert json.loads(report._portable_summary(rd, tmp_path))["run_dir"] == "/elsewhere/runs/x"
+
+
+def test_contents_links_every_heading_by_githubs_anchor():
+    lines = ["# Title", "## Verdicts at a glance", "text", "### Table 3: Sod's shock tube, density",
+             "## Figures\n### fig_gr.png", "### Extra: speed–accuracy (`make bench`, 1.0)",
+             "## Figures"]
+    toc = report._contents(lines)
+    assert toc[:2] == ["## Contents", ""]
+    assert toc[2:] == [
+        "* [Verdicts at a glance](#verdicts-at-a-glance)",
+        "  * [Table 3: Sod's shock tube, density](#table-3-sods-shock-tube-density)",
+        "* [Figures](#figures)",
+        "  * [fig_gr.png](#fig_grpng)",
+        "  * [Extra: speed–accuracy (make bench, 1.0)](#extra-speedaccuracy-make-bench-10)",
+        "* [Figures](#figures-1)",
+    ]
