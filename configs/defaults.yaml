@@ -46,7 +46,7 @@ mpm:
   beta: 2.0              # signal-velocity beta (Price's code: 2)
   alpha_u: 0.1           # artificial conductivity alpha_u (PySPH's; Price 2008 has 1, which the
                          # report's dissipation study measures worse on 7 of 9 shock-tube metrics)
-  switch: none           # per-particle alpha switch (MPM only; P-SPH keeps mpm.alpha): none | morris_monaghan
+  switch: none           # per-particle alpha switch (MPM only; P-SPH keeps mpm.alpha): none | morris_monaghan | cullen_dehnen
   alpha_min: 0.1         # floor alpha_min of the switch (alpha_i starts at mpm.alpha)
   switch_decay: 0.1      # C in the switch's decay time tau_i = h_i / (C c_i), h_i = H_i/2
   dissipation_kernel: mean  # kernel gradient of the AV/AC terms: mean (of the grad-h corrected

@@ -59,7 +59,7 @@ CASE_KEYS: dict[str, set[str]] = {
 #: against their registries in :func:`validate`).
 CHOICES: dict[str, tuple[str, ...]] = {
     "kernel": ("wendland_c4", "cubic_spline", "gaussian"),
-    "mpm.switch": ("none", "morris_monaghan"),
+    "mpm.switch": ("none", "morris_monaghan", "cullen_dehnen"),
     "mpm.dissipation_kernel": ("mean", "hbar"),
     "gsph.riemann": ("exact", "hllc"),
     "gsph.v2": ("linear", "delta", "cubic"),

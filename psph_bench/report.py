@@ -52,6 +52,7 @@ PARITY = "pysph_"  # role prefix of the runs on PySPH's own set-ups
 # kernel at h = 1.2 dx (N_ngb = 7.2 in 1D) and its alpha switch.
 PARITY_SETTINGS = {
     "switch": ("Morris-Monaghan switch", ("mpm.switch=morris_monaghan",)),
+    "cullen_dehnen": ("Cullen-Dehnen switch", ("mpm.switch=cullen_dehnen",)),
     "price2008": ("Price 2008's α_u = 1", ("mpm.alpha_u=1.0",)),
     "gaussian": ("PySPH's kernel (Gaussian, h = 1.2 dx)",
                  ("kernel=gaussian", "neighbours.mpm=7.2")),
@@ -1547,8 +1548,8 @@ def extra_parity(g: Gathered, paper: dict) -> Extra | None:
          "hybrid blend and with ADKE conduction, which the suite's default GSPH lacks."
          if ref else "No PySPH reference values in paper_values.yaml.",
          "Rows at γ = 1.46 are the paper-suite runs of Tables 3-6 (no PySPH figure exists).",
-         "The switch row is MPM with mpm.switch = morris_monaghan (α between 0.1 and 1); "
-         "the default keeps α = 1 (schemes.md).",
+         "The switch rows are MPM with mpm.switch = morris_monaghan or cullen_dehnen (α "
+         "between 0.1 and 1); the default keeps α = 1 (schemes.md).",
          *(ref.get("measured", {}).get("notes", []) if ref else [])],
     )
 

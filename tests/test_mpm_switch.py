@@ -206,7 +206,7 @@ def test_switch_at_uniform_alpha_equals_fixed_alpha():
 # --- configuration and output -------------------------------------------------------------------
 def test_bad_switch_value_is_refused():
     with pytest.raises(ConfigError) as err:
-        config.load(CONFIGS / "sod.yaml", ["mpm.switch=cullen_dehnen"])
+        config.load(CONFIGS / "sod.yaml", ["mpm.switch=balsara"])
     assert err.value.key == "mpm.switch"
     assert "must be one of none, morris_monaghan" in str(err.value)
 

@@ -28,10 +28,21 @@ compressed alpha_i then decays to alpha_min in a few tau. The update is in
 runtime flag like ``energy``: off, the divergence is not evaluated and the
 pair alpha is the scalar ``mpm.alpha`` (the fixed-alpha numbers, bit for
 bit). P-SPH keeps a fixed alpha = ``mpm.alpha`` whatever ``mpm.switch`` says.
+
+``cullen_dehnen`` (Cullen & Dehnen 2010, in Phantom's form): alpha_i jumps to
+alpha_loc,i = alpha_max h^2 A_i / (c_i^2 + h^2 A_i) where that is larger, else
+relaxes toward max(alpha_loc,i, alpha_min) in tau_i = H_i/(C c_i) (h = H,
+their support radius; C = 0.1 is their 2 l). A_i = xi_i
+max(-d(div v_i)/dt, 0) grows with the rate of compression, so alpha rises as a
+shock approaches and falls in steady compression (where Morris-Monaghan keeps
+it high); xi_i, Balsara's ratio (div v)^2/((div v)^2 + |curl v|^2), keeps shear
+from triggering it. d(div v)/dt is the time difference of div v between
+successive force evaluations (as SPHENIX does), so alpha_loc lags one step.
 """
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -45,7 +56,7 @@ NAME = "mpm"
 LABEL = "MPM"
 PAPER = "Price (2012) variational SPH, grad-h, AV + AC (Perea & Cordero eq. 10)"
 KAPPA = 1.0
-SWITCHES = ("none", "morris_monaghan")
+SWITCHES = ("none", "morris_monaghan", "cullen_dehnen")
 DISSIPATION_KERNELS = ("mean", "hbar")
 
 # Placeholder for the per-particle arrays the switch-off path never reads.
@@ -66,10 +77,19 @@ class Params(NamedTuple):
     div: np.ndarray = _UNUSED        # div v_i at the last force evaluation
     compress: np.ndarray = _UNUSED   # max(-div v_i, 0) at the last force evaluation
     inv_tau: np.ndarray = _UNUSED    # 1/tau_i = C c_i / h_i at the last force evaluation
+    # Cullen-Dehnen only:
+    curl: np.ndarray = _UNUSED       # |curl v_i| at the last force evaluation (dim >= 2)
+    div_prev: np.ndarray = _UNUSED   # div v_i at the force evaluation before
+    clock: np.ndarray = _UNUSED      # [t of div_prev] (NaN before the first evaluation)
+    alpha_loc: np.ndarray = _UNUSED  # the shock indicator's alpha_loc,i
 
     @property
     def switch_on(self) -> bool:
         return self.switch != "none"
+
+    @property
+    def cd(self) -> bool:
+        return self.switch == "cullen_dehnen"
 
 
 def setup(cfg: dict, sim) -> Params:
@@ -92,9 +112,14 @@ def setup(cfg: dict, sim) -> Params:
     if not decay > 0.0:
         raise Infeasible(f"mpm.switch_decay = {decay:g} must be > 0")
     n = sim.n
+    cd = switch == "cullen_dehnen"
     return Params(alpha, beta, alpha_u, switch, alpha_min, decay, hbar,
                   alpha_i=np.full(n, alpha), div=np.zeros(n), compress=np.zeros(n),
-                  inv_tau=np.zeros(n))
+                  inv_tau=np.zeros(n),
+                  curl=np.zeros(n) if cd and sim.dim > 1 else _UNUSED,
+                  div_prev=np.zeros(n) if cd else _UNUSED,
+                  clock=np.full(1, np.nan) if cd else _UNUSED,
+                  alpha_loc=np.zeros(n) if cd else _UNUSED)
 
 
 def force_kappa(params: Params) -> float:
@@ -103,10 +128,13 @@ def force_kappa(params: Params) -> float:
 
 @njit(cache=True, parallel=True)
 def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid,
-            alpha, beta, alpha_u, energy, switch, hbar, alpha_e, a, dedt, div, vsig):
+            alpha, beta, alpha_u, energy, switch, curl_on, hbar, alpha_e, a, dedt, div, curl,
+            vsig):
     """The pair loop. ``switch``: pair alpha (alpha_e[i] + alpha_e[j])/2 from
     the extended per-particle ``alpha_e`` and div v_i written to ``div``;
-    otherwise the scalar ``alpha`` and neither array is touched. ``hbar``:
+    otherwise the scalar ``alpha`` and neither array is touched. ``curl_on``
+    (the Cullen-Dehnen switch in 2D/3D): |curl v_i| written to ``curl``, with
+    the same estimator as div v. ``hbar``:
     the dissipation terms' kernel gradient is taken at Hbar = (H_i + H_j)/2
     without Omega (PySPH's form) instead of the mean of the grad-h corrected
     gradients at H_i and H_j (schemes.md).
@@ -120,6 +148,9 @@ def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
         Hi1 = H[i] ** (dim + 1)
         du = 0.0
         dv = 0.0
+        w0 = 0.0
+        w1 = 0.0
+        w2 = 0.0
         best = c[i]
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
@@ -143,6 +174,15 @@ def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
             if switch:
                 aij = 0.5 * (alpha_e[i] + alpha_e[j])
                 dv += m[j] * vr * Fi
+                if curl_on:  # m_j (v_ij x dx) F_i / r, dx = x_i - x_j
+                    g = m[j] * Fi / rij
+                    v0 = v[i, 0] - v[j, 0]
+                    v1 = v[i, 1] - v[j, 1]
+                    w2 += g * (v0 * dx[k, 1] - v1 * dx[k, 0])
+                    if nv > 2:
+                        v2 = v[i, 2] - v[j, 2]
+                        w0 += g * (v1 * dx[k, 2] - v2 * dx[k, 1])
+                        w1 += g * (v2 * dx[k, 0] - v0 * dx[k, 2])
             else:
                 aij = alpha
             acc, heat = viscosity(vr, c[i], c[j], rho_bar, aij, beta, Fbar)
@@ -156,29 +196,70 @@ def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
         vsig[i] = best
         if switch:
             div[i] = -dv / (omega[i] * rho[i])
+        if curl_on:
+            curl[i] = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2) / (omega[i] * rho[i])
 
 
 def _forces(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid,
             alpha, beta, alpha_u, energy, a, dedt):
     """The fixed-alpha force loop (the signature scene_cost.py times)."""
     _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid,
-            alpha, beta, alpha_u, energy, False, False, _UNUSED, a, dedt, _UNUSED,
-            np.empty(n_real))
+            alpha, beta, alpha_u, energy, False, False, False, _UNUSED, a, dedt, _UNUSED,
+            _UNUSED, np.empty(n_real))
 
 
 def forces(sim, nl, params: Params, a, dedt, vsig) -> float:
     on = params.switch_on
+    curl_on = params.curl.size > 0
     alpha_e = sim.ghost(params.alpha_i) if on else _UNUSED
     _gather(sim.xe, sim.ve, sim.me, sim.ee, sim.He, sim.rhoe, sim.omegae, sim.Pe, sim.ce,
             nl.start, nl.nbr, nl.dx, nl.r, sim.n, sim.dim, sim.kid,
-            params.alpha, params.beta, params.alpha_u, sim.energy, on, params.hbar_kernel,
-            alpha_e, a, dedt,
-            params.div if on else _UNUSED, vsig)
+            params.alpha, params.beta, params.alpha_u, sim.energy, on, curl_on,
+            params.hbar_kernel, alpha_e, a, dedt,
+            params.div if on else _UNUSED, params.curl, vsig)
     if on:
-        # Frozen coefficients of the alpha ODE for the next after_drift.
+        # Frozen coefficients of the alpha ODE for the next after_drift:
+        # Morris-Monaghan's tau = h/(C c) with h = H/2, Cullen-Dehnen's
+        # tau = H/(2 l c) with their support radius and C = 2 l (l = 0.05).
         np.maximum(-params.div, 0.0, out=params.compress)
-        params.inv_tau[:] = params.switch_decay * sim.c / (0.5 * sim.H)
+        params.inv_tau[:] = params.switch_decay * sim.c / (sim.H if params.cd else 0.5 * sim.H)
+    if params.cd:
+        _cd_indicator(sim, params)
     return np.inf
+
+
+def cd_alpha_loc(div, div_prev, dt, curl, H, c, alpha_max):
+    """Cullen & Dehnen's (2010) alpha_loc,i = alpha_max h^2 A / (c^2 + h^2 A).
+
+    A_i = xi_i max(-d(div v_i)/dt, 0): the rate at which compression grows,
+    which rises ahead of a shock and vanishes in steady compression or
+    expansion. d(div v)/dt is the time difference of div v between two force
+    evaluations, dt apart (as SPHENIX; Cullen & Dehnen build it from the
+    accelerations instead). xi_i = (div v)^2 / ((div v)^2 + |curl v|^2) keeps
+    shear from triggering (Balsara's form; 1 in 1D, where ``curl`` is empty,
+    and where both vanish). h = H, the support radius, which is what Cullen &
+    Dehnen's h is; the signal speed is c_i (as Phantom).
+    """
+    ddiv = (div - div_prev) / dt
+    xi = np.ones_like(div)
+    if curl.size:
+        d2 = div * div
+        den = d2 + curl * curl
+        np.divide(d2, den, out=xi, where=den > 0.0)
+    h2A = H * H * xi * np.maximum(-ddiv, 0.0)
+    return alpha_max * h2A / (c * c + h2A)
+
+
+def _cd_indicator(sim, params) -> None:
+    """alpha_loc from this evaluation's div v and the previous one's; kept as
+    it is when no time has passed since (a repeated evaluation at one time)."""
+    t, t_prev = sim.t, params.clock[0]
+    if np.isfinite(t_prev) and t > t_prev:
+        params.alpha_loc[:] = cd_alpha_loc(params.div, params.div_prev, t - t_prev,
+                                           params.curl, sim.H, sim.c, params.alpha)
+    if not t <= t_prev:  # NaN (first evaluation) or later
+        params.div_prev[:] = params.div
+        params.clock[0] = t
 
 
 def advance_alpha(alpha, compress, inv_tau, alpha_min, alpha_max, dt):
@@ -206,9 +287,23 @@ def after_drift(sim, params, dt) -> None:
     switch off."""
     if not params.switch_on:
         return None
+    if params.cd:
+        params.alpha_i[:] = advance_alpha_cd(params.alpha_i, params.alpha_loc, params.inv_tau,
+                                             params.alpha_min, params.alpha, dt)
+        return None
     params.alpha_i[:] = advance_alpha(params.alpha_i, params.compress, params.inv_tau,
                                       params.alpha_min, params.alpha, dt)
     return None
+
+
+def advance_alpha_cd(alpha, alpha_loc, inv_tau, alpha_min, alpha_max, dt):
+    """Cullen-Dehnen update: alpha_i jumps up to alpha_loc,i where that is
+    larger, else relaxes toward max(alpha_loc,i, alpha_min) with the exact
+    exponential of d alpha/dt = -(alpha - target)/tau (tau frozen over the step)."""
+    target = np.maximum(alpha_loc, alpha_min)
+    out = np.where(alpha_loc > alpha, alpha_loc,
+                   target + (alpha - target) * np.exp(-dt * inv_tau))
+    return np.clip(out, alpha_min, alpha_max)
 
 
 def extra_energy(sim, params) -> float:
@@ -228,5 +323,5 @@ def snapshot_fields(sim, params) -> dict:
     if params.switch_on:
         out["ViscosityParameters"] = (
             params.alpha_i.copy(),
-            "artificial viscosity alpha_i of the Morris-Monaghan switch")
+            f"artificial viscosity alpha_i of the {params.switch} switch")
     return out
