@@ -128,13 +128,10 @@ def force_kappa(params: Params) -> float:
 
 @njit(cache=True, parallel=True)
 def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid,
-            alpha, beta, alpha_u, energy, switch, curl_on, hbar, alpha_e, a, dedt, div, curl,
-            vsig):
+            alpha, beta, alpha_u, energy, switch, hbar, alpha_e, a, dedt, div, vsig):
     """The pair loop. ``switch``: pair alpha (alpha_e[i] + alpha_e[j])/2 from
     the extended per-particle ``alpha_e`` and div v_i written to ``div``;
-    otherwise the scalar ``alpha`` and neither array is touched. ``curl_on``
-    (the Cullen-Dehnen switch in 2D/3D): |curl v_i| written to ``curl``, with
-    the same estimator as div v. ``hbar``:
+    otherwise the scalar ``alpha`` and neither array is touched. ``hbar``:
     the dissipation terms' kernel gradient is taken at Hbar = (H_i + H_j)/2
     without Omega (PySPH's form) instead of the mean of the grad-h corrected
     gradients at H_i and H_j (schemes.md).
@@ -148,9 +145,6 @@ def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
         Hi1 = H[i] ** (dim + 1)
         du = 0.0
         dv = 0.0
-        w0 = 0.0
-        w1 = 0.0
-        w2 = 0.0
         best = c[i]
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
@@ -174,15 +168,6 @@ def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
             if switch:
                 aij = 0.5 * (alpha_e[i] + alpha_e[j])
                 dv += m[j] * vr * Fi
-                if curl_on:  # m_j (v_ij x dx) F_i / r, dx = x_i - x_j
-                    g = m[j] * Fi / rij
-                    v0 = v[i, 0] - v[j, 0]
-                    v1 = v[i, 1] - v[j, 1]
-                    w2 += g * (v0 * dx[k, 1] - v1 * dx[k, 0])
-                    if nv > 2:
-                        v2 = v[i, 2] - v[j, 2]
-                        w0 += g * (v1 * dx[k, 2] - v2 * dx[k, 1])
-                        w1 += g * (v2 * dx[k, 0] - v0 * dx[k, 2])
             else:
                 aij = alpha
             acc, heat = viscosity(vr, c[i], c[j], rho_bar, aij, beta, Fbar)
@@ -196,27 +181,55 @@ def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
         vsig[i] = best
         if switch:
             div[i] = -dv / (omega[i] * rho[i])
-        if curl_on:
-            curl[i] = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2) / (omega[i] * rho[i])
+
+
+@njit(cache=True, parallel=True)
+def _curl(v, m, H, rho, omega, start, nbr, dx, r, n_real, dim, kid, curl):
+    """|curl v_i| = |sum_j m_j v_ij x grad_i W_ij(H_i)| / (Omega_i rho_i), the
+    estimator of the force loop's div v, for the Cullen-Dehnen switch's shear
+    limiter in 2D/3D. A pass of its own, so the force loop every other run
+    takes carries none of it (inside that loop it cost MPM's Sod 2-3 %)."""
+    nv = dx.shape[1]
+    for i in prange(n_real):
+        Hi1 = H[i] ** (dim + 1)
+        w0 = 0.0
+        w1 = 0.0
+        w2 = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            rij = r[k]
+            if rij <= 0.0 or rij >= H[i]:
+                continue
+            g = m[j] * dw_q(rij / H[i], dim, kid) / (Hi1 * rij)  # dx = x_i - x_j
+            v0 = v[i, 0] - v[j, 0]
+            v1 = v[i, 1] - v[j, 1]
+            w2 += g * (v0 * dx[k, 1] - v1 * dx[k, 0])
+            if nv > 2:
+                v2 = v[i, 2] - v[j, 2]
+                w0 += g * (v1 * dx[k, 2] - v2 * dx[k, 1])
+                w1 += g * (v2 * dx[k, 0] - v0 * dx[k, 2])
+        curl[i] = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2) / (omega[i] * rho[i])
 
 
 def _forces(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid,
             alpha, beta, alpha_u, energy, a, dedt):
     """The fixed-alpha force loop (the signature scene_cost.py times)."""
     _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid,
-            alpha, beta, alpha_u, energy, False, False, False, _UNUSED, a, dedt, _UNUSED,
-            _UNUSED, np.empty(n_real))
+            alpha, beta, alpha_u, energy, False, False, _UNUSED, a, dedt, _UNUSED,
+            np.empty(n_real))
 
 
 def forces(sim, nl, params: Params, a, dedt, vsig) -> float:
     on = params.switch_on
-    curl_on = params.curl.size > 0
     alpha_e = sim.ghost(params.alpha_i) if on else _UNUSED
     _gather(sim.xe, sim.ve, sim.me, sim.ee, sim.He, sim.rhoe, sim.omegae, sim.Pe, sim.ce,
             nl.start, nl.nbr, nl.dx, nl.r, sim.n, sim.dim, sim.kid,
-            params.alpha, params.beta, params.alpha_u, sim.energy, on, curl_on,
-            params.hbar_kernel, alpha_e, a, dedt,
-            params.div if on else _UNUSED, params.curl, vsig)
+            params.alpha, params.beta, params.alpha_u, sim.energy, on, params.hbar_kernel,
+            alpha_e, a, dedt,
+            params.div if on else _UNUSED, vsig)
+    if params.curl.size:  # Cullen-Dehnen in 2D/3D
+        _curl(sim.ve, sim.me, sim.He, sim.rhoe, sim.omegae, nl.start, nl.nbr, nl.dx, nl.r,
+              sim.n, sim.dim, sim.kid, params.curl)
     if on:
         # Frozen coefficients of the alpha ODE for the next after_drift:
         # Morris-Monaghan's tau = h/(C c) with h = H/2, Cullen-Dehnen's
