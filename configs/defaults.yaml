@@ -48,7 +48,8 @@ mpm:
                          # report's dissipation study measures worse on 7 of 9 shock-tube metrics)
   switch: none           # per-particle alpha switch (MPM only; P-SPH keeps mpm.alpha): none | morris_monaghan | cullen_dehnen
   alpha_min: 0.1         # floor alpha_min of the switch (alpha_i starts at mpm.alpha)
-  switch_decay: 0.1      # C in the switch's decay time tau_i = h_i / (C c_i), h_i = H_i/2
+  switch_decay: 0.1      # C in the switch's decay time tau_i = h_i / (C c_i): h_i = H_i/2
+                         # (Morris-Monaghan), h_i = H_i (Cullen-Dehnen's support radius)
   dissipation_kernel: mean  # kernel gradient of the AV/AC terms: mean (of the grad-h corrected
                          # gradients at H_i and H_j, schemes.md) | hbar (at (H_i+H_j)/2, no Omega: PySPH)
 

@@ -29,7 +29,8 @@ runtime flag like ``energy``: off, the divergence is not evaluated and the
 pair alpha is the scalar ``mpm.alpha`` (the fixed-alpha numbers, bit for
 bit). P-SPH keeps a fixed alpha = ``mpm.alpha`` whatever ``mpm.switch`` says.
 
-``cullen_dehnen`` (Cullen & Dehnen 2010, in Phantom's form): alpha_i jumps to
+``cullen_dehnen`` (Cullen & Dehnen 2010, with Phantom's c_i as the signal
+speed): alpha_i jumps to
 alpha_loc,i = alpha_max h^2 A_i / (c_i^2 + h^2 A_i) where that is larger, else
 relaxes toward max(alpha_loc,i, alpha_min) in tau_i = H_i/(C c_i) (h = H,
 their support radius; C = 0.1 is their 2 l). A_i = xi_i
@@ -75,7 +76,7 @@ class Params(NamedTuple):
     # the arrays are mutated in place, the tuple is never rebuilt.
     alpha_i: np.ndarray = _UNUSED    # per-particle alpha_i
     div: np.ndarray = _UNUSED        # div v_i at the last force evaluation
-    compress: np.ndarray = _UNUSED   # max(-div v_i, 0) at the last force evaluation
+    compress: np.ndarray = _UNUSED   # max(-div v_i, 0) at the last force evaluation (M-M)
     inv_tau: np.ndarray = _UNUSED    # 1/tau_i = C c_i / h_i at the last force evaluation
     # Cullen-Dehnen only:
     curl: np.ndarray = _UNUSED       # |curl v_i| at the last force evaluation (dim >= 2)
@@ -114,8 +115,8 @@ def setup(cfg: dict, sim) -> Params:
     n = sim.n
     cd = switch == "cullen_dehnen"
     return Params(alpha, beta, alpha_u, switch, alpha_min, decay, hbar,
-                  alpha_i=np.full(n, alpha), div=np.zeros(n), compress=np.zeros(n),
-                  inv_tau=np.zeros(n),
+                  alpha_i=np.full(n, alpha), div=np.zeros(n),
+                  compress=_UNUSED if cd else np.zeros(n), inv_tau=np.zeros(n),
                   curl=np.zeros(n) if cd and sim.dim > 1 else _UNUSED,
                   div_prev=np.zeros(n) if cd else _UNUSED,
                   clock=np.full(1, np.nan) if cd else _UNUSED,
@@ -232,12 +233,14 @@ def forces(sim, nl, params: Params, a, dedt, vsig) -> float:
               sim.n, sim.dim, sim.kid, params.curl)
     if on:
         # Frozen coefficients of the alpha ODE for the next after_drift:
-        # Morris-Monaghan's tau = h/(C c) with h = H/2, Cullen-Dehnen's
-        # tau = H/(2 l c) with their support radius and C = 2 l (l = 0.05).
-        np.maximum(-params.div, 0.0, out=params.compress)
+        # Morris-Monaghan's tau = h/(C c) with h = H/2 and its source
+        # max(-div v, 0); Cullen-Dehnen's tau = H/(2 l c) with their support
+        # radius and C = 2 l (l = 0.05), and its alpha_loc.
         params.inv_tau[:] = params.switch_decay * sim.c / (sim.H if params.cd else 0.5 * sim.H)
-    if params.cd:
-        _cd_indicator(sim, params)
+        if params.cd:
+            _cd_indicator(sim, params)
+        else:
+            np.maximum(-params.div, 0.0, out=params.compress)
     return np.inf
 
 
