@@ -30,7 +30,6 @@ RIEMANN_PROBLEM = ("gamma", "t_end", "domain", "x0", "left", "right")
 SETTLING_PROBLEM = ("box",)
 #: Keys never shown as a difference between runs (bookkeeping, not physics).
 QUIET = ("schemes", "run.", "output.")
-LABELS = {"mpm": "MPM", "gsph": "GSPH", "psph": "P-SPH"}
 
 
 @dataclass
@@ -121,7 +120,7 @@ def figure(runs: list[Run]):
     panels: list[dict] = []
     for r, sub in zip(runs, diffs, strict=True):
         s = r.summary
-        panel: dict[str, Any] = {"scheme": r.scheme, "title": LABELS.get(r.scheme, r.scheme),
+        panel: dict[str, Any] = {"scheme": r.scheme, "title": figures.label(r.scheme),
                                  "subtitle": sub, "status": s["status"],
                                  "reason": s.get("status_reason", ""), "used_status": s["status"]}
         if s["status"] != "stable" and s.get("status_reason") and s.get("snapshots"):
