@@ -599,6 +599,22 @@ def test_dissipation_study_runs_and_verdicts():
         "every value: L1 P, W_cd ρ, precursor" in kern
     psph_note = next(n for n in ex.notes if n.startswith("sod, P-SPH"))
     assert "not stable at 0.1 (inaccurate" in psph_note
+    # The verdicts against schemes.md's values, one per scheme and parameter.
+    verdict = {n.split(":")[0]: n for n in ex.notes if n.startswith(("MPM,", "P-SPH,"))}
+    assert verdict["MPM, mpm.alpha_u"] == ("MPM, mpm.alpha_u: the default 0.1 leaves schemes.md's "
+                                           "1: it changes L1 ρ by -66.7% on sod against "
+                                           "schemes.md's 1.")
+    assert verdict["MPM, mpm.dissipation_kernel"].endswith(
+        "is schemes.md's, but hbar changes L1 ρ by -10.0% on sod, past the 5% bar on both "
+        "tubes: the default should move.")
+    # P-SPH: 0.1 is inaccurate and cannot count; 0.3 (2.0 against 3.0) clears the bar.
+    assert "but 0.3 changes L1 ρ by -33.3% on sod" in verdict["P-SPH, psph.alpha_u"]
+    near = df.copy()
+    near.loc[near["value"] == "hbar", "L1 ρ"] = 0.97  # a 3 % gain: under the bar
+    kern = near[(near["parameter"] == "mpm.dissipation_kernel")]
+    assert report._study_verdict(kern, "MPM", "mpm.dissipation_kernel").endswith(
+        "keeps schemes.md's value: no other value stable on both tubes lowers L1 ρ by more "
+        "than 5% on both (the best, hbar: -3.0% on sod).")
 
 
 def test_committed_summary_copies_carry_relative_run_dirs(tmp_path):
