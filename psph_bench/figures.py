@@ -367,13 +367,7 @@ def fig_shock(panels: list[dict], info: dict, title: str) -> Figure:
                 (("rho", rho_e, "density ρ"), ("u", u_e, "velocity u"))
             ):
                 ax = axes[i, j]
-                ax.axvspan(lo, wlo, color="#cccccc", alpha=0.45, lw=0)
-                ax.axvspan(whi, hi, color="#cccccc", alpha=0.45, lw=0)
-                for w in waves:
-                    xs = {w["x_head"], w["x_tail"]}
-                    for xv in xs:
-                        ax.axvline(xv, color="#555555", lw=0.8, ls=(0, (2, 2)), zorder=1)
-                ax.grid(axis="x", visible=False)
+                _wave_backdrop(ax, lo, hi, (wlo, whi), waves)
                 if p.get("x") is not None:
                     ax.plot(
                         p["x"],
@@ -418,18 +412,7 @@ def fig_shock(panels: list[dict], info: dict, title: str) -> Figure:
         # wave labels on the top row, above the axes
         tagged = _wave_tags(waves, lo, hi)
         for ax in axes[0, :]:
-            trans = ax.get_xaxis_transform()
-            for xv, tag, level in tagged:
-                ax.text(
-                    xv,
-                    1.01 + 0.045 * level,
-                    tag,
-                    transform=trans,
-                    ha="center",
-                    va="bottom",
-                    fontsize=7.5,
-                    color="#444444",
-                )
+            _wave_labels(ax, tagged)
         for ax in axes.ravel():
             ax.set_xlim(lo, hi)
         xs_c = [w["x_head"] for w in waves if w["kind"] == "contact"]
@@ -489,19 +472,11 @@ def fig_exact(sol, t: float, x0: float, domain, window, title: str) -> Figure:
     with style():
         fig, axes = plt.subplots(2, 2, figsize=(9.0, 6.4), sharex=True, squeeze=False)
         for ax, y, name in zip(axes.ravel(), fields, names, strict=True):
-            ax.axvspan(lo, window[0], color="#cccccc", alpha=0.45, lw=0)
-            ax.axvspan(window[1], hi, color="#cccccc", alpha=0.45, lw=0)
-            for w in waves:
-                for xv in {w["x_head"], w["x_tail"]}:
-                    ax.axvline(xv, color="#555555", lw=0.8, ls=(0, (2, 2)), zorder=1)
+            _wave_backdrop(ax, lo, hi, window, waves)
             ax.plot(xe, y, color=EXACT_COLOUR, lw=1.3, zorder=3)
-            ax.grid(axis="x", visible=False)
             ax.set_ylabel(name)
             ax.set_xlim(lo, hi)
-            trans = ax.get_xaxis_transform()
-            for xv, tag, level in tagged:
-                ax.text(xv, 1.01 + 0.05 * level, tag, transform=trans, ha="center",
-                        va="bottom", fontsize=7.5, color="#444444")
+            _wave_labels(ax, tagged)
             ax.set_title(" ", pad=4 + 10 * (1 + top))  # room for the wave tags
         for ax in axes[1, :]:
             ax.set_xlabel("x")
@@ -517,6 +492,24 @@ def fig_exact(sol, t: float, x0: float, domain, window, title: str) -> Figure:
         fig.suptitle(f"{title}: exact solution at t = {t:g} (γ = {sol.gamma:g}); "
                      f"p* = {sol.p_star:.4g}, u* = {sol.u_star:.4g}")
     return fig
+
+
+def _wave_backdrop(ax, lo: float, hi: float, window, waves: list[dict]) -> None:
+    """Shade outside the evaluation window and dash every exact wave position."""
+    ax.axvspan(lo, window[0], color="#cccccc", alpha=0.45, lw=0)
+    ax.axvspan(window[1], hi, color="#cccccc", alpha=0.45, lw=0)
+    for w in waves:
+        for xv in {w["x_head"], w["x_tail"]}:
+            ax.axvline(xv, color="#555555", lw=0.8, ls=(0, (2, 2)), zorder=1)
+    ax.grid(axis="x", visible=False)
+
+
+def _wave_labels(ax, tagged: list[tuple[float, str, int]]) -> None:
+    """The wave tags (RH, RT, CD, SW) above the axes, one text level each."""
+    trans = ax.get_xaxis_transform()
+    for xv, tag, level in tagged:
+        ax.text(xv, 1.01 + 0.045 * level, tag, transform=trans, ha="center", va="bottom",
+                fontsize=7.5, color="#444444")
 
 
 def _wave_tags(waves: list[dict], lo: float, hi: float) -> list[tuple[float, str, int]]:

@@ -26,8 +26,8 @@ from psph_bench.config import ConfigError
 
 #: Keys that decide which problem a riemann run solves: runs drawn together
 #: must agree on them (the exact solution is drawn once).
-RIEMANN_PROBLEM = ("gamma", "t_end", "domain", "x0", "left", "right")
-SETTLING_PROBLEM = ("box",)
+PROBLEM_KEYS = {"riemann": ("gamma", "t_end", "domain", "x0", "left", "right"),
+                "settling": ("box",)}
 #: Keys never shown as a difference between runs (bookkeeping, not physics).
 QUIET = ("schemes", "run.", "output.")
 
@@ -116,6 +116,8 @@ def figure(runs: list[Run]):
         raise ConfigError(str(runs[-1].path), "case",
                           f"runs of different cases ({names}) cannot share a figure")
     case = cases.pop()
+    if case in PROBLEM_KEYS:  # refused before any snapshot is read
+        _check_same_problem(runs, PROBLEM_KEYS[case])
     diffs = _differences(runs) if len(runs) > 1 else [""] * len(runs)
     panels: list[dict] = []
     for r, sub in zip(runs, diffs, strict=True):
@@ -146,9 +148,7 @@ def figure(runs: list[Run]):
         panels.append(panel)
     name = runs[0].summary.get("config", case)
     if case == "settling":
-        _check_same_problem(runs, SETTLING_PROBLEM)
         return figures.fig_settling(panels, f"{name}: start and settled state")
-    _check_same_problem(runs, RIEMANN_PROBLEM)
     cfg = runs[0].cfg
     # A run that stopped early (unstable, timeout) left its last snapshot before
     # t_end: the exact solution is drawn at the snapshots' time when they agree.
