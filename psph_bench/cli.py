@@ -1,4 +1,4 @@
-"""The ``psph`` command line (cli.md): list, exact, run, sweep, report.
+"""The ``psph`` command line (docs/cli.md): list, exact, run, sweep, report.
 
 Bad input raises :class:`~psph_bench.config.ConfigError` anywhere below;
 :func:`_guard` turns it into one line on stderr and exit code 2, before any

@@ -1,4 +1,4 @@
-"""Run outcomes the suite classifies (metrics.md, "Stability classification").
+"""Run outcomes the suite classifies (docs/metrics.md, "Statuses").
 
 A scheme or the driver raises one of these; the runner turns it into the
 run's status with its reason and time. Anything else is a bug (exit 1).

@@ -1,6 +1,6 @@
 """Snapshot and file I/O; the only module of psph-bench that imports h5py.
 
-Snapshots follow SWIFT's HDF5 layout (``docs``: outputs.md, "Snapshot layout")
+Snapshots follow SWIFT's HDF5 layout (docs/outputs.md, "Snapshots")
 closely enough that ``swiftsimio.load(path)`` opens every snapshot the suite
 writes, 1D and 2D included, while ``/Header/Code`` says ``psph``: the file
 follows SWIFT's conventions without pretending to be SWIFT.
@@ -338,7 +338,7 @@ _UNIT_NAMES = (
     "Unit temperature in cgs (U_T)",
 )
 _CGS_SYMBOLS = {"M": "g", "L": "cm", "t": "s"}
-_N_TYPES = 6  # particle types in NumPart_* and MassTable (outputs.md)
+_N_TYPES = 6  # particle types in NumPart_* and MassTable (docs/outputs.md)
 _COMPRESSION = {"compression": "gzip", "compression_opts": 4, "shuffle": True, "fletcher32": True}
 _STANDARD_FIELDS = (
     "Coordinates",

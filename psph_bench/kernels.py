@@ -63,7 +63,7 @@ KERNEL_GAMMA = {
     (2, 3): 2.123985,
 }
 
-# Volume of the unit ball, V_d: N_ngb = n V_d H^d (metrics.md, "Neighbour count").
+# Volume of the unit ball, V_d: N_ngb = n V_d H^d (docs/schemes.md, "Neighbour count and smoothing length").
 V_D = (0.0, 2.0, math.pi, 4.0 * math.pi / 3.0)
 
 _C4_NORM_1D = 1.5
@@ -225,7 +225,7 @@ def _lattice(dim: int, H: float) -> tuple[np.ndarray, float]:
     """Lattice sites covering the ball of radius H about the origin site, and n.
 
     Unit nearest-neighbour spacing: 1D uniform, 2D hexagonal, 3D fcc (the
-    reference lattices of schemes.md, "Coupling").
+    reference lattices of docs/schemes.md, "The amplitude A").
     """
     if dim == 1:
         k = math.ceil(H) + 1

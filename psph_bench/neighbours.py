@@ -4,7 +4,7 @@ A pass with radius factor kappa lists the pair (i, j) when
 
     r_ij < kappa * max(H_i, H_j)
 
-(schemes.md, "Neighbour search": kappa = 1 for density and the MPM and
+(docs/schemes.md, neighbour search: kappa = 1 for density and the MPM and
 P-SPH forces, sqrt(2) for GSPH's force). The criterion is symmetric, so
 the list is too: every entry (i, j, shift) has a partner (j, i, -shift).
 
@@ -739,7 +739,7 @@ def count_inside(nl: NeighbourList, H: np.ndarray, n_query: int) -> tuple[float,
 
     Returns
     -------
-    (mean, std) over particles 0..n_query-1 (metrics.md, "Neighbour count").
+    (mean, std) over particles 0..n_query-1 (docs/metrics.md, "Neighbour counts").
     """
     n_query = int(n_query)
     if n_query == 0:

@@ -119,7 +119,7 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
             progress=None) -> dict:
     """Run ``scheme`` on the case of ``cfg`` (or return the finished run's summary).
 
-    Returns the run's JSON summary (cli.md). Classified outcomes (unstable,
+    Returns the run's JSON summary (docs/cli.md). Classified outcomes (unstable,
     infeasible, timeout) are summaries too; anything else propagates (a bug).
     """
     run_dir, run_cfg = run_dir_for(cfg, scheme, root)

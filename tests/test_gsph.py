@@ -54,7 +54,7 @@ def test_gaussian_length_matches_the_kernel_variance():
         kid, dim = 0, 1
 
     p = gsph.setup(cfg, _Sim())
-    assert p.hg_factor == pytest.approx(0.365, abs=1e-3)  # schemes.md: h_G = 0.365 H in 1D
+    assert p.hg_factor == pytest.approx(0.365, abs=1e-3)  # docs/schemes.md: h_G = 0.365 H in 1D
     assert p.kk == pytest.approx(math.sqrt(2.0))
     cfg["gsph"]["sqrt2_kernel"] = False
     cfg["gsph"]["v2_length"] = "pysph"

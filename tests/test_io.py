@@ -1,4 +1,4 @@
-"""Snapshot I/O (outputs.md, "Snapshot layout") and atomic writes."""
+"""Snapshot I/O (docs/outputs.md, "Snapshots") and atomic writes."""
 
 from __future__ import annotations
 

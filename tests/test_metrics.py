@@ -1,4 +1,4 @@
-"""Shock-tube metrics (metrics.md) on synthetic profiles whose answer is known."""
+"""Shock-tube metrics (docs/metrics.md) on synthetic profiles whose answer is known."""
 
 import json
 import math

@@ -1,6 +1,6 @@
 """MPM's ``mpm.dissipation_kernel``: the kernel gradient of the viscosity and
 conductivity terms, ``mean`` (0.5 (F_i(H_i)/Omega_i + F_j(H_j)/Omega_j),
-schemes.md; the default) or ``hbar`` (F(r, (H_i + H_j)/2) without Omega,
+docs/schemes.md; the default) or ``hbar`` (F(r, (H_i + H_j)/2) without Omega,
 PySPH's form). Either keeps the pair force symmetric; ``hbar`` is checked
 against the pair terms written out by hand.
 """

@@ -227,7 +227,7 @@ def test_positions_outside_the_box():
 
 
 def test_count_inside_lattice():
-    # 1D lattice, N_ngb = 4 (H = 2 spacings): two others strictly inside H (metrics.md).
+    # 1D lattice, N_ngb = 4 (H = 2 spacings): two others strictly inside H (docs/metrics.md).
     x = (np.arange(40) + 0.5)[:, None]
     H = np.full(40, 2.0)
     nl = nbs.build(x, H, 1.0, [0.0], [40.0], [True])

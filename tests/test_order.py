@@ -1,4 +1,4 @@
-"""Order parameter, lattice floor and g(r) (metrics.md, "Order parameter")."""
+"""Order parameter, lattice floor and g(r) (docs/metrics.md, "Order parameter")."""
 
 from __future__ import annotations
 
@@ -86,7 +86,7 @@ def test_hexagonal_lattice_requires_even_rows():
 
 
 def test_lattice_floor_hexagonal_settling_box():
-    # metrics.md: about 4.6 % for 980 sites in the 5:3 box (35 sites per row, 28 rows).
+    # docs/metrics.md: about 4.6 % for 980 sites in the 5:3 box (35 sites per row, 28 rows).
     value, description = lattice_floor(980, SETTLING_BOX, family="hexagonal")
     assert value == pytest.approx(4.5787, abs=1e-3)
     assert "35 x 28" in description

@@ -1,4 +1,4 @@
-"""P-SPH (schemes.md, "P-SPH"): shape functions, calibration, conservation, checks, control."""
+"""P-SPH (docs/schemes.md, "P-SPH"): shape functions, calibration, conservation, checks, control."""
 
 import math
 

@@ -599,7 +599,7 @@ def test_dissipation_study_runs_and_verdicts():
         "every value: L1 P, W_cd ρ, precursor" in kern
     psph_note = next(n for n in ex.notes if n.startswith("sod, P-SPH"))
     assert "not stable at 0.1 (inaccurate" in psph_note
-    # The verdicts against schemes.md's values, one per scheme and parameter.
+    # The verdicts against the design's values, one per scheme and parameter.
     verdict = {n.split(":")[0]: n for n in ex.notes if n.startswith(("MPM,", "P-SPH,"))}
     assert verdict["MPM, mpm.alpha_u"] == ("MPM, mpm.alpha_u: the default 0.1 leaves schemes.md's "
                                            "1: it changes L1 ρ by -66.7% on sod against "

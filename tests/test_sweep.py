@@ -1,4 +1,4 @@
-"""Sweeps (outputs.md, "Sweeps"): grids, resume, the index, Dask, bad input, refinement."""
+"""Sweeps (docs/outputs.md, "Sweeps"): grids, resume, the index, Dask, bad input, refinement."""
 
 from __future__ import annotations
 

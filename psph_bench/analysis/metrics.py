@@ -1,4 +1,4 @@
-"""Shock-tube metrics of metrics.md: pure functions of particle arrays and an exact solution.
+"""Shock-tube metrics of docs/metrics.md: pure functions of particle arrays and an exact solution.
 
 Every function takes plain arrays (positions and fields of the particles of
 one snapshot, shape (n,), any order) and, where needed, the
@@ -13,7 +13,7 @@ file, a scheme or a configuration.
 * :func:`entropy_error` -- L1 of P/rho^gamma over the plateaus and the fan;
 * :func:`shock_tube_metrics` -- all of the above in one JSON-ready dict.
 
-Readings of metrics.md where it leaves a choice (also in ``METRIC_NOTES``):
+Readings of docs/metrics.md where it leaves a choice (also in ``METRIC_NOTES``):
 
 * feature intervals are delimited by every wave point inside the window:
   a rarefaction's head and tail are both delimiters, so the tail's interval
@@ -478,7 +478,7 @@ def shock_tube_metrics(
     spacing: float | None = None,
     grid_points: int = 4000,
 ) -> dict:
-    """Every shock-tube metric of metrics.md for one snapshot.
+    """Every shock-tube metric of docs/metrics.md for one snapshot.
 
     Parameters
     ----------

@@ -1,7 +1,7 @@
 """Order of a 2D particle set: the order parameter, its lattice floor and g(r).
 
 The order parameter is the paper's eq. 17, made well defined as in
-metrics.md ("Order parameter"):
+docs/metrics.md ("Order parameter"):
 
     varsigma = 100 / (s d_l) * sum_k |d_l - d_k|       (percent)
 
@@ -294,7 +294,7 @@ def lattice_floor(
         included).  ``"hexagonal"``: the row-aligned hexagonal lattices
         (:func:`hexagonal_lattice`, an even number of rows along x, or the
         same along y) stretched to fit the box; this is the "stretched
-        hexagonal" floor of metrics.md.
+        hexagonal" floor of docs/metrics.md.
     n_verify : int
         For ``"any"``: how many of the best candidates by the exact
         6-neighbour-shell formula are checked with :func:`order_parameter`

@@ -3,7 +3,7 @@
 Inutsuka, S. (2002), "Reformulation of smoothed particle hydrodynamics with
 Riemann solver", J. Comput. Phys. 179, 238. For every pair a 1D Riemann
 problem along e_ij, between j (left) and i (right), gives P*_ij and v*_ij;
-then (schemes.md, "GSPH")
+then (docs/schemes.md, "GSPH")
 
     dv_i/dt = - sum_j m_j P*_ij [V2_ij(H_i) grad_i W_ij(k H_i) + V2_ij(H_j) grad_i W_ij(k H_j)]
     de_i/dt = - sum_j m_j P*_ij (v*_ij e_ij - v_i) . [same bracket]
@@ -98,7 +98,7 @@ PAPER = (
     "Inutsuka (2002) Godunov SPH, pair Riemann solver, V^2 interpolation (Perea & Cordero eq. 11)"
 )
 KAPPA = math.sqrt(2.0)  # radius factor of the force pass with the sqrt(2) H kernel
-MAX_ITER = 20  # iteration cap of the per-pair exact Riemann solver (schemes.md)
+MAX_ITER = 20  # iteration cap of the per-pair exact Riemann solver (docs/schemes.md)
 
 RIEMANN_IDS = {"exact": 0, "hllc": 1}
 V2_IDS = {"delta": 0, "linear": 1, "cubic": 2}

@@ -135,7 +135,7 @@ def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
     otherwise the scalar ``alpha`` and neither array is touched. ``hbar``:
     the dissipation terms' kernel gradient is taken at Hbar = (H_i + H_j)/2
     without Omega (PySPH's form) instead of the mean of the grad-h corrected
-    gradients at H_i and H_j (schemes.md).
+    gradients at H_i and H_j (docs/schemes.md).
 
     ``dim`` is the kernel's dimension; vectors carry dx.shape[1] components
     (more than dim only in scene_cost's all-dimensions comparison, where the

@@ -1,6 +1,6 @@
 """P-SPH: Perea & Cordero's potential-based pressure force (paper eqs. 12-16).
 
-The suite's reading (schemes.md, "P-SPH") in the dimensionless variable
+The suite's reading (docs/schemes.md, "P-SPH") in the dimensionless variable
 q = r/H, with a = 0.9 eps, b = 0.85 eps, B = 7 pi^2/(2 zeta):
 
 * eq. 12, the paper's potential:  phi(q) = 2/(q-a)^2 - B/(q-b) + 3 pi^2 sigma
