@@ -1,0 +1,1 @@
+"""Exact and reference solutions the simulations are scored against."""
