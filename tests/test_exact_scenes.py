@@ -151,8 +151,8 @@ def test_sedov_profile_solves_the_euler_equations(dim):
         return rho, v, P, P * rho**-g
 
     rho, v, P, S = q(r, t)
-    dr = [(a - b) / (2 * h) for a, b in zip(q(r + h, t), q(r - h, t))]
-    dt = [(a - b) / (2 * k) for a, b in zip(q(r, t + k), q(r, t - k))]
+    dr = [(a - b) / (2 * h) for a, b in zip(q(r + h, t), q(r - h, t), strict=True)]
+    dt = [(a - b) / (2 * k) for a, b in zip(q(r, t + k), q(r, t - k), strict=True)]
     mass = dt[0] + v * dr[0] + rho * (dr[1] + (dim - 1) * v / r)
     mom = dt[1] + v * dr[1] + dr[2] / rho
     ent = dt[3] + v * dr[3]
