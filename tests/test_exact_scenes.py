@@ -93,7 +93,8 @@ def test_sedov_reproduces_the_published_energy_constants():
     # E = 0.0673185 (planar, one side) at 0.5.
     assert sedov(3, 1.4).alpha == pytest.approx(0.851072, rel=2e-6)
     assert sedov(2, 1.4).alpha == pytest.approx(0.311357 / 0.75**4, rel=1e-4)
-    # Ours counts both sides of the plane; theirs one. Agreement 4e-4 (their E is rounded?).
+    # Ours counts both sides of the plane, theirs one side. Their printed E puts our
+    # shocks 1.2e-4 (planar) and 6e-6 (cylindrical) short of their radii.
     assert sedov(1, 1.4).alpha / 2 == pytest.approx(0.0673185 / 0.5**3, rel=1e-3)
     # gamma = 5/3: xi0 = 1.1538 (2D, SWIFT SedovBlast_2D) and 1.1517 (3D).
     assert sedov(2, 5 / 3).xi0 == pytest.approx(1.1538, abs=1e-4)

@@ -29,6 +29,7 @@ L -> 0, P0 -> infinity.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 from scipy.linalg import eigvals, toeplitz
@@ -90,6 +91,7 @@ def _operator(n, a, k, P0, gamma, layers) -> np.ndarray:
         [-1j * k * gamma * P0 * np.eye(n), -gamma * P0 * D, ikU]])
 
 
+@lru_cache(maxsize=32)  # a few seconds each; a study asks for the same numbers per run
 def linear_growth_rate(n: int = 256, *, a: float = 0.8, rho1=1.0, rho2=2.0, U1=0.5, U2=-0.5,
                        L=0.025, P0=2.5, gamma=5.0 / 3.0, wavelength=0.5,
                        n_coarse: int = 64) -> complex:
