@@ -219,15 +219,13 @@ def sweep(config: Path = typer.Argument(None, help="a sweep YAML (configs/sweeps
           json_out: bool = typer.Option(False, "--json", help="print one JSON object at the end"),
           quiet: bool = typer.Option(False, "--quiet", help="no progress output")) -> None:
     """Expand a grid into runs, run those not done, write the sweep index."""
-    from psph_bench.runner import results_root
-    from psph_bench.sweep import run_sweep
+    from psph_bench.sweeps import run_sweep
 
     if config is None and neighbours is None:
         raise ConfigError("psph sweep", None, "give a sweep CONFIG or --neighbours A..B")
-    root = results_root(results)
-    try:
+    try:  # run_sweep creates the results root only once the whole sweep is valid
         out = run_sweep(config, neighbours=neighbours, schemes=scheme, overrides=set_,
-                        workers=workers, scheduler=scheduler, root=root, quiet=quiet)
+                        workers=workers, scheduler=scheduler, root=results, quiet=quiet)
     except KeyboardInterrupt:
         typer.echo("interrupted: finished runs are kept; rerun the same command to finish "
                    "the rest", err=True)

@@ -87,7 +87,7 @@ SWEEP = {
 
 
 def _sweep_runs(sweep_yaml: Path, root: Path) -> None:
-    from psph_bench import sweep as sweep_mod
+    from psph_bench import sweeps as sweep_mod
 
     sw = sweep_mod.load_sweep(sweep_yaml)
     for p in sweep_mod.expand(sw, root):
@@ -425,7 +425,7 @@ def test_pareto_and_markdown():
 
 def test_full_studies_from_synthetic_sweeps(tmp_path):
     """Trade-off (Pareto front, convergence slopes) and stability maps from sweep rows."""
-    from psph_bench import sweep as sweep_mod
+    from psph_bench import sweeps as sweep_mod
 
     root = tmp_path / "results"
     root.mkdir()

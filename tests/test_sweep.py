@@ -1,4 +1,4 @@
-"""Sweeps (outputs.md, "Sweeps"): grids, resume, the index, Dask, bad input, refinement."""
+"""Sweeps (docs/outputs.md, "Sweeps"): grids, resume, the index, Dask, bad input, refinement."""
 
 from __future__ import annotations
 
@@ -9,8 +9,10 @@ import sys
 import pandas as pd
 import pytest
 
-from psph_bench import sweep as sw
+from psph_bench import sweeps as sw
 from psph_bench.config import ConfigError
+from psph_bench.sweeps import driver, progress, schema
+from psph_bench.sweeps import index as sweep_index
 from tests.conftest import CONFIGS, REPO
 
 SOD_SMALL = """\
@@ -59,7 +61,7 @@ def _check_index_agrees(root, name):
 
 
 def test_module_imports_no_numba():
-    code = "import sys, psph_bench.sweep; sys.exit('numba' in sys.modules)"
+    code = "import sys, psph_bench.sweeps; sys.exit('numba' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code], cwd=REPO).returncode == 0
 
 
@@ -250,14 +252,14 @@ def test_refinement_bisects_both_edges_to_adjacent_counts(write_yaml, tmp_path):
     sweep = sw.load_sweep(spec)
     root = tmp_path / "res"
     root.mkdir()
-    state = sw._State(sweep, root, sw.expand(sweep, root))
+    state = sweep_index.SweepState(sweep, root, sw.expand(sweep, root))
     for p in state.points:
         _fake_done(p, *oracle(p))
         state.finish(p.run_dir, json.loads((p.run_dir / "summary.json").read_text()))
-    registry = set(sw._schemes_registry())
+    registry = set(schema.schemes_registry())
     rounds = 0
     while True:
-        needed = sw._refine_round(state, sweep, registry, None)
+        needed = driver._refine_round(state, sweep, registry, None)
         if not needed:
             break
         rounds += 1
@@ -328,13 +330,13 @@ def test_local_pool_sweep_index_and_resume(cli, write_yaml, tmp_path):
 def test_interrupt_leaves_an_index_of_finished_runs_only(write_yaml, tmp_path, monkeypatch):
     spec = _small_sweep(write_yaml, name="cut", ns="[100, 110, 120]")
     root = tmp_path / "res"
-    original = sw._Progress.finished
+    original = progress.RunsProgress.finished
 
-    def finished_then_ctrl_c(self, point, status, detail):
-        original(self, point, status, detail)
+    def finished_then_ctrl_c(self, label, status, note=""):
+        original(self, label, status, note)
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(sw._Progress, "finished", finished_then_ctrl_c)
+    monkeypatch.setattr(progress.RunsProgress, "finished", finished_then_ctrl_c)
     with pytest.raises(KeyboardInterrupt):
         sw.run_sweep(spec, workers=1, root=root, quiet=True)
     info = json.loads((root / "sweeps" / "cut" / "sweep.json").read_text())
