@@ -194,7 +194,7 @@ def test_bad_sweep_yaml_exits_2_and_writes_nothing(case, cli, write_yaml, tmp_pa
     r = cli("sweep", spec, "--results", root, "--quiet")
     assert r.exit_code == 2, r.output
     assert "error:" in r.output and "Traceback" not in r.output
-    assert not (root / "sweeps").exists() and not (root / "runs").exists()
+    assert not root.exists()  # not even the results root (#13: nothing written on bad input)
 
 
 @pytest.mark.parametrize("args", [
@@ -211,7 +211,14 @@ def test_bad_command_line_exits_2_and_writes_nothing(args, cli, tmp_path):
     r = cli("sweep", *args, "--results", root, "--quiet")
     assert r.exit_code == 2, r.output
     assert "error:" in r.output and "Traceback" not in r.output
-    assert not (root / "sweeps").exists() and not (root / "runs").exists()
+    assert not root.exists()  # not even the results root (#13: nothing written on bad input)
+
+
+@pytest.mark.parametrize("text", ["10..5", "ten..20", "10..20:0", "10..20/0", "10"])
+def test_bad_neighbour_range_names_the_accepted_forms(text, cli, tmp_path):
+    r = cli("sweep", "--neighbours", text, "--results", tmp_path / "res", "--quiet")
+    assert r.exit_code == 2 and "--neighbours" in r.output, r.output
+    assert "A..B, A..B:STEP or A..B/N" in r.output
 
 
 def test_unreachable_scheduler_exits_2(cli, write_yaml, tmp_path):
@@ -220,7 +227,7 @@ def test_unreachable_scheduler_exits_2(cli, write_yaml, tmp_path):
             "--results", root, "--quiet")
     assert r.exit_code == 2, r.output
     assert "cannot reach Dask scheduler at tcp://127.0.0.1:1" in r.output
-    assert not (root / "sweeps").exists() and not (root / "runs").exists()
+    assert not root.exists()
 
 
 # ----------------------------------------------------------------------------
@@ -365,3 +372,16 @@ def test_dask_local_cluster_runs_the_sweep(write_yaml, tmp_path):
     assert sorted(df["particles.n"]) == [100, 120] and out["complete"]
     logs = [(root / r / "log.txt").exists() for r in df.run_dir]
     assert all(logs)
+
+
+def test_undefined_metric_in_a_real_sweep_is_an_empty_cell(cli, write_yaml, tmp_path):
+    """A stationary contact (p_L = p_R) leaves r2(u) undefined: the sweep finishes (#13)."""
+    spec = _small_sweep(write_yaml, name="still", ns="[100]")
+    root = tmp_path / "res"
+    r = cli("sweep", spec, "--set", "right.p=1.0", "--results", root, "--workers", "1", "--json")
+    out = _json_out(r)
+    assert (out["ran"], out["failed"]) == (1, 0) and out["complete"]
+    df = pd.read_csv(out["index"])
+    run = json.loads((root / df.run_dir[0] / "summary.json").read_text())
+    assert run["metrics"]["r2_u"] is None and pd.isna(df.r2_u[0])
+    assert "start sod/mpm" in r.stderr and "1/1 sod/mpm" in r.stderr
