@@ -35,6 +35,7 @@ next time. This module imports no numba at module level.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import multiprocessing
 import os
 import signal
 import sys
@@ -47,6 +48,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from psph_bench import io
 from psph_bench.config import ConfigError
 from psph_bench.sweeps.progress import RunsProgress, detail
 
@@ -73,8 +75,7 @@ class RunTask:
     ref: Any = None
 
     def expect(self) -> dict:
-        # runner and io: imported here, see schema.schemes_registry (numba).
-        from psph_bench import io
+        # runner imports the solver (numba): imported here, see schema.schemes_registry.
         from psph_bench.runner import run_dir_for
 
         if self.run_dir is None:
@@ -126,7 +127,7 @@ def _init_local_worker() -> None:
 
 
 def _run(cfg: dict, scheme: str, root: str, expect: dict | None) -> dict:
-    from psph_bench import io
+    # Imported here: a worker limits numba's threads before the solver imports numba.
     from psph_bench.runner import run_dir_for, run_one
 
     run_dir = run_dir_for(cfg, scheme, Path(root))[0]
@@ -171,8 +172,6 @@ class _Local:
         self.where = f"{workers} local worker{'s' if workers != 1 else ''}"
 
     def submit(self, task: RunTask):
-        import multiprocessing
-
         if self.pool is None or getattr(self.pool, "_broken", False):
             if self.pool is not None:
                 self.pool.shutdown(wait=False, cancel_futures=True)
