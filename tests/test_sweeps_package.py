@@ -46,8 +46,8 @@ def test_float_log_range_keeps_its_ends(a, factor, n):
     b = a * factor
     text = f"{a!r}..{b!r}/{n}"
     vals = sw.parse_range(text)
-    assert vals == sorted(vals) and vals[0] == pytest.approx(a) and vals[-1] == pytest.approx(b)
-    assert all(math.isfinite(v) for v in vals) and len(vals) <= n
+    assert vals == sorted(set(vals)) and vals[0] == a and vals[-1] == b  # ends exact, inside them
+    assert all(math.isfinite(v) and a <= v <= b for v in vals) and len(vals) <= n
 
 
 @settings(max_examples=400, deadline=None)

@@ -107,7 +107,9 @@ def parse_range(text: str, source: str = "--neighbours", key: str | None = None,
     vals = [a * (b / a) ** (k / (count - 1)) for k in range(count)]
     if ints:
         return sorted({int(round(v)) for v in vals} | {a, b})
-    return sorted({_round_sig(v) for v in vals[1:-1]} | {float(a), float(b)})
+    # Rounding may carry an inner value past an end (100.25..100.26): drop it.
+    inner = {r for r in (_round_sig(v) for v in vals[1:-1]) if a < r < b}
+    return sorted(inner | {float(a), float(b)})
 
 
 def range_tag(values: list, text: str) -> str:
