@@ -9,8 +9,10 @@ import sys
 import pandas as pd
 import pytest
 
-from psph_bench import sweep as sw
+from psph_bench import sweeps as sw
 from psph_bench.config import ConfigError
+from psph_bench.sweeps import driver, progress, schema
+from psph_bench.sweeps import index as sweep_index
 from tests.conftest import CONFIGS, REPO
 
 SOD_SMALL = """\
@@ -59,7 +61,7 @@ def _check_index_agrees(root, name):
 
 
 def test_module_imports_no_numba():
-    code = "import sys, psph_bench.sweep; sys.exit('numba' in sys.modules)"
+    code = "import sys, psph_bench.sweeps; sys.exit('numba' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code], cwd=REPO).returncode == 0
 
 
@@ -192,7 +194,7 @@ def test_bad_sweep_yaml_exits_2_and_writes_nothing(case, cli, write_yaml, tmp_pa
     r = cli("sweep", spec, "--results", root, "--quiet")
     assert r.exit_code == 2, r.output
     assert "error:" in r.output and "Traceback" not in r.output
-    assert not (root / "sweeps").exists() and not (root / "runs").exists()
+    assert not root.exists()  # not even the results root (#13: nothing written on bad input)
 
 
 @pytest.mark.parametrize("args", [
@@ -209,7 +211,14 @@ def test_bad_command_line_exits_2_and_writes_nothing(args, cli, tmp_path):
     r = cli("sweep", *args, "--results", root, "--quiet")
     assert r.exit_code == 2, r.output
     assert "error:" in r.output and "Traceback" not in r.output
-    assert not (root / "sweeps").exists() and not (root / "runs").exists()
+    assert not root.exists()  # not even the results root (#13: nothing written on bad input)
+
+
+@pytest.mark.parametrize("text", ["10..5", "ten..20", "10..20:0", "10..20/0", "10"])
+def test_bad_neighbour_range_names_the_accepted_forms(text, cli, tmp_path):
+    r = cli("sweep", "--neighbours", text, "--results", tmp_path / "res", "--quiet")
+    assert r.exit_code == 2 and "--neighbours" in r.output, r.output
+    assert "A..B, A..B:STEP or A..B/N" in r.output
 
 
 def test_unreachable_scheduler_exits_2(cli, write_yaml, tmp_path):
@@ -218,7 +227,7 @@ def test_unreachable_scheduler_exits_2(cli, write_yaml, tmp_path):
             "--results", root, "--quiet")
     assert r.exit_code == 2, r.output
     assert "cannot reach Dask scheduler at tcp://127.0.0.1:1" in r.output
-    assert not (root / "sweeps").exists() and not (root / "runs").exists()
+    assert not root.exists()
 
 
 # ----------------------------------------------------------------------------
@@ -250,14 +259,14 @@ def test_refinement_bisects_both_edges_to_adjacent_counts(write_yaml, tmp_path):
     sweep = sw.load_sweep(spec)
     root = tmp_path / "res"
     root.mkdir()
-    state = sw._State(sweep, root, sw.expand(sweep, root))
+    state = sweep_index.SweepState(sweep, root, sw.expand(sweep, root))
     for p in state.points:
         _fake_done(p, *oracle(p))
         state.finish(p.run_dir, json.loads((p.run_dir / "summary.json").read_text()))
-    registry = set(sw._schemes_registry())
+    registry = set(schema.schemes_registry())
     rounds = 0
     while True:
-        needed = sw._refine_round(state, sweep, registry, None)
+        needed = driver._refine_round(state, sweep, registry, None)
         if not needed:
             break
         rounds += 1
@@ -328,13 +337,13 @@ def test_local_pool_sweep_index_and_resume(cli, write_yaml, tmp_path):
 def test_interrupt_leaves_an_index_of_finished_runs_only(write_yaml, tmp_path, monkeypatch):
     spec = _small_sweep(write_yaml, name="cut", ns="[100, 110, 120]")
     root = tmp_path / "res"
-    original = sw._Progress.finished
+    original = progress.RunsProgress.finished
 
-    def finished_then_ctrl_c(self, point, status, detail):
-        original(self, point, status, detail)
+    def finished_then_ctrl_c(self, label, status, note=""):
+        original(self, label, status, note)
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(sw._Progress, "finished", finished_then_ctrl_c)
+    monkeypatch.setattr(progress.RunsProgress, "finished", finished_then_ctrl_c)
     with pytest.raises(KeyboardInterrupt):
         sw.run_sweep(spec, workers=1, root=root, quiet=True)
     info = json.loads((root / "sweeps" / "cut" / "sweep.json").read_text())
@@ -363,3 +372,16 @@ def test_dask_local_cluster_runs_the_sweep(write_yaml, tmp_path):
     assert sorted(df["particles.n"]) == [100, 120] and out["complete"]
     logs = [(root / r / "log.txt").exists() for r in df.run_dir]
     assert all(logs)
+
+
+def test_undefined_metric_in_a_real_sweep_is_an_empty_cell(cli, write_yaml, tmp_path):
+    """A stationary contact (p_L = p_R) leaves r2(u) undefined: the sweep finishes (#13)."""
+    spec = _small_sweep(write_yaml, name="still", ns="[100]")
+    root = tmp_path / "res"
+    r = cli("sweep", spec, "--set", "right.p=1.0", "--results", root, "--workers", "1", "--json")
+    out = _json_out(r)
+    assert (out["ran"], out["failed"]) == (1, 0) and out["complete"]
+    df = pd.read_csv(out["index"])
+    run = json.loads((root / df.run_dir[0] / "summary.json").read_text())
+    assert run["metrics"]["r2_u"] is None and pd.isna(df.r2_u[0])
+    assert "start sod/mpm" in r.stderr and "1/1 sod/mpm" in r.stderr
