@@ -45,7 +45,7 @@ def _measure(case: str, scheme: str) -> dict:
 
     from psph_bench import config
     from psph_bench.cases import CASES as CASE_MODULES
-    from psph_bench.runner import _compile_timer
+    from psph_bench.runner import compile_timer
     from psph_bench.schemes import SCHEMES
     from psph_bench.solver import Simulation
 
@@ -56,7 +56,7 @@ def _measure(case: str, scheme: str) -> dict:
     over.append(f"run.threads={os.environ.get('NUMBA_NUM_THREADS', '1')}")
     cfg = config.load(path, over)
     repeats, best = [], None
-    with _compile_timer() as comp:
+    with compile_timer() as comp:
         for rep in range(REPEATS[case]):
             t0 = time.perf_counter()
             particles = CASE_MODULES[cfg["case"]].setup(cfg, scheme)

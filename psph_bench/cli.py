@@ -1,25 +1,61 @@
-"""The ``psph`` command line (cli.md): list, exact, run, sweep, report.
+"""The ``psph`` command line (cli.md): list, exact, run, sweep, report, plot.
 
-Bad input raises :class:`~psph_bench.config.ConfigError` anywhere below;
+Bad input raises :class:`~psph_bench.errors.ConfigError` anywhere below;
 :func:`_guard` turns it into one line on stderr and exit code 2, before any
 run directory exists. Anything unclassified propagates (exit 1: a bug).
+
+Paths given on the command line are relative to the current directory; the
+results root defaults to the repository's ``results/`` inside the repository
+and to ``./results`` elsewhere (:func:`psph_bench.runner.default_results_root`).
+Every command checks its arguments before it writes anything, and creates
+no results folder for a command it refuses.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import sys
 from functools import wraps
 from pathlib import Path
 
 import typer
 
-from psph_bench.config import CONFIG_DIR, ConfigError
-
-app = typer.Typer(add_completion=False, no_args_is_help=True,
-                  help="psph-bench: SPH schemes (MPM, GSPH, P-SPH) against exact solutions.")
+from psph_bench import __version__
+from psph_bench.errors import ConfigError
 
 EXIT_BAD_INPUT = 2
+EXIT_CODES = ("Exit codes: 0 success (every run finished, whatever its status); "
+              "1 a crash the suite did not classify (a bug); 2 bad input (one message, "
+              "nothing written); 130 interrupted.")
+
+
+def _epilog(example: str) -> str:
+    """Each command's help ends with one example and the exit codes."""
+    return f"Example: {example}\n\n{EXIT_CODES}"
+
+
+app = typer.Typer(add_completion=False, invoke_without_command=True,
+                  rich_markup_mode=None, context_settings={"help_option_names": ["-h", "--help"]},
+                  help="psph-bench: SPH schemes (MPM, GSPH, P-SPH) against exact solutions.",
+                  epilog=_epilog("psph run configs/sod.yaml --scheme mpm"))
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"psph-bench {__version__}")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def main_callback(ctx: typer.Context,
+                  version: bool = typer.Option(False, "--version", callback=_version,
+                                               is_eager=True, help="print the version and exit")
+                  ) -> None:
+    """psph-bench: SPH schemes (MPM, GSPH, P-SPH) against exact solutions."""
+    if ctx.invoked_subcommand is None:  # bare `psph`: the help, exit 0
+        typer.echo(ctx.get_help())
+        raise typer.Exit(0)
 
 
 def _guard(fn):
@@ -38,35 +74,50 @@ def _echo_err(msg: str, quiet: bool) -> None:
         typer.echo(msg, err=True)
 
 
-@app.command("list")
-def list_cmd() -> None:
+@app.command("list", epilog=_epilog("psph list --keys"))
+def list_cmd(keys: bool = typer.Option(False, "--keys/--no-keys",
+                                       help="also every configuration key: default and range")
+             ) -> None:
     """The schemes, cases and configs the suite knows."""
+    from psph_bench import config as config_mod
     from psph_bench.cases import CASES
     from psph_bench.schemes import SCHEMES
 
+    config_dir = config_mod.CONFIG_DIR
     typer.echo("schemes:")
     for name, s in SCHEMES.items():
         typer.echo(f"  {name:6s} {s.LABEL:6s} {s.PAPER}")
     typer.echo("cases:")
     for name, c in CASES.items():
         typer.echo(f"  {name:9s} {c.DESCRIPTION}")
-    typer.echo("configs:")
-    for p in sorted(CONFIG_DIR.glob("*.yaml")):
-        if p.name == "paper_values.yaml":  # data for the report, not a case
+    typer.echo("configs (psph run CONFIG):")
+    for p in sorted(config_dir.glob("*.yaml")):
+        if p.name in config_mod.NOT_CASES:  # the schema and the paper's values, not cases
             continue
-        typer.echo(f"  {p.relative_to(CONFIG_DIR.parent)}")
-    sweeps = sorted((CONFIG_DIR / "sweeps").glob("*.yaml"))
-    for p in sweeps:
-        typer.echo(f"  {p.relative_to(CONFIG_DIR.parent)}")
+        typer.echo(f"  {p.relative_to(config_dir.parent)}")
+    typer.echo("sweeps (psph sweep CONFIG):")
+    for p in sorted((config_dir / "sweeps").glob("*.yaml")):
+        typer.echo(f"  {p.relative_to(config_dir.parent)}")
+    if keys:
+        spec = config_mod.schema()
+        typer.echo(f"keys ({config_mod.DEFAULTS_PATH.relative_to(config_dir.parent)}; "
+                   "--set KEY=VALUE):")
+        for key, default in config_mod.flatten(config_mod.defaults(), ".").items():
+            rule = spec.get(key)
+            shown = ("one of " + ", ".join(map(str, rule)) if isinstance(rule, tuple)
+                     else rule or "")
+            typer.echo(f"  {key:28s} {json.dumps(default):24s} {shown}")
 
 
-@app.command()
+@app.command(epilog=_epilog("psph exact configs/sod.yaml --points 5 --json"))
 @_guard
-def exact(config: Path = typer.Argument(..., help="a riemann-case config"),
-          points: int = typer.Option(11, "--points", help="profile points over the domain"),
-          json_out: bool = typer.Option(False, "--json", help="print one JSON object"),
-          set_: list[str] = typer.Option([], "--set", help="override KEY=VALUE"),
-          plot: Path = typer.Option(None, "--plot",
+def exact(config: Path = typer.Argument(..., metavar="CONFIG", help="a riemann-case config"),
+          points: int = typer.Option(11, "--points", metavar="N",
+                                     help="profile points over the domain"),
+          json_out: bool = typer.Option(False, "--json/--no-json", help="print one JSON object"),
+          set_: list[str] = typer.Option([], "--set", metavar="KEY=VALUE",
+                                         help="override a config key (repeatable)"),
+          plot: Path = typer.Option(None, "--plot", metavar="FILE",
                                     help="also draw ρ, u, P, e to this file (.png, .pdf, .svg)"),
           ) -> None:
     """The exact solution of a Riemann-problem case at t_end."""
@@ -74,11 +125,13 @@ def exact(config: Path = typer.Argument(..., help="a riemann-case config"),
     from psph_bench.errors import Infeasible
     from psph_bench.riemann import exact_json
 
+    if points < 2:
+        raise ConfigError("--points", None, f"needs at least 2 points, got {points}")
+    if plot is not None:
+        _check_figure_path(plot, "--plot")
     cfg = config_mod.load(config, set_)
     if cfg["case"] != "riemann":
         raise ConfigError(str(config), "case", "psph exact needs a riemann case")
-    if points < 2:
-        raise ConfigError("--points", None, "needs at least 2 points")
     from psph_bench.cases import riemann
 
     try:
@@ -134,15 +187,23 @@ def _plot_exact(sol, cfg: dict, path: Path) -> None:
     _write_figure(fig, path, "--plot")
 
 
-@app.command()
+@app.command(epilog=_epilog("psph plot results/runs/sod/mpm/* --out sod_mpm.png"))
 @_guard
-def plot(runs: list[Path] = typer.Argument(..., help="completed run directories"),
-         out: Path = typer.Option(Path("psph_plot.png"), "--out",
+def plot(runs: list[Path] = typer.Argument(..., metavar="RUN_DIR...",
+                                           help="completed run directories"),
+         out: Path = typer.Option(Path("psph_plot.png"), "--out", metavar="FILE",
                                   help="figure file (.png, .pdf, .svg)")) -> None:
     """Draw finished runs: a riemann run against its exact solution, a settling
     run's start and settled state; several runs of one problem side by side."""
     from psph_bench import plot as plot_mod
 
+    for p in runs:
+        if not p.exists():
+            raise ConfigError(str(p), None, "the path does not exist (give a run directory: "
+                              "results/runs/<config>/<scheme>/<hash>)")
+        if not p.is_dir():
+            raise ConfigError(str(p), None, "is not a directory (give a run directory: "
+                              "results/runs/<config>/<scheme>/<hash>)")
     _check_figure_path(out, "--out")
     fig = plot_mod.figure([plot_mod.load(p) for p in runs])
     _write_figure(fig, out, "--out")
@@ -162,18 +223,31 @@ def _schemes_for(cfg: dict, names: list[str], source: str) -> list[str]:
     return names
 
 
+UNDEFINED = "n/a"
+
+
+def fmt(value, spec: str) -> str:
+    """``value`` formatted with ``spec``, or "n/a" where it is undefined (None,
+    NaN, inf or missing: r2 of a flat profile, a width with nothing to fit)."""
+    if value is None or isinstance(value, bool) or not isinstance(value, (int, float)):
+        return UNDEFINED
+    if not math.isfinite(value):
+        return UNDEFINED
+    return format(value, spec)
+
+
 def _format_summary(s: dict) -> str:
     head = (f"{s['config']}/{s['scheme']}: {s['status']} ({s['status_reason']}); "
-            f"N={s['n_particles']}, {s['steps']} steps, loop {s['wall_s']:.3g} s, "
-            f"compile {s['compile_s']:.3g} s")
+            f"N={s['n_particles']}, {s['steps']} steps, loop {fmt(s.get('wall_s'), '.3g')} s, "
+            f"compile {fmt(s.get('compile_s'), '.3g')} s")
     m = s.get("metrics")
     if m:
-        head += (f"\n    L1 rho {m['l1_rho']:.4g}  L1 u {m['l1_u']:.4g}  "
-                 f"r2 rho {m['r2_rho']:.4f}  r2 u {m['r2_u']:.4f}")
+        head += (f"\n    L1 rho {fmt(m.get('l1_rho'), '.4g')}  L1 u {fmt(m.get('l1_u'), '.4g')}  "
+                 f"r2 rho {fmt(m.get('r2_rho'), '.4f')}  r2 u {fmt(m.get('r2_u'), '.4f')}")
     op = s.get("order_parameter")
     if op:
-        head += (f"\n    order parameter {op['initial']:.2f} -> {op['final']:.2f} % "
-                 f"(floor {op['floor']:.2f} %)")
+        head += (f"\n    order parameter {fmt(op.get('initial'), '.2f')} -> "
+                 f"{fmt(op.get('final'), '.2f')} % (floor {fmt(op.get('floor'), '.2f')} %)")
     if s.get("run_dir"):
         head += f"\n    run directory {s['run_dir']} (psph plot draws it)"
     if s.get("reused"):
@@ -181,49 +255,100 @@ def _format_summary(s: dict) -> str:
     return head
 
 
-@app.command()
+RESULTS_HELP = ("results root (default: the repository's results/ inside the repository, "
+                "./results elsewhere)")
+SCHEME_HELP = "only this scheme (repeatable: --scheme mpm --scheme gsph)"
+SET_HELP = "override a config key, YAML value (repeatable: --set particles.n=400)"
+
+
+def _strict_json(obj) -> str:
+    """JSON with every undefined number as null (never NaN or Infinity)."""
+    from psph_bench.runner import jsonable
+
+    return json.dumps(jsonable(obj), allow_nan=False)
+
+
+@app.command(epilog=_epilog("psph run configs/sod.yaml --scheme mpm --set particles.n=400"))
 @_guard
-def run(config: Path = typer.Argument(..., help="case config YAML"),
-        scheme: list[str] = typer.Option([], "--scheme", help="run only these schemes"),
-        set_: list[str] = typer.Option([], "--set", help="override KEY=VALUE (YAML value)"),
-        results: Path = typer.Option(None, "--results", help="results root (default results/)"),
-        force: bool = typer.Option(False, "--force", help="rerun even if DONE"),
-        json_out: bool = typer.Option(False, "--json", help="one JSON object per run on stdout"),
-        quiet: bool = typer.Option(False, "--quiet", help="no progress output")) -> None:
+def run(config: Path = typer.Argument(..., metavar="CONFIG", help="case config YAML (relative to the current "
+                                      "directory; psph list names the presets)"),
+        scheme: list[str] = typer.Option([], "--scheme", metavar="NAME", help=SCHEME_HELP),
+        set_: list[str] = typer.Option([], "--set", metavar="KEY=VALUE", help=SET_HELP),
+        results: Path = typer.Option(None, "--results", metavar="DIR", help=RESULTS_HELP),
+        force: bool = typer.Option(False, "--force/--no-force", help="rerun even if DONE"),
+        json_out: bool = typer.Option(False, "--json/--no-json",
+                                      help="one JSON object per run on stdout"),
+        quiet: bool = typer.Option(False, "--quiet/--no-quiet", help="no progress output")
+        ) -> None:
     """Run the case for each scheme it lists (or those named)."""
     from psph_bench import config as config_mod
     from psph_bench.progress import Progress
-    from psph_bench.runner import results_root, run_one
+    from psph_bench.runner import results_root, run_dir_for, run_one
 
     cfg = config_mod.load(config, set_)
     names = _schemes_for(cfg, scheme, str(config))
     root = results_root(results)
+    finished: list[str] = []
     for name in names:
-        with Progress(f"{cfg['_name']}/{name}", quiet=quiet) as bar:
-            summary = run_one(cfg, name, root, force=force, progress=bar.update)
+        try:
+            with Progress(f"{cfg['_name']}/{name}", quiet=quiet) as bar:
+                summary = run_one(cfg, name, root, force=force, progress=bar.update)
+        except KeyboardInterrupt:
+            run_dir = run_dir_for(cfg, name, root)[0]
+            kept = (f"kept the finished runs: {', '.join(finished)}" if finished
+                    else "no run had finished")
+            typer.echo(f"interrupted during {cfg['_name']}/{name}: {kept}; {run_dir} has no "
+                       "DONE, so it is incomplete and is redone by the same command",
+                       err=True)
+            raise typer.Exit(130) from None
+        finished.append(f"{cfg['_name']}/{name} ({summary['run_dir']})")
         if json_out:
-            typer.echo(json.dumps(summary))
+            typer.echo(_strict_json(summary))
         else:
             typer.echo(_format_summary(summary))
 
 
-@app.command()
+NEIGHBOURS_HELP = ("neighbour counts to sweep: A..B (inclusive, about 12 log-spaced counts), "
+                   "A..B:STEP (every STEP-th count from A), A..B/N (N log-spaced counts); "
+                   "default: none (the sweep file's grid). Without CONFIG it sweeps the "
+                   "settling case over every scheme")
+
+
+@app.command(epilog=_epilog("psph sweep configs/sweeps/neighbours.yaml --workers 2"))
 @_guard
-def sweep(config: Path = typer.Argument(None, help="a sweep YAML (configs/sweeps/) or a case config"),
-          neighbours: str = typer.Option(None, "--neighbours", help="A..B[:STEP] neighbour counts"),
-          scheme: list[str] = typer.Option([], "--scheme", help="only these schemes"),
-          set_: list[str] = typer.Option([], "--set", help="override KEY=VALUE"),
-          workers: int = typer.Option(None, "--workers", help="local worker processes (default: cores)"),
-          scheduler: str = typer.Option(None, "--scheduler", help="Dask scheduler address"),
-          results: Path = typer.Option(None, "--results", help="results root"),
-          json_out: bool = typer.Option(False, "--json", help="print one JSON object at the end"),
-          quiet: bool = typer.Option(False, "--quiet", help="no progress output")) -> None:
+def sweep(config: Path = typer.Argument(None, metavar="CONFIG", help="a sweep YAML (configs/sweeps/) or a case config"),
+          neighbours: str = typer.Option(None, "--neighbours", metavar="A..B[:STEP|/N]",
+                                         help=NEIGHBOURS_HELP),
+          scheme: list[str] = typer.Option([], "--scheme", metavar="NAME", help=SCHEME_HELP),
+          set_: list[str] = typer.Option([], "--set", metavar="KEY=VALUE", help=SET_HELP),
+          workers: int = typer.Option(None, "--workers", metavar="N",
+                                      help="local worker processes (default: cores)"),
+          scheduler: str = typer.Option(None, "--scheduler", metavar="ADDRESS",
+                                        help="Dask scheduler address (tcp://host:8786)"),
+          results: Path = typer.Option(None, "--results", metavar="DIR", help=RESULTS_HELP),
+          json_out: bool = typer.Option(False, "--json/--no-json",
+                                        help="print one JSON object at the end"),
+          quiet: bool = typer.Option(False, "--quiet/--no-quiet", help="no progress output")
+          ) -> None:
     """Expand a grid into runs, run those not done, write the sweep index."""
     from psph_bench.runner import results_root
     from psph_bench.sweep import run_sweep
 
     if config is None and neighbours is None:
         raise ConfigError("psph sweep", None, "give a sweep CONFIG or --neighbours A..B")
+    if config is not None and not config.is_file():
+        from psph_bench.config import load_yaml
+
+        load_yaml(config)  # the same message as psph run's (not found, a directory)
+    if workers is not None and workers < 1:
+        raise ConfigError("--workers", None, f"must be >= 1, got {workers}")
+    if workers is not None and scheduler:
+        raise ConfigError("--workers", None, "give --workers (local pool) or --scheduler "
+                          "(Dask), not both")
+    for item in set_:
+        from psph_bench.config import parse_set
+
+        parse_set(item)
     root = results_root(results)
     try:
         out = run_sweep(config, neighbours=neighbours, schemes=scheme, overrides=set_,
@@ -233,7 +358,7 @@ def sweep(config: Path = typer.Argument(None, help="a sweep YAML (configs/sweeps
                    "the rest", err=True)
         raise typer.Exit(130) from None
     if json_out:
-        typer.echo(json.dumps(out))
+        typer.echo(_strict_json(out))
     else:
         state = "complete" if out.get("complete", True) else "INCOMPLETE"
         typer.echo(f"sweep {out['name']} ({state}): {out['runs']} runs, {out['ran']} ran, "
@@ -242,24 +367,39 @@ def sweep(config: Path = typer.Argument(None, help="a sweep YAML (configs/sweeps
         raise typer.Exit(1)
 
 
-@app.command()
+def _with_results(line: str, root: Path) -> str:
+    """A missing-run line ``"psph run ...  (why)"`` with ``--results ROOT`` added
+    to its command, so that it writes where this report reads."""
+    cmd, sep, why = line.partition("  (")
+    if not cmd.startswith("psph ") or "--results" in cmd:
+        return line
+    return f"{cmd} --results {root}{sep}{why}"
+
+
+@app.command(epilog=_epilog("psph report --run-missing --workers 2"))
 @_guard
-def report(results: Path = typer.Option(None, "--results", help="results root"),
-           run_missing: bool = typer.Option(False, "--run-missing", help="run what is missing first"),
-           full: bool = typer.Option(False, "--full", help="include the fine sweeps and studies"),
-           workers: int = typer.Option(None, "--workers", help="local worker processes"),
-           quiet: bool = typer.Option(False, "--quiet", help="no progress output")) -> None:
+def report(results: Path = typer.Option(None, "--results", metavar="DIR", help=RESULTS_HELP),
+           run_missing: bool = typer.Option(False, "--run-missing/--no-run-missing",
+                                            help="run what is missing first"),
+           full: bool = typer.Option(False, "--full/--no-full",
+                                     help="include the fine sweeps and studies"),
+           workers: int = typer.Option(None, "--workers", metavar="N",
+                                       help="local worker processes (default: cores)"),
+           quiet: bool = typer.Option(False, "--quiet/--no-quiet", help="no progress output")
+           ) -> None:
     """Regenerate Tables 1-6, the figures and REPORT.md from runs on disk."""
     from psph_bench.report import build_report
     from psph_bench.runner import results_root
 
+    if workers is not None and workers < 1:
+        raise ConfigError("--workers", None, f"must be >= 1, got {workers}")
     root = results_root(results)
     missing = build_report(root, run_missing=run_missing, full=full, workers=workers, quiet=quiet)
     if missing:
         typer.echo("error: runs the report needs are missing (nothing was overwritten); "
                    "rerun with --run-missing:", err=True)
         for m in missing:
-            typer.echo(f"  {m}", err=True)
+            typer.echo(f"  {_with_results(m, root) if results is not None else m}", err=True)
         raise typer.Exit(EXIT_BAD_INPUT)
     typer.echo(f"report written to {root / 'REPORT.md'}")
 

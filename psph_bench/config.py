@@ -1,11 +1,21 @@
 """Layered, strict configuration: defaults.yaml -> case file -> ``--set`` overrides.
 
-``configs/defaults.yaml`` is the schema: a key it does not list is an error
-(naming the nearest valid key), and every value must have the type of its
-default. Keys that belong to one case only (``CASE_KEYS``) are refused in a
-file of the other case. Value checks (positive densities, gamma > 1, ...)
-follow in :func:`validate`. Every problem is raised as :class:`ConfigError`,
-which the CLI prints as one line and exits 2 with.
+``configs/defaults.yaml`` gives every key and its default: a key it does not
+list is an error (naming the nearest valid key), and every value must have
+the type of its default. The values each key accepts are declared in one
+place per owner, as data: :data:`RANGES` here for the keys every run reads,
+``CHOICES``/``RANGES`` in each scheme module for its section, ``KEYS``,
+``REQUIRED``, ``RANGES`` and ``validate`` in each case module for its keys;
+:func:`schema` collects them (``psph list --keys`` prints it) and
+:func:`validate` checks a configuration against it. Every problem is raised
+as :class:`ConfigError` naming where the bad value came from (the file,
+``--set`` or a sweep), the key and the problem; the CLI prints it as one line
+and exits 2, before anything is written.
+
+Range notation: ``"> 0"``, ``">= 0"``, ``"<= 1"``, ``"(0, 1.1]"``,
+``"[0, 0.5)"`` (interval ends open or closed), ``"any"`` (any finite number);
+``"; ..."`` appends what the value means (``">= 0; 0 = adaptive"``). Every
+number must be finite.
 """
 
 from __future__ import annotations
@@ -14,11 +24,22 @@ import copy
 import difflib
 import hashlib
 import json
+import math
 import re
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import yaml
+
+from psph_bench.cases import CASES
+from psph_bench.errors import ConfigError
+from psph_bench.kernels import KERNEL_IDS
+from psph_bench.schemes import SCHEMES
+
+__all__ = ["CASE_KEYS", "CHOICES", "CONFIG_DIR", "ConfigError", "DEFAULTS_PATH", "RANGES",
+           "REPO_ROOT", "defaults", "dump", "flatten", "for_scheme", "get", "load",
+           "load_yaml", "parse_set", "read_yaml", "run_hash", "schema", "validate"]
 
 
 class _Loader(yaml.SafeLoader):
@@ -49,43 +70,122 @@ def read_yaml(text: str):
 REPO_ROOT = Path(__file__).resolve().parent.parent
 CONFIG_DIR = REPO_ROOT / "configs"
 DEFAULTS_PATH = CONFIG_DIR / "defaults.yaml"
+#: Files in configs/ that are not runnable cases (``psph list`` leaves them out).
+NOT_CASES = ("defaults.yaml", "paper_values.yaml")
 
-#: Top-level keys that only one case reads.
-CASE_KEYS: dict[str, set[str]] = {
-    "riemann": {"domain", "x0", "left", "right", "smooth"},
-    "settling": {"box", "rho0", "c0", "damping_time", "shared_start", "seed"},
+#: Top-level keys that only one case reads (each case module's ``KEYS``).
+CASE_KEYS: dict[str, set[str]] = {name: set(m.KEYS) for name, m in CASES.items()}
+#: Choice-valued keys and the values they accept: the kernels' registry and
+#: each scheme's own ``CHOICES`` (schemes and cases are checked against their
+#: registries). Nothing here repeats a scheme's lists.
+CHOICES: dict[str, tuple] = {
+    "dimension": (1, 2, 3),
+    "kernel": tuple(KERNEL_IDS),
+    **{f"{name}.{key}": tuple(values) for name, m in SCHEMES.items()
+       for key, values in m.CHOICES.items()},
 }
-#: Choice-valued keys and the values they accept (schemes/cases are checked
-#: against their registries in :func:`validate`).
-CHOICES: dict[str, tuple[str, ...]] = {
-    "kernel": ("wendland_c4", "cubic_spline", "gaussian"),
-    "mpm.switch": ("none", "morris_monaghan", "cullen_dehnen"),
-    "mpm.dissipation_kernel": ("mean", "hbar"),
-    "gsph.riemann": ("exact", "hllc"),
-    "gsph.v2": ("linear", "delta", "cubic"),
-    "gsph.v2_length": ("gaussian", "pysph"),
-    "psph.coupling": ("pressure", "literal"),
-    "psph.eps_unit": ("support", "spacing"),
-    "psph.xi_mode": ("spacing", "radius"),
-    "psph.control_relax": ("averaged", "plain"),
+#: Most snapshots one run may write (output.snapshots): a bound against a typo
+#: filling a disk (100000 once wrote 10,700 files before it was stopped).
+MAX_SNAPSHOTS = 1000
+#: The ranges of the keys every run reads (range notation: module docstring).
+RANGES: dict[str, str] = {
+    "gamma": "> 1",
+    "t_end": "> 0",
+    "particles.n": ">= 2; at least 2 particles",
+    "time.cfl": "> 0",
+    "time.force": "> 0",
+    "time.stiffness": "> 0",
+    "time.dt": ">= 0; 0 = adaptive",
+    "time.max_steps": ">= 1",
+    "density.tol": "(0, 1)",
+    "density.max_iter": ">= 1",
+    "density.h_bound": "> 1",
+    "analysis.window_fraction": "[0, 0.5)",
+    "analysis.grid_points": ">= 10",
+    "analysis.gr_bins": ">= 1",
+    "stability.energy_tol": "> 0",
+    "stability.ke_max": "> 0",
+    "stability.min_dt_fraction": "[0, 1)",
+    "stability.h_bound_fraction": "[0, 1]",
+    "stability.r2_min": "<= 1",
+    "stability.settle_ke_ratio": "(0, 1]",
+    "run.max_wall_s": "> 0",
+    "run.threads": ">= 0; 0 = auto",
+    "run.parallel_min": ">= 0",
+    "run.neighbour_skin": "[0, 2]; 0 = rebuild every step",
+    "output.snapshots": f"[2, {MAX_SNAPSHOTS}]; start and end at least",
+    "output.statistics_every": ">= 1",
 }
 #: Keys whose value is a dict with free (validated elsewhere) keys.
 FREE_DICTS = {"neighbours"}
 
 
-class ConfigError(ValueError):
-    """Bad input: names the file, the key and the problem."""
+@dataclass(frozen=True)
+class Range:
+    """A closed, open or half-open interval of accepted numbers (``parse_range``)."""
 
-    def __init__(self, source: str, key: str | None, problem: str):
-        self.source, self.key, self.problem = source, key, problem
-        where = f"{source}: " if source else ""
-        at = f"key '{key}': " if key else ""
-        super().__init__(f"{where}{at}{problem}")
+    lo: float = -math.inf
+    hi: float = math.inf
+    lo_open: bool = True
+    hi_open: bool = True
+    text: str = "any"
+    note: str = ""
+
+    def contains(self, v: float) -> bool:
+        if not math.isfinite(v):
+            return False
+        above = v > self.lo if self.lo_open else v >= self.lo
+        below = v < self.hi if self.hi_open else v <= self.hi
+        return above and below
+
+    def problem(self, v: Any) -> str:
+        if self.text == "any":
+            return f"must be a finite number, got {v!r}"
+        what = self.text if self.text[0] in "<>" else f"in {self.text}"
+        note = f" ({self.note})" if self.note else ""
+        return f"must be {what}{note}, got {v!r}"
 
 
-def _load_yaml(path: Path) -> dict:
+_INTERVAL = re.compile(r"^([\[(])\s*(\S+)\s*,\s*(\S+)\s*([\])])$")
+
+
+def parse_range(spec: str) -> Range:
+    """``"> 0"``, ``">= 0; 0 = auto"``, ``"(0, 1.1]"``, ``"any"`` -> :class:`Range`."""
+    text, _, note = (part.strip() for part in spec.partition(";"))
+    if text == "any":
+        return Range(note=note)
+    m = _INTERVAL.match(text)
+    if m:
+        return Range(float(m[2]), float(m[3]), m[1] == "(", m[4] == ")", text, note)
+    op, _, num = text.partition(" ")
+    bound = float(num)
+    if op == ">":
+        return Range(lo=bound, text=text, note=note)
+    if op == ">=":
+        return Range(lo=bound, lo_open=False, text=text, note=note)
+    if op == "<=":
+        return Range(hi=bound, hi_open=False, text=text, note=note)
+    if op == "<":
+        return Range(hi=bound, text=text, note=note)
+    raise ValueError(f"bad range spec {spec!r}")
+
+
+def schema() -> dict[str, str | tuple]:
+    """Every checked key -> its range spec (str) or its choices (tuple), from
+    this module's table, each scheme's section and each case's keys."""
+    out: dict[str, str | tuple] = {**RANGES, **CHOICES}
+    for name, m in SCHEMES.items():
+        out.update({f"{name}.{k}": v for k, v in m.RANGES.items()})
+    for m in CASES.values():
+        for k, v in m.RANGES.items():
+            out.setdefault(k, v)  # a case may tighten a shared key in its validate
+    return out
+
+
+def load_yaml(path: Path) -> dict:
+    """One YAML config file as a mapping (ConfigError naming the file otherwise)."""
     if not path.exists():
-        raise ConfigError(str(path), None, "config file not found")
+        raise ConfigError(str(path), None, "config file not found" + _preset_hint(path))
     if path.is_dir():
         raise ConfigError(str(path), None, "is a directory, not a config file")
     try:
@@ -103,6 +203,28 @@ def _load_yaml(path: Path) -> dict:
     return data
 
 
+_load_yaml = load_yaml  # the name sweep.py reads (kept until it imports load_yaml)
+
+
+def _preset_hint(path: Path) -> str:
+    """Relative config paths are read from the current directory, as by any
+    command line tool; a missing one whose name is a preset gets that name."""
+    names = [path.name] + ([f"{path.name}.yaml"] if not path.suffix else [])
+    for name in names:
+        preset = CONFIG_DIR / name
+        if preset.is_file() and preset.resolve() != path.resolve():
+            try:
+                shown = preset.relative_to(Path.cwd())
+            except ValueError:
+                shown = preset
+            return (f" (relative paths are read from the current directory, {Path.cwd()}); "
+                    f"did you mean the preset {shown}?")
+        sweep = CONFIG_DIR / "sweeps" / name
+        if sweep.is_file():
+            return f"; did you mean the sweep file {sweep} (psph sweep)?"
+    return ""
+
+
 def defaults() -> dict:
     """The parsed defaults (a fresh copy)."""
     return copy.deepcopy(_defaults_cached())
@@ -114,7 +236,7 @@ _DEFAULTS: dict | None = None
 def _defaults_cached() -> dict:
     global _DEFAULTS
     if _DEFAULTS is None:
-        _DEFAULTS = _load_yaml(DEFAULTS_PATH)
+        _DEFAULTS = load_yaml(DEFAULTS_PATH)
     return _DEFAULTS
 
 
@@ -142,12 +264,40 @@ def _type_name(default: Any) -> str:
     return type(default).__name__
 
 
-def _merge(base: dict, over: dict, source: str, prefix: str = "") -> None:
+class Origins:
+    """Where each key's value came from: a file, ``--set`` or a sweep.
+
+    A key nobody set holds its default; a problem with it is the case file's
+    (``default``): the other values it set made the default wrong.
+    """
+
+    def __init__(self, default: str):
+        self.default = default
+        self.by_key: dict[str, str] = {}
+
+    def set(self, dotted: str, source: str) -> None:
+        self.by_key[dotted] = source
+
+    def of(self, key: str | None) -> str:
+        """The source of ``key`` (or of the nearest enclosing key set as a whole)."""
+        parts = (key or "").split(".")
+        for n in range(len(parts), 0, -1):
+            k = ".".join(parts[:n])
+            if k in self.by_key:
+                return self.by_key[k]
+        return self.default
+
+    def error(self, key: str | None, problem: str) -> ConfigError:
+        return ConfigError(self.of(key), key, problem)
+
+
+def _merge(base: dict, over: dict, source: str, prefix: str = "",
+           origins: Origins | None = None) -> None:
     """Merge ``over`` into ``base`` in place, refusing unknown keys and wrong types."""
     for key, value in over.items():
         dotted = f"{prefix}{key}"
-        if not isinstance(key, str):
-            raise ConfigError(source, dotted, "keys must be strings")
+        if not isinstance(key, str) or not key:
+            raise ConfigError(source, dotted or repr(key), "keys must be non-empty strings")
         if key not in base:
             near = difflib.get_close_matches(key, list(base), n=1, cutoff=0.5)
             hint = f"; did you mean '{prefix}{near[0]}'?" if near else ""
@@ -159,12 +309,15 @@ def _merge(base: dict, over: dict, source: str, prefix: str = "") -> None:
                               f"must be {_type_name(default)}, got {value!r}")
         if dotted in FREE_DICTS:
             base[key] = {**default, **copy.deepcopy(value)}  # per-scheme entries merge
+            if origins is not None:
+                for k in value:
+                    origins.set(f"{dotted}.{k}", source)
         elif isinstance(default, dict):
-            _merge(default, value, source, dotted + ".")
-        elif isinstance(default, float):
-            base[key] = float(value)
+            _merge(default, value, source, dotted + ".", origins)
         else:
-            base[key] = copy.deepcopy(value)
+            base[key] = float(value) if isinstance(default, float) else copy.deepcopy(value)
+            if origins is not None:
+                origins.set(dotted, source)
 
 
 def parse_set(item: str) -> tuple[str, Any]:
@@ -172,11 +325,17 @@ def parse_set(item: str) -> tuple[str, Any]:
     if "=" not in item:
         raise ConfigError("--set", item, "expected KEY=VALUE")
     key, raw = item.split("=", 1)
+    key = key.strip()
+    if not key:
+        raise ConfigError("--set", None, f"'{item}': the key is empty (expected KEY=VALUE)")
+    if any(not part.strip() for part in key.split(".")):
+        raise ConfigError("--set", key, "a dotted key has an empty part (expected section.key)")
     try:
         value = read_yaml(raw) if raw.strip() else ""
     except yaml.YAMLError as exc:
-        raise ConfigError("--set", key, f"value is not valid YAML: {exc}") from None
-    return key.strip(), value
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError("--set", key, f"value is not valid YAML: {problem}") from None
+    return key, value
 
 
 def _nest(key: str, value: Any) -> dict:
@@ -186,13 +345,35 @@ def _nest(key: str, value: Any) -> dict:
     return out
 
 
+#: Top-level keys only a sweep file has (``psph run`` of one says so).
+SWEEP_KEYS = ("grid", "base", "variants", "parts", "refine")
+
+
+def _check_is_case_file(data: dict, source: str) -> None:
+    """A case file names its case; a sweep file or an empty one is refused."""
+    if not data:
+        raise ConfigError(source, None, "the file is empty (or only comments): a case file "
+                          f"names its case (case: {' | '.join(CASES)}) and its states")
+    sweep_keys = [k for k in SWEEP_KEYS if k in data]
+    if sweep_keys and "case" not in data:
+        raise ConfigError(source, None, f"this is a sweep file (it has '{sweep_keys[0]}'), not "
+                          f"a case: run it with `psph sweep {source}`")
+    if "case" not in data:
+        raise ConfigError(source, "case", f"missing: a case file names its case "
+                          f"(known: {', '.join(CASES)})")
+    case = data["case"]
+    if not isinstance(case, str) or case not in CASES:
+        raise ConfigError(source, "case", f"unknown case {case!r} (known: {', '.join(CASES)})")
+
+
 def load(path: str | Path | None, overrides: list[str] | None = None,
          extra: dict | None = None) -> dict:
     """Resolve a configuration: defaults, then the file, then overrides.
 
     Parameters
     ----------
-    path : the case YAML (None: defaults only, used by sweeps without a file)
+    path : the case YAML (None: defaults only, used by sweeps without a file);
+        a relative path is read from the current directory
     overrides : ``--set`` items, ``"section.key=value"``
     extra : already-parsed overrides (a sweep point), applied last
 
@@ -204,22 +385,27 @@ def load(path: str | Path | None, overrides: list[str] | None = None,
     cfg = defaults()
     name = "defaults"
     source = str(DEFAULTS_PATH)
+    origins = Origins(source)
     if path is not None:
         p = Path(path)
-        data = _load_yaml(p)
-        # The case decides which case keys are allowed; default to the
-        # default case only when the file does not say.
-        case = data.get("case", cfg["case"])
-        _check_case_keys(data, case, str(p))
-        _merge(cfg, data, str(p))
+        data = load_yaml(p)
+        _check_is_case_file(data, str(p))
+        _check_case_keys(data, data["case"], str(p))
         name, source = p.stem, str(p)
+        origins.default = source
+        _merge(cfg, data, source, origins=origins)
+    set_keys = []
     for item in overrides or []:
         key, value = parse_set(item)
-        _merge(cfg, _nest(key, value), "--set")
+        _merge(cfg, _nest(key, value), "--set", origins=origins)
+        set_keys.append(key)
+    _check_case_keys({k.split(".", 1)[0]: None for k in set_keys}, cfg["case"], "--set")
     if extra:
         for key, value in extra.items():
-            _merge(cfg, _nest(key, value), "sweep")
-    validate(cfg, source)
+            _merge(cfg, _nest(key, value), "sweep", origins=origins)
+    validate(cfg, source, origins)
+    if path is not None:
+        _check_required(cfg, origins)
     cfg["_name"] = name
     cfg["_source"] = source
     return cfg
@@ -234,6 +420,19 @@ def _check_case_keys(data: dict, case: Any, source: str) -> None:
                 raise ConfigError(source, key, f"does not apply to case '{case}'")
 
 
+def _check_required(cfg: dict, origins: Origins) -> None:
+    """The case's physical states must be stated (defaults fill numerics only)."""
+    for key, leaves in CASES[cfg["case"]].REQUIRED.items():
+        missing = [leaf for leaf in leaves if f"{key}.{leaf}" not in origins.by_key
+                   and key not in origins.by_key]
+        if missing:
+            given = "not given" if len(missing) == len(leaves) else \
+                f"incomplete (missing {', '.join(missing)})"
+            raise origins.error(key, f"the {cfg['case']} case's {key} state is {given}: a case "
+                                f"file states {key}: {{{', '.join(f'{x}: ...' for x in leaves)}}} "
+                                "in full (defaults fill numerics, not physics)")
+
+
 def get(cfg: dict, dotted: str) -> Any:
     out: Any = cfg
     for part in dotted.split("."):
@@ -241,74 +440,58 @@ def get(cfg: dict, dotted: str) -> Any:
     return out
 
 
-def _positive(cfg: dict, source: str, *keys: str) -> None:
-    for key in keys:
-        v = get(cfg, key)
-        if not v > 0:
-            raise ConfigError(source, key, f"must be > 0, got {v!r}")
+def check_value(cfg: dict, key: str, spec: str | tuple, err) -> None:
+    """One key against its range spec or its choices (``err(key, problem)`` raises)."""
+    v = get(cfg, key)
+    if isinstance(spec, tuple):
+        if v not in spec or isinstance(v, bool) != any(isinstance(c, bool) for c in spec):
+            raise err(key, f"must be one of {', '.join(map(str, spec))}, got {v!r}")
+        return
+    r = parse_range(spec)
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not r.contains(v):
+        raise err(key, r.problem(v))
 
 
-def validate(cfg: dict, source: str) -> None:
-    """Value checks beyond types: registries, ranges, geometry."""
-    from psph_bench.cases import CASES
-    from psph_bench.schemes import SCHEMES
-
+def validate(cfg: dict, source: str, origins: Origins | None = None) -> None:
+    """Value checks beyond types: registries, ranges (:func:`schema`), geometry."""
+    origins = origins or Origins(source)
+    err = origins.error
     if cfg["case"] not in CASES:
-        raise ConfigError(source, "case", f"unknown case '{cfg['case']}' "
-                          f"(known: {', '.join(CASES)})")
-    for dotted, allowed in CHOICES.items():
-        v = get(cfg, dotted)
-        if v not in allowed:
-            raise ConfigError(source, dotted, f"must be one of {', '.join(allowed)}, got {v!r}")
+        raise err("case", f"unknown case '{cfg['case']}' (known: {', '.join(CASES)})")
     if not cfg["schemes"]:
-        raise ConfigError(source, "schemes", "needs at least one scheme")
+        raise err("schemes", "needs at least one scheme")
     for s in cfg["schemes"]:
         if s not in SCHEMES:
             near = difflib.get_close_matches(str(s), list(SCHEMES), n=1)
             hint = f"; did you mean '{near[0]}'?" if near else ""
-            raise ConfigError(source, "schemes", f"unknown scheme '{s}'{hint} "
-                              f"(known: {', '.join(SCHEMES)})")
+            raise err("schemes", f"unknown scheme '{s}'{hint} (known: {', '.join(SCHEMES)})")
     for s, n in cfg["neighbours"].items():
         if s not in SCHEMES:
-            raise ConfigError(source, f"neighbours.{s}", f"unknown scheme '{s}'")
-        if isinstance(n, bool) or not isinstance(n, (int, float)) or not n > 1:
-            raise ConfigError(source, f"neighbours.{s}", f"must be a number > 1, got {n!r}")
+            raise err(f"neighbours.{s}", f"unknown scheme '{s}' (known: {', '.join(SCHEMES)})")
+        if isinstance(n, bool) or not isinstance(n, (int, float)) or not 1 < n < math.inf:
+            raise err(f"neighbours.{s}", f"must be a number > 1, got {n!r}")
     for s in cfg["schemes"]:
         if s not in cfg["neighbours"]:
-            raise ConfigError(source, "neighbours", f"no target neighbour count for '{s}'")
-    if cfg["dimension"] not in (1, 2, 3):
-        raise ConfigError(source, "dimension", f"must be 1, 2 or 3, got {cfg['dimension']!r}")
-    if not cfg["gamma"] > 1:
-        raise ConfigError(source, "gamma", f"must be > 1, got {cfg['gamma']!r}")
-    _positive(cfg, source, "t_end", "time.cfl", "time.force", "time.stiffness",
-              "density.tol", "run.max_wall_s")
-    if cfg["time"]["dt"] < 0:
-        raise ConfigError(source, "time.dt", "must be >= 0 (0 = adaptive)")
-    if not 0.0 <= cfg["run"]["neighbour_skin"] <= 2.0:
-        raise ConfigError(source, "run.neighbour_skin",
-                          f"must be in [0, 2] (0 = rebuild every step), got {cfg['run']['neighbour_skin']!r}")
-    if cfg["particles"]["n"] < 2:
-        raise ConfigError(source, "particles.n", f"needs at least 2 particles, "
-                          f"got {cfg['particles']['n']}")
-    if cfg["output"]["statistics_every"] < 1:
-        raise ConfigError(source, "output.statistics_every", "must be >= 1")
-    if cfg["output"]["snapshots"] < 2:
-        raise ConfigError(source, "output.snapshots", "must be >= 2 (start and end)")
-    if cfg["density"]["h_bound"] <= 1:
-        raise ConfigError(source, "density.h_bound", "must be > 1")
-    if not 0 <= cfg["analysis"]["window_fraction"] < 0.5:
-        raise ConfigError(source, "analysis.window_fraction", "must be in [0, 0.5)")
-    ps = cfg["psph"]
-    if not 0 < ps["epsilon"] <= 1.1:
-        raise ConfigError(source, "psph.epsilon", "must be in (0, 1.1]")
-    if ps["zeta"] <= 0:
-        raise ConfigError(source, "psph.zeta", "must be > 0")
-    # Negative coefficients would turn dissipation into anti-diffusion.
-    for key in ("mpm.alpha", "mpm.alpha_min", "mpm.alpha_u", "psph.alpha_u"):
-        section, name = key.split(".")
-        if cfg[section][name] < 0:
-            raise ConfigError(source, key, f"must be >= 0, got {cfg[section][name]!r}")
-    CASES[cfg["case"]].validate(cfg, source)
+            raise err("neighbours", f"no target neighbour count for '{s}'")
+    case = CASES[cfg["case"]]
+    for key, spec in schema().items():
+        top = key.split(".", 1)[0]
+        if any(top in keys for c, keys in CASE_KEYS.items() if c != cfg["case"]):
+            continue  # the other case's keys: not read by this run
+        check_value(cfg, key, spec, err)
+    _check_snapshots(cfg, err)
+    case.validate(cfg, err)
+
+
+def _check_snapshots(cfg: dict, err) -> None:
+    """No more snapshots than the run can have steps (each output ends a step)."""
+    n_out = cfg["output"]["snapshots"]
+    steps = cfg["time"]["max_steps"]
+    if cfg["time"]["dt"] > 0:
+        steps = min(steps, math.ceil(cfg["t_end"] / cfg["time"]["dt"] - 1e-9))
+    if n_out - 1 > steps:
+        raise err("output.snapshots", f"{n_out} snapshots need at least {n_out - 1} steps; "
+                  f"the run has at most {steps} steps (time.dt, time.max_steps)")
 
 
 def flatten(cfg: dict, sep: str = ":") -> dict[str, Any]:
@@ -330,8 +513,6 @@ def flatten(cfg: dict, sep: str = ":") -> dict[str, Any]:
 
 def for_scheme(cfg: dict, scheme: str) -> dict:
     """The configuration one run sees: one scheme, the other schemes' sections dropped."""
-    from psph_bench.schemes import SCHEMES
-
     run = {k: copy.deepcopy(v) for k, v in cfg.items() if k not in SCHEMES}
     run["schemes"] = [scheme]
     run["neighbours"] = {scheme: cfg["neighbours"][scheme]}

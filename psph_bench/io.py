@@ -7,8 +7,19 @@ follows SWIFT's conventions without pretending to be SWIFT.
 
 Conventions
 -----------
-* Code units throughout: every ``/Units`` factor is 1 (cgs), so swiftsimio
-  shows lengths in cm, masses in g and times in s with unchanged values.
+* Code units throughout, and every problem is scale-free: the numbers are
+  dimensionless code units. SWIFT's ``/Units`` group can only state
+  conversion factors to cgs, and swiftsimio turns each into a cgs unit (it
+  reads every attribute of the group, so no marker can go there; zero unit
+  exponents on the fields would make them dimensionless while ``BoxSize``,
+  read with the length unit, stays in cm, so coordinates and box would no
+  longer mix). So every ``/Units`` factor is 1: swiftsimio, yt and sarracen
+  keep the values unchanged and label them g, cm, s and their products,
+  labels that name the dimension (mass, length, time), not a physical scale.
+  How to read them: take the numbers (swiftsimio:
+  ``data.gas.densities.to_value()``; yt: ``ds.r["gas", "density"].d``) as
+  code units. Each snapshot says so in its ``/psph`` attribute ``units``
+  (:data:`UNITS_NOTE`).
 * ``SmoothingLengths`` holds SWIFT's h = H / gamma_K; the support radius H
   used by the schemes is recovered with ``/HydroScheme`` ``Kernel gamma``.
 * ``Coordinates`` and ``Velocities`` are (N, 3) in every dimension; the
@@ -338,6 +349,10 @@ _UNIT_NAMES = (
     "Unit temperature in cgs (U_T)",
 )
 _CGS_SYMBOLS = {"M": "g", "L": "cm", "t": "s"}
+#: What the ``/Units`` factors of 1 mean (written to ``/psph`` as ``units``).
+UNITS_NOTE = ("dimensionless code units (every problem is scale-free): the /Units factors are "
+              "1, so SWIFT readers keep the values and label them g, cm, s; those labels name "
+              "the dimension only. Read the numbers (swiftsimio: .to_value()) in code units.")
 _N_TYPES = 6  # particle types in NumPart_* and MassTable (outputs.md)
 _COMPRESSION = {"compression": "gzip", "compression_opts": 4, "shuffle": True, "fletcher32": True}
 _STANDARD_FIELDS = (
@@ -530,7 +545,7 @@ def _write_metadata_groups(
     _write_attrs(f.create_group("RuntimePars"), {"PeriodicBoundariesOn": int(bool(periodic))})
     f.create_group("SubgridScheme")
 
-    _write_attrs(f.create_group("psph"), run_attrs)
+    _write_attrs(f.create_group("psph"), {"units": UNITS_NOTE, **dict(run_attrs)})
 
 
 def _write_particle_group(f: h5py.File, fields: list[tuple[str, np.ndarray, str, dict]]) -> None:

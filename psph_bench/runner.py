@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import shutil
 import time as _time
 from contextlib import contextmanager
@@ -20,8 +21,7 @@ import numpy as np
 from psph_bench import config as config_mod
 from psph_bench import io
 from psph_bench.cases import CASES
-from psph_bench.config import ConfigError
-from psph_bench.errors import RunOutcome, Unstable
+from psph_bench.errors import ConfigError, RunOutcome, Timeout, Unstable
 from psph_bench.kernels import KERNEL_GAMMA, KERNEL_IDS
 from psph_bench.schemes import SCHEMES
 from psph_bench.solver import Simulation
@@ -30,17 +30,43 @@ STAT_COLUMNS = ["step", "t", "dt", "E_kin", "E_int", "E_pot", "E_tot", "px", "py
                 "n_ngb_mean"]
 
 
+def default_results_root(cwd: Path | None = None) -> Path:
+    """The results root when ``--results`` is not given.
+
+    The rule (cli.md): paths on the command line are relative to the current
+    directory, as for any command line tool, and so is the results root,
+    ``./results``, with one exception: inside the repository (its root or any
+    folder below it) it is the repository's ``results/``, where the curated
+    results live and where ``make report`` writes. So ``psph run
+    configs/sod.yaml`` in the repository and ``psph run ~/psph/configs/sod.yaml``
+    in ``~/work`` both behave as they read: the first writes into the
+    repository, the second into ``~/work/results``. (The earlier rule, the
+    repository's results/ from anywhere, wrote into a folder the user was not
+    looking at.)
+    """
+    cwd = (cwd or Path.cwd()).resolve()
+    repo = config_mod.REPO_ROOT
+    if (repo / "pyproject.toml").is_file() and (cwd == repo or repo in cwd.parents):
+        return repo / "results"
+    return cwd / "results"
+
+
 def results_root(path: str | Path | None) -> Path:
-    """The results root, created and checked writable (ConfigError otherwise)."""
-    root = Path(path) if path is not None else config_mod.REPO_ROOT / "results"
-    try:
-        root.mkdir(parents=True, exist_ok=True)
-        probe = root / ".write_probe"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as exc:
-        raise ConfigError("--results", None,
-                          f"results directory '{root}' is not writable: {exc.strerror}") from None
+    """The results root, checked writable but not created (ConfigError otherwise).
+
+    Nothing is created here: the first run to write creates it, so a command
+    refused for bad input leaves no empty results folder behind.
+    """
+    root = Path(path) if path is not None else default_results_root()
+    probe = root
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if not probe.is_dir():
+        raise ConfigError("--results", None, f"results directory '{root}' is not writable: "
+                          f"'{probe}' is not a directory")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise ConfigError("--results", None, f"results directory '{root}' is not writable: "
+                          f"permission denied on '{probe}'")
     return root
 
 
@@ -58,7 +84,7 @@ def load_summary(run_dir: Path) -> dict | None:
 
 
 @contextmanager
-def _compile_timer():
+def compile_timer():
     """Accumulate numba compile time (seconds) in the yielded list.
 
     A function's compile triggers its callees' compiles inside it, and numba
@@ -98,18 +124,18 @@ def _state(sim: Simulation) -> dict:
             "step": sim.step_count}
 
 
-def _jsonable(obj):
+def jsonable(obj):
     if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
+        return {str(k): jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
+        return [jsonable(v) for v in obj]
     if isinstance(obj, (np.floating, float)):
         v = float(obj)
         return v if math.isfinite(v) else None
     if isinstance(obj, (np.integer,)):
         return int(obj)
     if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
+        return jsonable(obj.tolist())
     if isinstance(obj, np.bool_):
         return bool(obj)
     return obj
@@ -169,7 +195,7 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
             kernel_name=cfg["kernel"], kernel_gamma=KERNEL_GAMMA[(kid, dim)],
             n_ngb_target=s.n_ngb, eta=s.eta, cfl=cfg["time"]["cfl"], scheme_name=sch.LABEL,
             scheme_params=_scalar_params(s.params),
-            config_flat=config_mod.flatten(run_cfg), run_attrs=_jsonable(attrs),
+            config_flat=config_mod.flatten(run_cfg), run_attrs=jsonable(attrs),
             extra_fields=sch.snapshot_fields(s, s.params), run_name=f"{cfg['_name']}/{scheme}")
         if name not in snaps:
             snaps.append(name)
@@ -207,7 +233,7 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
         if progress is not None:
             progress(s.t / t_end)
 
-    with _compile_timer() as compile_acc:
+    with compile_timer() as compile_acc:
         try:
             particles = case.setup(cfg, scheme)
             sim = Simulation(cfg, sch, particles)
@@ -217,12 +243,21 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
             # from a loop it was never part of (a cold run showed -0.08 s).
             c_init = compile_acc[0]
             t_loop = _time.perf_counter()
+            max_wall = float(cfg["run"]["max_wall_s"])
             try:
                 settled = getattr(case, "settled", None)
                 sim.run(t_end, outputs, on_output, on_step,
-                        max_wall_s=float(cfg["run"]["max_wall_s"]) - (t_loop - wall0),
+                        max_wall_s=max(max_wall - (t_loop - wall0), 0.0),
                         max_steps=int(cfg["time"]["max_steps"]),
                         stop=(lambda s: settled(history, cfg)) if settled else None)
+            except Timeout as out:
+                if not out.reason.startswith("wall-clock guard"):
+                    raise
+                # The guard counts from the run's start; say so with the
+                # configured value (the solver sees only what setup left).
+                raise Timeout(f"wall-clock guard run.max_wall_s = {max_wall:g} s hit after "
+                              f"{sim.step_count} steps ({t_loop - wall0:.3g} s of it before "
+                              "the first step)", t=out.t, **out.numbers) from None
             finally:
                 loop_s = _time.perf_counter() - t_loop - (compile_acc[0] - c_init)
             final = _state(sim)
@@ -282,7 +317,7 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
         summary["settling"] = {k: v for k, v in metrics.items() if k != "order_parameter"}
     else:
         summary["metrics"] = metrics or None
-    summary = _jsonable(summary)
+    summary = jsonable(summary)
     _write_statistics(run_dir, history, int(cfg["output"]["statistics_every"]))
     log(f"{scheme} on {cfg['_name']}: {status} ({reason}); {steps} steps, "
         f"loop {loop_s:.3f} s, compile {compile_s:.2f} s")

@@ -149,7 +149,8 @@ def test_run_hash_changes_with_config():
 
 def test_exponent_numbers_without_a_dot(write_yaml):
     """YAML 1.1 reads 1e-4 as a string; the configs read it as the number users mean."""
-    path = write_yaml("case: riemann\ntime: {dt: 1e-4}\n")
+    path = write_yaml("case: riemann\nleft: {rho: 1, u: 0, p: 1}\nright: {rho: 0.125, u: 0, p: 0.1}\n"
+                      "time: {dt: 1e-4}\n")
     assert config.load(path)["time"]["dt"] == 1e-4
     cfg = config.load(CONFIGS / "sod.yaml", ["density.tol=1e-7", "mpm.alpha=2"])
     assert cfg["density"]["tol"] == 1e-7 and isinstance(cfg["mpm"]["alpha"], float)

@@ -246,3 +246,22 @@ def test_interrupted_text_write_leaves_no_file(tmp_path):
         tmp.write_text("partial")
         raise KeyboardInterrupt
     assert os.listdir(tmp_path) == []
+
+
+def test_snapshot_says_its_units_are_code_units(tmp_path):
+    """Issue 13 item 8: swiftsimio labels the values g, cm, s (the /Units factors
+    are 1); the snapshot states that they are dimensionless code units, and
+    the documented way of reading them (``.to_value()``) gives the numbers."""
+    sw = pytest.importorskip("swiftsimio")
+    path = tmp_path / io.snapshot_name(1)
+    w = _write(path, 2)
+    data = sw.load(str(path))
+    np.testing.assert_array_equal(data.gas.densities.to_value(), w["rho"])
+    units = data.metadata.units
+    for q in (units.mass, units.length, units.time):
+        assert float(q.value) == 1.0  # a factor 1: values unchanged
+    with h5py.File(path) as f:
+        note = f["psph"].attrs["units"].decode()
+        assert note == io.UNITS_NOTE and "code units" in note and "to_value" in note
+        assert set(f["Units"].attrs) == set(f["InternalCodeUnits"].attrs)  # nothing extra
+    assert "code units" in io.__doc__ and "to_value()" in io.__doc__

@@ -111,7 +111,7 @@ def test_compile_timer_counts_nested_compiles_once():
 
     from numba import njit
 
-    from psph_bench.runner import _compile_timer
+    from psph_bench.runner import compile_timer
 
     @njit
     def inner(x):
@@ -125,7 +125,7 @@ def test_compile_timer_counts_nested_compiles_once():
     def outer(x):
         return middle(x) - 0.5
 
-    with _compile_timer() as acc:
+    with compile_timer() as acc:
         t0 = time.perf_counter()
         outer(1.0)
         wall = time.perf_counter() - t0

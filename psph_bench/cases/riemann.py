@@ -10,38 +10,36 @@ from __future__ import annotations
 
 import numpy as np
 
-from psph_bench.config import ConfigError
 from psph_bench.errors import Infeasible
 from psph_bench.riemann import VacuumError, solve
 from psph_bench.solver import Particles
 
 NAME = "riemann"
 DESCRIPTION = "1D Riemann problem (Sod, blast wave, any states) against the exact solution"
+#: The top-level keys only this case reads.
+KEYS = ("domain", "x0", "left", "right", "smooth")
+#: What a case file must state itself (defaults fill numerics, not physics).
+REQUIRED = {"left": ("rho", "u", "p"), "right": ("rho", "u", "p")}
+#: Ranges of this case's keys (config.py's notation); the states and the
+#: geometry are checked in :func:`validate`.
+RANGES = {"x0": "any", "smooth": ">= 0; in dense-side spacings",
+          "left.rho": "> 0", "left.u": "any", "left.p": "> 0",
+          "right.rho": "> 0", "right.u": "any", "right.p": "> 0"}
 
 
-def validate(cfg: dict, source: str) -> None:
+def validate(cfg: dict, err) -> None:
+    """Geometry checks beyond the ranges; ``err(key, problem)`` makes the error."""
     if cfg["dimension"] != 1:
-        raise ConfigError(source, "dimension", "the riemann case is 1D (dimension: 1)")
-    lo, hi = cfg["domain"] if len(cfg["domain"]) == 2 else (None, None)
-    if lo is None or not all(isinstance(v, (int, float)) for v in cfg["domain"]):
-        raise ConfigError(source, "domain", "must be [lo, hi], two numbers")
+        raise err("dimension", "the riemann case is 1D (dimension: 1)")
+    dom = cfg["domain"]
+    if len(dom) != 2 or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                and np.isfinite(v) for v in dom):
+        raise err("domain", f"must be [lo, hi], two finite numbers, got {dom!r}")
+    lo, hi = dom
     if not hi > lo:
-        raise ConfigError(source, "domain", f"inverted or empty domain [{lo}, {hi}]")
+        raise err("domain", f"inverted or empty domain [{lo}, {hi}]")
     if not lo < cfg["x0"] < hi:
-        raise ConfigError(source, "x0", f"x0 = {cfg['x0']} lies outside the domain [{lo}, {hi}]")
-    for side in ("left", "right"):
-        st = cfg[side]
-        for key in ("rho", "u", "p"):
-            if not isinstance(st.get(key), (int, float)) or isinstance(st.get(key), bool):
-                raise ConfigError(source, f"{side}.{key}", "must be a number")
-        for key in ("rho", "p"):
-            if not st[key] > 0:
-                raise ConfigError(source, f"{side}.{key}", f"must be > 0, got {st[key]}")
-        extra = set(st) - {"rho", "u", "p"}
-        if extra:
-            raise ConfigError(source, f"{side}.{sorted(extra)[0]}", "unknown key (valid: rho, u, p)")
-    if cfg["smooth"] < 0:
-        raise ConfigError(source, "smooth", "must be >= 0")
+        raise err("x0", f"x0 = {cfg['x0']} lies outside the domain [{lo}, {hi}]")
 
 
 def states(cfg: dict):

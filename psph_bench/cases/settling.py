@@ -11,27 +11,36 @@ from __future__ import annotations
 
 import numpy as np
 
-from psph_bench.config import ConfigError
 from psph_bench.eos import energy_for_sound_speed
 from psph_bench.neighbours import spatial_order
 from psph_bench.solver import Particles
 
 NAME = "settling"
 DESCRIPTION = "settling of a random 2D distribution in a periodic box (order parameter)"
+#: The top-level keys only this case reads.
+KEYS = ("box", "rho0", "c0", "damping_time", "shared_start", "seed")
+#: What a case file must state itself (the defaults are the paper's settling test).
+REQUIRED: dict[str, tuple[str, ...]] = {}
+#: Fewest particles: the order parameter needs each particle's 6 nearest
+#: neighbours (analysis.order).
+MIN_PARTICLES = 7
+#: Ranges of this case's keys (config.py's notation); the box in :func:`validate`.
+RANGES = {"rho0": "> 0", "c0": "> 0", "damping_time": ">= 0; 0 = no damping",
+          "seed": ">= 0; numpy's generators take no negative seed"}
 
 
-def validate(cfg: dict, source: str) -> None:
+def validate(cfg: dict, err) -> None:
+    """Checks beyond the ranges; ``err(key, problem)`` makes the error."""
     d = cfg["dimension"]
     box = cfg["box"]
-    if len(box) != d or not all(isinstance(b, (int, float)) for b in box):
-        raise ConfigError(source, "box", f"must list {d} side lengths (dimension {d})")
+    if len(box) != d or not all(isinstance(b, (int, float)) and not isinstance(b, bool)
+                                and np.isfinite(b) for b in box):
+        raise err("box", f"must list {d} side lengths (dimension {d}), got {box!r}")
     if not all(b > 0 for b in box):
-        raise ConfigError(source, "box", f"side lengths must be > 0, got {box}")
-    for key in ("rho0", "c0"):
-        if not cfg[key] > 0:
-            raise ConfigError(source, key, f"must be > 0, got {cfg[key]}")
-    if cfg["damping_time"] < 0:
-        raise ConfigError(source, "damping_time", "must be >= 0 (0 = no damping)")
+        raise err("box", f"side lengths must be > 0, got {box}")
+    if cfg["particles"]["n"] < MIN_PARTICLES:
+        raise err("particles.n", f"the settling case needs at least {MIN_PARTICLES} particles "
+                  f"(the order parameter reads 6 neighbours each), got {cfg['particles']['n']}")
 
 
 def raw_positions(cfg: dict) -> np.ndarray:

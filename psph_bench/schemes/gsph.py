@@ -102,6 +102,11 @@ MAX_ITER = 20  # iteration cap of the per-pair exact Riemann solver (schemes.md)
 
 RIEMANN_IDS = {"exact": 0, "hllc": 1}
 V2_IDS = {"delta": 0, "linear": 1, "cubic": 2}
+#: The ``gsph.`` keys this scheme owns: the values they accept (config.py checks them).
+CHOICES = {"riemann": tuple(RIEMANN_IDS), "v2": ("linear", "delta", "cubic"),
+           "v2_length": ("gaussian", "pysph"), "order": (1, 2)}
+#: Ranges (config.py's notation).
+RANGES = {"riemann_tol": "(0, 1)", "g1": ">= 0", "g2": ">= 0"}
 
 
 class Params(NamedTuple):

@@ -59,6 +59,13 @@ PAPER = "Price (2012) variational SPH, grad-h, AV + AC (Perea & Cordero eq. 10)"
 KAPPA = 1.0
 SWITCHES = ("none", "morris_monaghan", "cullen_dehnen")
 DISSIPATION_KERNELS = ("mean", "hbar")
+#: The ``mpm.`` keys this scheme owns: the values they accept (config.py
+#: checks them, and names them in its messages and in ``psph list --keys``).
+CHOICES = {"switch": SWITCHES, "dissipation_kernel": DISSIPATION_KERNELS}
+#: Ranges (config.py's notation): negative coefficients would turn
+#: dissipation into anti-diffusion.
+RANGES = {"alpha": ">= 0", "beta": ">= 0", "alpha_u": ">= 0", "alpha_min": ">= 0",
+          "switch_decay": "> 0"}
 
 # Placeholder for the per-particle arrays the switch-off path never reads.
 _UNUSED = np.zeros(0)

@@ -70,6 +70,15 @@ PAPER = ("Perea & Cordero P-SPH: potential eq. 12, force eq. 13 (pressure coupli
          "incompressibility control eqs. 14-16; MPM's AV + AC kept")
 KAPPA = 1.0
 
+#: The ``psph.`` keys this scheme owns: the values they accept (config.py checks them).
+CHOICES = {"coupling": ("pressure", "literal"), "eps_unit": ("support", "spacing"),
+           "xi_mode": ("spacing", "radius"), "control_relax": ("averaged", "plain")}
+#: Ranges (config.py's notation). eta is a compressibility (0 = the control
+#: always on); the hard core 0.9 eps must stay inside the support.
+RANGES = {"epsilon": "(0, 1.1]", "zeta": "> 0", "sigma": "any", "eta": ">= 0",
+          "alpha_u": ">= 0", "prepass_margin": ">= 0", "prepass_max_iter": ">= 0",
+          "literal_k": ">= 0"}
+
 #: Prefactor of the paper's eq. 13, 5.25/(6 pi) (literal coupling).
 LITERAL_PREFACTOR = 5.25 / (6.0 * math.pi)
 #: A pair closer than xi (1 - XI_TOL) is corrected (rounding leaves r = xi (1 - 1e-16)).

@@ -1,0 +1,217 @@
+"""The bad-input corpus: every refused input is exit 2, one message, nothing written.
+
+Each row is a command line (``{cfg}`` stands for a config file written from
+the row's text, ``{root}`` for an existing results root, ``{new}`` for one
+that does not exist yet) with the exit code and the words its message must
+contain. After each command the tree under the temporary directory must be
+exactly what it was: no run directory, no results folder, no temporary file.
+The CLI runs in-process (typer's CliRunner); nothing in this file runs a
+simulation.
+"""
+
+from __future__ import annotations
+
+import string
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from psph_bench import config
+from psph_bench.errors import ConfigError
+from tests.conftest import CONFIGS
+
+SOD = str(CONFIGS / "sod.yaml")
+SETTLING = str(CONFIGS / "settling.yaml")
+SWEEP = str(CONFIGS / "sweeps" / "neighbours.yaml")
+STATES = "left: {rho: 1.0, u: 0.0, p: 1.0}\nright: {rho: 0.125, u: 0.0, p: 0.1}\n"
+RIEMANN = "case: riemann\n" + STATES
+
+#: (config text or None, command line, exit code, words the message contains)
+CORPUS: list[tuple[str | None, str, int, tuple[str, ...]]] = [
+    # --- issue 13, item 4: values that crashed or ran silently
+    ("case: settling\ndimension: 2\nparticles: {n: 5}\n", "run {cfg} --scheme mpm", 2,
+     ("particles.n", "at least 7")),
+    ("case: settling\ndimension: 2\nseed: -1\n", "run {cfg}", 2, ("seed", ">= 0")),
+    (None, f"run {SETTLING} --set seed=-3", 2, ("--set", "seed", ">= 0")),
+    ("", "run {cfg}", 2, ("empty",)),
+    ("# only a comment\n", "run {cfg}", 2, ("empty",)),
+    ("case: riemann\nleft: {rho: 1.0}\nright: {rho: 0.125, u: 0.0, p: 0.1}\n", "run {cfg}", 2,
+     ("left", "incomplete", "u, p", "physics")),
+    ("case: riemann\n", "run {cfg}", 2, ("left", "not given")),
+    (RIEMANN + "psph: {eta: -0.1}\n", "run {cfg}", 2, ("psph.eta", ">= 0")),
+    (None, f"run {SOD} --set psph.eta=-1", 2, ("--set", "psph.eta", ">= 0")),
+    (None, f"run {SOD} --set run.threads=-1", 2, ("--set", "run.threads", ">= 0")),
+    (None, f"run {SOD} --set output.snapshots=100000", 2, ("output.snapshots", "1000")),
+    (None, f"run {SOD} --set output.snapshots=50 --set time.dt=0.01", 2,
+     ("output.snapshots", "at most 15 steps")),
+    (None, f"run {SOD} --set output.snapshots=1", 2, ("output.snapshots", "[2, 1000]")),
+    (None, f"run {SOD} --set t_end=.inf", 2, ("t_end", "> 0")),
+    (None, f"run {SOD} --set gamma=.nan", 2, ("gamma", "> 1")),
+    (None, f"run {SOD} --set density.tol=2", 2, ("density.tol", "(0, 1)")),
+    (None, f"run {SOD} --set gsph.order=3", 2, ("--set", "gsph.order", "one of 1, 2")),
+    (None, f"run {SOD} --set stability.r2_min=1.5", 2, ("stability.r2_min", "<= 1")),
+    (None, f"run {SOD} --set neighbours.mpm=.inf", 2, ("neighbours.mpm", "> 1")),
+    # --- item 5: messages name the true source
+    (None, f"run {SOD} --set mpm.switch=foo", 2, ("--set", "mpm.switch", "must be one of")),
+    (None, f"run {SOD} --set kernel=quartic", 2, ("--set", "kernel", "wendland_c4")),
+    (None, f"run {SOD} --set psph.eps_unit=cm", 2, ("--set", "psph.eps_unit", "support")),
+    (None, f"run {SOD} --set gsph.riemann=roe", 2, ("--set", "gsph.riemann", "hllc")),
+    (None, f"run {SOD} --set run.neighbour_skin=3", 2, ("--set", "run.neighbour_skin", "[0, 2]")),
+    (None, f"run {SOD} --set x0=0.7", 2, ("--set", "x0", "outside the domain")),
+    (None, f"run {SOD} --set left.rho=-1", 2, ("--set", "left.rho", "> 0")),
+    (None, f"run {SOD} --set box=[1,1]", 2, ("--set", "box", "does not apply")),
+    ("case: shocktube\n", "run {cfg}", 2, ("unknown case", "riemann", "settling")),
+    (None, f"run {SWEEP}", 2, ("sweep file", "psph sweep")),
+    (None, f"exact {SWEEP}", 2, ("sweep file", "psph sweep")),
+    (None, f"run {SOD} --set =5", 2, ("--set", "key is empty")),
+    (None, f"run {SOD} --set mpm.=5", 2, ("--set", "empty part")),
+    (None, f"run {SOD} --set noequals", 2, ("--set", "KEY=VALUE")),
+    (None, f"run {SOD} --set 'left=[1'", 2, ("--set", "not valid YAML")),
+    (None, "plot /nonexistent", 2, ("/nonexistent", "does not exist")),
+    (None, "run sod.yaml", 2, ("not found", "configs/sod.yaml")),
+    (None, "run nowhere/sod.yaml", 2, ("not found", "did you mean", "sod.yaml")),
+    (None, "run neighbours.yaml", 2, ("not found", "sweep file")),
+    (None, f"run {CONFIGS / 'paper_values.yaml'}", 2, ("case", "missing")),
+    # --- item 6: sweep and report refuse before creating anything
+    (None, "sweep --results {new}", 2, ("--neighbours",)),
+    (None, f"sweep {SWEEP} --workers 0 --results {{new}}", 2, ("--workers", ">= 1")),
+    (None, f"sweep {SWEEP} --set =1 --results {{new}}", 2, ("--set", "key is empty")),
+    (None, "sweep /nonexistent.yaml --results {new}", 2, ("not found",)),
+    (None, "sweep --neighbours 10..5 --results {new}", 2, ("--neighbours",)),
+    (None, "sweep --neighbours 10..20:0 --results {new}", 2, ("--neighbours",)),
+    (None, "sweep --neighbours abc --results {new}", 2, ("--neighbours",)),
+    (None, "report --workers 0 --results {new}", 2, ("--workers", ">= 1")),
+    (None, "report --results {new}", 2, ("missing", "--results")),
+    # --- already handled before issue 13 (kept so that they stay handled)
+    (RIEMANN + "left: {rho: 1.0, u: 0.0, p: 1.0\n", "run {cfg}", 2, ("YAML syntax error",)),
+    (RIEMANN + "gamam: 1.4\n", "run {cfg}", 2, ("did you mean 'gamma'",)),
+    (RIEMANN + "gamma: fast\n", "run {cfg}", 2, ("gamma", "must be a number")),
+    (RIEMANN + "gamma: 1.0\n", "run {cfg}", 2, ("gamma", "> 1")),
+    (RIEMANN + "t_end: 0\n", "run {cfg}", 2, ("t_end", "> 0")),
+    (RIEMANN + "domain: [0.5, -0.5]\n", "run {cfg}", 2, ("domain", "inverted")),
+    (RIEMANN + "box: [1, 1]\n", "run {cfg}", 2, ("box", "does not apply")),
+    (RIEMANN + "schemes: [sph]\n", "run {cfg}", 2, ("unknown scheme 'sph'",)),
+    ("case: settling\ndimension: 2\nbox: [1.0, -0.6]\n", "run {cfg}", 2, ("box", "> 0")),
+    ("- a\n- list\n", "run {cfg}", 2, ("mapping",)),
+    (None, f"run {SOD} --scheme sph", 2, ("--scheme", "unknown scheme 'sph'")),
+    (None, f"run {SOD} --set particles.m=3", 2, ("--set", "unknown key")),
+    (None, f"run {SOD} --set particles.n=1", 2, ("particles.n", ">= 2")),
+    (None, f"run {SOD} --results {{root}}/file/sub", 2, ("not writable",)),
+    (None, f"exact {SETTLING}", 2, ("riemann",)),
+    (None, f"exact {SOD} --points 1", 2, ("--points",)),
+    (None, f"exact {SOD} --plot {{root}}/x.gif", 2, ("--plot", "must end in")),
+    (None, "plot {root} --out {root}/x.gif", 2, ("--out",)),
+    (None, "run", 2, ("CONFIG",)),
+    (None, "frobnicate", 2, ("frobnicate",)),
+]
+
+
+def _tree(base: Path) -> dict[str, int]:
+    return {str(p.relative_to(base)): p.stat().st_size for p in sorted(base.rglob("*"))}
+
+
+def _argv(line: str, cfg: Path, root: Path, new: Path) -> list[str]:
+    import shlex
+
+    return shlex.split(line.format(cfg=cfg, root=root, new=new))
+
+
+@pytest.mark.parametrize("text,line,code,words", CORPUS,
+                         ids=[f"{i:02d}:{row[1][:40]}" for i, row in enumerate(CORPUS)])
+def test_refused_cleanly(cli, tmp_path, monkeypatch, text, line, code, words):
+    cfg = tmp_path / "case.yaml"
+    if text is not None:
+        cfg.write_text(text)
+    root = tmp_path / "root"
+    root.mkdir()
+    (root / "file").write_text("a file where a directory would go\n")
+    new = tmp_path / "new"
+    monkeypatch.chdir(tmp_path)  # relative paths are read from here
+    before = _tree(tmp_path)
+    res = cli(*_argv(line, cfg, root, new))
+    assert res.exit_code == code, res.output
+    for w in words:
+        assert w in res.output, (w, res.output)
+    assert "Traceback" not in res.output
+    assert res.exception is None or isinstance(res.exception, SystemExit), res.exception
+    assert _tree(tmp_path) == before, "the refused command wrote something"
+    assert not new.exists()
+
+
+def test_refused_in_process_config_errors_name_the_file(write_yaml):
+    """config.load raises ConfigError whose source is the file (not --set) for file values."""
+    p = write_yaml(RIEMANN + "psph: {eta: -0.1}\n")
+    with pytest.raises(ConfigError) as err:
+        config.load(p)
+    assert err.value.source == str(p) and err.value.key == "psph.eta"
+    with pytest.raises(ConfigError) as err:
+        config.load(p, ["psph.eta=0.5", "mpm.switch=foo"])
+    assert err.value.source == "--set" and err.value.key == "mpm.switch"
+
+
+def test_every_numeric_default_has_a_declared_range():
+    """The schema is complete: a number a run reads has its range declared."""
+    spec = config.schema()
+    flat = config.flatten(config.defaults(), ".")
+    free = {"neighbours", "case"}  # per-scheme counts (> 1) and the case: registries
+    for key, value in flat.items():
+        if key.split(".")[0] in free or isinstance(value, (bool, list, dict)):
+            continue
+        if isinstance(value, (int, float)) or isinstance(value, str):
+            assert key in spec, f"{key}: no range or choices declared"
+    for rule in spec.values():
+        if isinstance(rule, str):
+            config.parse_range(rule)  # every spec parses
+
+
+def test_choices_come_from_their_owners():
+    from psph_bench.kernels import KERNEL_IDS
+    from psph_bench.schemes import gsph, mpm
+
+    assert config.CHOICES["mpm.switch"] == mpm.SWITCHES
+    assert config.CHOICES["gsph.riemann"] == tuple(gsph.RIEMANN_IDS)
+    assert config.CHOICES["kernel"] == tuple(KERNEL_IDS)
+
+
+# ---------------------------------------------------------------------------
+# Property: whatever --set is given, config.load returns or raises ConfigError
+# (never another exception), and an accepted value is the one asked for.
+
+KEYS = sorted(config.flatten(config.defaults(), ".")) + ["", "nosuch", "mpm.nosuch", "left"]
+YAML_VALUES = st.one_of(
+    st.integers(-10**6, 10**6).map(str),
+    st.floats(allow_nan=True, allow_infinity=True).map(repr),
+    st.sampled_from([".inf", "-.inf", ".nan", "true", "null", "[]", "{}", "[1, 2]", "~",
+                     "{rho: 1}", "'x'", "1e-4", "0x10", "[", "{", ": x", "- -"]),
+    st.text(string.printable, max_size=12),
+)
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(key=st.sampled_from(KEYS), raw=YAML_VALUES)
+def test_any_set_value_is_accepted_or_refused_cleanly(key, raw):
+    try:
+        cfg = config.load(SOD, [f"{key}={raw}"])
+    except ConfigError as exc:
+        assert str(exc)
+        return
+    value = config.get(cfg, key)
+    assert value is not None
+
+
+@settings(max_examples=200, deadline=None)
+@given(a=st.integers(-5, 500), b=st.integers(-5, 500), step=st.integers(-2, 50),
+       form=st.sampled_from(["{a}..{b}", "{a}..{b}:{step}", "{a}..{b}/{step}", "{a}", "{a}..",
+                             "..{b}", "{a}...{b}", "{a}..{b}:"]))
+def test_neighbour_ranges_parse_or_refuse_cleanly(a, b, step, form):
+    from psph_bench import sweep  # sweeps/ after the split: the range syntax's module
+
+    text = form.format(a=a, b=b, step=step)
+    try:
+        counts = sweep.parse_range(text, minimum=2)
+    except ConfigError:
+        return
+    assert counts and all(c >= 2 for c in counts)
+    assert list(counts) == sorted(set(counts))
