@@ -26,16 +26,14 @@ import hashlib
 import json
 import math
 import re
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from psph_bench.cases import CASES
 from psph_bench.errors import ConfigError
-from psph_bench.kernels import KERNEL_IDS
-from psph_bench.schemes import SCHEMES
 
 __all__ = ["CASE_KEYS", "CHOICES", "CONFIG_DIR", "ConfigError", "DEFAULTS_PATH", "RANGES",
            "REPO_ROOT", "defaults", "dump", "flatten", "for_scheme", "get", "load",
@@ -73,17 +71,59 @@ DEFAULTS_PATH = CONFIG_DIR / "defaults.yaml"
 #: Files in configs/ that are not runnable cases (``psph list`` leaves them out).
 NOT_CASES = ("defaults.yaml", "paper_values.yaml")
 
+def registries() -> tuple[dict, dict, dict]:
+    """The case, scheme and kernel registries: ``(CASES, SCHEMES, KERNEL_IDS)``.
+
+    Imported on first use, not with this module: light modules import config
+    (the sweep driver, also on a Dask client; the CLI for ``--help``) and must
+    not import numba, which the registries' modules compile with. Nothing
+    below the registries imports config, so this is no cycle.
+    """
+    from psph_bench.cases import CASES
+    from psph_bench.kernels import KERNEL_IDS
+    from psph_bench.schemes import SCHEMES
+
+    return CASES, SCHEMES, KERNEL_IDS
+
+
+class _FromRegistries(Mapping):
+    """A read-only mapping built from the registries on first access."""
+
+    def __init__(self, build):
+        self._build = build
+        self._data: dict | None = None
+
+    def _get(self) -> dict:
+        if self._data is None:
+            self._data = self._build(*registries())
+        return self._data
+
+    def __getitem__(self, key):
+        return self._get()[key]
+
+    def __iter__(self) -> Iterator:
+        return iter(self._get())
+
+    def __len__(self) -> int:
+        return len(self._get())
+
+    def __repr__(self) -> str:
+        return repr(self._get())
+
+
 #: Top-level keys that only one case reads (each case module's ``KEYS``).
-CASE_KEYS: dict[str, set[str]] = {name: set(m.KEYS) for name, m in CASES.items()}
+CASE_KEYS: Mapping[str, set[str]] = _FromRegistries(
+    lambda cases, schemes, kernels: {name: set(m.KEYS) for name, m in cases.items()})
 #: Choice-valued keys and the values they accept: the kernels' registry and
 #: each scheme's own ``CHOICES`` (schemes and cases are checked against their
 #: registries). Nothing here repeats a scheme's lists.
-CHOICES: dict[str, tuple] = {
-    "dimension": (1, 2, 3),
-    "kernel": tuple(KERNEL_IDS),
-    **{f"{name}.{key}": tuple(values) for name, m in SCHEMES.items()
-       for key, values in m.CHOICES.items()},
-}
+CHOICES: Mapping[str, tuple] = _FromRegistries(
+    lambda cases, schemes, kernels: {
+        "dimension": (1, 2, 3),
+        "kernel": tuple(kernels),
+        **{f"{name}.{key}": tuple(values) for name, m in schemes.items()
+           for key, values in m.CHOICES.items()},
+    })
 #: Most snapshots one run may write (output.snapshots): a bound against a typo
 #: filling a disk (100000 once wrote 10,700 files before it was stopped).
 MAX_SNAPSHOTS = 1000
@@ -173,10 +213,11 @@ def parse_range(spec: str) -> Range:
 def schema() -> dict[str, str | tuple]:
     """Every checked key -> its range spec (str) or its choices (tuple), from
     this module's table, each scheme's section and each case's keys."""
+    cases, schemes, _ = registries()
     out: dict[str, str | tuple] = {**RANGES, **CHOICES}
-    for name, m in SCHEMES.items():
+    for name, m in schemes.items():
         out.update({f"{name}.{k}": v for k, v in m.RANGES.items()})
-    for m in CASES.values():
+    for m in cases.values():
         for k, v in m.RANGES.items():
             out.setdefault(k, v)  # a case may tighten a shared key in its validate
     return out
@@ -351,6 +392,7 @@ SWEEP_KEYS = ("grid", "base", "variants", "parts", "refine")
 
 def _check_is_case_file(data: dict, source: str) -> None:
     """A case file names its case; a sweep file or an empty one is refused."""
+    CASES = registries()[0]
     if not data:
         raise ConfigError(source, None, "the file is empty (or only comments): a case file "
                           f"names its case (case: {' | '.join(CASES)}) and its states")
@@ -422,6 +464,7 @@ def _check_case_keys(data: dict, case: Any, source: str) -> None:
 
 def _check_required(cfg: dict, origins: Origins) -> None:
     """The case's physical states must be stated (defaults fill numerics only)."""
+    CASES = registries()[0]
     for key, leaves in CASES[cfg["case"]].REQUIRED.items():
         missing = [leaf for leaf in leaves if f"{key}.{leaf}" not in origins.by_key
                    and key not in origins.by_key]
@@ -454,6 +497,7 @@ def check_value(cfg: dict, key: str, spec: str | tuple, err) -> None:
 
 def validate(cfg: dict, source: str, origins: Origins | None = None) -> None:
     """Value checks beyond types: registries, ranges (:func:`schema`), geometry."""
+    CASES, SCHEMES, _ = registries()
     origins = origins or Origins(source)
     err = origins.error
     if cfg["case"] not in CASES:
@@ -513,6 +557,7 @@ def flatten(cfg: dict, sep: str = ":") -> dict[str, Any]:
 
 def for_scheme(cfg: dict, scheme: str) -> dict:
     """The configuration one run sees: one scheme, the other schemes' sections dropped."""
+    SCHEMES = registries()[1]
     run = {k: copy.deepcopy(v) for k, v in cfg.items() if k not in SCHEMES}
     run["schemes"] = [scheme]
     run["neighbours"] = {scheme: cfg["neighbours"][scheme]}

@@ -82,6 +82,11 @@ CORPUS: list[tuple[str | None, str, int, tuple[str, ...]]] = [
     (None, "sweep --neighbours 10..5 --results {new}", 2, ("--neighbours",)),
     (None, "sweep --neighbours 10..20:0 --results {new}", 2, ("--neighbours",)),
     (None, "sweep --neighbours abc --results {new}", 2, ("--neighbours",)),
+    (f"name: bad\nbase: {SOD}\nschemes: [mpm]\ngrid:\n  particles.n: [40, 1]\n",
+     "sweep {cfg} --results {new}", 2, ("particles.n", ">= 2")),
+    (f"name: bad\nbase: {SOD}\nschemes: [psph]\ngrid:\n  psph.eta: [-1]\n",
+     "sweep {cfg} --scheme psph --results {new}", 2, ("psph.eta", ">= 0")),
+    (None, f"sweep {SWEEP} --set seed=-1 --results {{new}}", 2, ("seed", ">= 0")),
     (None, "report --workers 0 --results {new}", 2, ("--workers", ">= 1")),
     (None, "report --results {new}", 2, ("missing", "--results")),
     # --- already handled before issue 13 (kept so that they stay handled)

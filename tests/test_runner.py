@@ -102,6 +102,9 @@ def test_timeout_guard(tmp_path):
     cfg = config.load(CONFIGS / "sod.yaml", ["particles.n=100", "run.max_wall_s=0.001"])
     s = run_one(cfg, "mpm", tmp_path)
     assert s["status"] == "timeout" and "max_wall_s" in s["status_reason"]
+    # The configured guard, never what setup left of it (it read "-0.345968 s").
+    assert "run.max_wall_s = 0.001 s" in s["status_reason"], s["status_reason"]
+    assert " -" not in s["status_reason"]
 
 
 def test_compile_timer_counts_nested_compiles_once():
