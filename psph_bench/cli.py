@@ -122,8 +122,9 @@ def exact(config: Path = typer.Argument(..., metavar="CONFIG", help="a riemann-c
           ) -> None:
     """The exact solution of a Riemann-problem case at t_end."""
     from psph_bench import config as config_mod
+    from psph_bench.cases import shock_tube
     from psph_bench.errors import Infeasible
-    from psph_bench.riemann import exact_json
+    from psph_bench.exact.riemann import exact_json
 
     if points < 2:
         raise ConfigError("--points", None, f"needs at least 2 points, got {points}")
@@ -132,10 +133,8 @@ def exact(config: Path = typer.Argument(..., metavar="CONFIG", help="a riemann-c
     cfg = config_mod.load(config, set_)
     if cfg["case"] != "riemann":
         raise ConfigError(str(config), "case", "psph exact needs a riemann case")
-    from psph_bench.cases import riemann
-
     try:
-        sol = riemann.exact(cfg)
+        sol = shock_tube.exact(cfg)
     except Infeasible as exc:
         raise ConfigError(str(config), "left/right", exc.reason) from None
     out = exact_json(sol, cfg["t_end"], cfg["x0"], cfg["domain"], points)
@@ -179,10 +178,10 @@ def _write_figure(fig, path: Path, option: str) -> None:
 def _plot_exact(sol, cfg: dict, path: Path) -> None:
     """Draw the exact solution to ``path``."""
     from psph_bench import figures
-    from psph_bench.cases import riemann
+    from psph_bench.cases import shock_tube
 
     _check_figure_path(path, "--plot")
-    fig = figures.fig_exact(sol, cfg["t_end"], cfg["x0"], cfg["domain"], riemann.window(cfg),
+    fig = figures.fig_exact(sol, cfg["t_end"], cfg["x0"], cfg["domain"], shock_tube.window(cfg),
                             cfg["_name"])
     _write_figure(fig, path, "--plot")
 

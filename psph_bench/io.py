@@ -66,6 +66,8 @@ from typing import Any
 import h5py
 import numpy as np
 
+from psph_bench import sources_digest
+
 __all__ = [
     "atomic_path",
     "atomic_write_bytes",
@@ -164,8 +166,6 @@ def source_hash() -> str:
     to the solver, even uncommitted, gives new runs, while a commit that only
     touches the report, docs or tests reuses finished ones.
     """
-    from psph_bench import sources_digest
-
     return sources_digest()[:10]
 
 

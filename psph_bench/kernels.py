@@ -221,7 +221,7 @@ def dWdr(r, H, dim: int, kernel: str | int = "wendland_c4") -> np.ndarray:
     return (_w_q_array(q, dim, kid, True).reshape(r.shape)) / H ** (dim + 1)
 
 
-def _lattice(dim: int, H: float) -> tuple[np.ndarray, float]:
+def lattice(dim: int, H: float) -> tuple[np.ndarray, float]:
     """Lattice sites covering the ball of radius H about the origin site, and n.
 
     Unit nearest-neighbour spacing: 1D uniform, 2D hexagonal, 3D fcc (the
@@ -264,7 +264,7 @@ def lattice_bias(dim: int, n_ngb: float, kernel: str | int = "wendland_c4") -> f
     if not n_ngb > 0.0:
         raise ValueError("n_ngb must be positive")
     H = (n_ngb / (_LATTICE_DENSITY[dim] * V_D[dim])) ** (1.0 / dim)
-    pts, n = _lattice(dim, H)
+    pts, n = lattice(dim, H)
     r = np.sqrt(np.sum(pts * pts, axis=1))
     rho_sum = float(np.sum(W(r, H, dim, kid)))  # m = 1/n, so rho_true = 1
     return rho_sum / n - 1.0

@@ -108,7 +108,7 @@ def _check_same_problem(runs: list[Run], keys: tuple[str, ...]) -> None:
 def figure(runs: list[Run]):
     """The figure for these runs (all riemann or all settling, one problem)."""
     from psph_bench import figures
-    from psph_bench.cases import riemann
+    from psph_bench.cases import shock_tube as riemann
 
     cases = {r.summary.get("case") for r in runs}
     if len(cases) > 1:

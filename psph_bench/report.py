@@ -2176,7 +2176,7 @@ def settling_panels(g: Gathered, role: str = "settling") -> list[dict]:
 
 
 def shock_panels(g: Gathered, role: str) -> tuple[list[dict], dict]:
-    from psph_bench.cases import riemann as riemann_case
+    from psph_bench.cases import shock_tube as riemann_case
 
     schemes = schemes_in(g, role)
     cfg = g.entries[f"{role}/{schemes[0]}"].cfg

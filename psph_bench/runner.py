@@ -224,12 +224,7 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
             if err > cfg["stability"]["energy_tol"]:
                 raise Unstable(f"total energy off by {err:.2e} (stability.energy_tol "
                                f"{cfg['stability']['energy_tol']:g})", t=s.t)
-        if cfg["case"] == "settling":
-            M = float(np.sum(s.m))
-            lim = cfg["stability"]["ke_max"] * M * cfg["c0"] ** 2
-            if en["E_kin"] > lim:
-                raise Unstable(f"kinetic energy {en['E_kin']:.3g} above stability.ke_max "
-                               f"M c0^2 = {lim:.3g}", t=s.t)
+        case.check_step(s, en, cfg)
         if progress is not None:
             progress(s.t / t_end)
 
@@ -245,7 +240,7 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
             t_loop = _time.perf_counter()
             max_wall = float(cfg["run"]["max_wall_s"])
             try:
-                settled = getattr(case, "settled", None)
+                settled = case.settled
                 sim.run(t_end, outputs, on_output, on_step,
                         max_wall_s=max(max_wall - (t_loop - wall0), 0.0),
                         max_steps=int(cfg["time"]["max_steps"]),
@@ -275,7 +270,7 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
             final = _state(sim)
         if initial is not None:
             try:
-                if status in ("unstable", "timeout") and cfg["case"] == "settling":
+                if status in ("unstable", "timeout") and case.ANALYSE_PARTIAL:
                     metrics = case.analyse(final, initial, cfg, history)
             except Exception as exc:  # partial states may not analyse; say so
                 log(f"analysis of the last state failed: {exc}")
@@ -312,11 +307,7 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
         "diagnostics": diag, "numbers": numbers, "snapshots": snaps,
         "swept": cfg.get("_swept", {}),
     }
-    if cfg["case"] == "settling":
-        summary["order_parameter"] = metrics.get("order_parameter")
-        summary["settling"] = {k: v for k, v in metrics.items() if k != "order_parameter"}
-    else:
-        summary["metrics"] = metrics or None
+    summary.update(case.summary_fields(metrics))
     summary = jsonable(summary)
     _write_statistics(run_dir, history, int(cfg["output"]["statistics_every"]))
     log(f"{scheme} on {cfg['_name']}: {status} ({reason}); {steps} steps, "

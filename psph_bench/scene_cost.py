@@ -73,7 +73,7 @@ def _settling_energy_terms() -> dict:
 
 def _tube_periodic_search() -> dict:
     from psph_bench import config, neighbours
-    from psph_bench.cases import riemann
+    from psph_bench.cases import shock_tube as riemann
     from psph_bench.schemes import SCHEMES
     from psph_bench.solver import SEARCH_SLACK, Simulation
 
@@ -103,7 +103,7 @@ def _tube_periodic_search() -> dict:
 
 def _tube_three_vectors() -> dict:
     from psph_bench import config, neighbours
-    from psph_bench.cases import riemann
+    from psph_bench.cases import shock_tube as riemann
     from psph_bench.schemes import SCHEMES, mpm
     from psph_bench.solver import SEARCH_SLACK, Simulation
 

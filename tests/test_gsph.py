@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from psph_bench import config
-from psph_bench.cases import riemann as riemann_case
+from psph_bench.cases import shock_tube as riemann_case
 from psph_bench.schemes import SCHEMES, gsph
 from psph_bench.solver import Particles, Simulation
 

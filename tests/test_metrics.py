@@ -16,7 +16,7 @@ from psph_bench.analysis.metrics import (
     r2,
     shock_tube_metrics,
 )
-from psph_bench.riemann import solve
+from psph_bench.exact.riemann import solve
 
 GAMMA = 1.4
 T = 0.2

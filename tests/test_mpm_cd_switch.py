@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from psph_bench import config
-from psph_bench.cases import riemann
+from psph_bench.cases import shock_tube as riemann
 from psph_bench.schemes import SCHEMES, mpm
 from psph_bench.solver import Particles, Simulation
 from tests.conftest import CONFIGS

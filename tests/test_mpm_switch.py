@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from psph_bench import config, io
-from psph_bench.cases import riemann
+from psph_bench.cases import shock_tube as riemann
 from psph_bench.config import ConfigError
 from psph_bench.errors import Infeasible
 from psph_bench.runner import run_one

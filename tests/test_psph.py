@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-import psph_bench.cases.riemann as riemann_case
 import psph_bench.cases.settling as settling_case
+import psph_bench.cases.shock_tube as riemann_case
 from psph_bench import config, neighbours
 from psph_bench.errors import Infeasible, Unstable
 from psph_bench.schemes import SCHEMES, psph

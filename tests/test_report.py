@@ -262,7 +262,7 @@ def test_run_missing_writes_the_report(tree):
 
 def test_cell_traces_to_summary_and_snapshot(tree):
     from psph_bench.analysis.metrics import in_window, r2
-    from psph_bench.cases import riemann
+    from psph_bench.cases import shock_tube as riemann
 
     root = tree["root"]
     t3 = _csv(root, "table3")

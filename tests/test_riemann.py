@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from psph_bench.riemann import (
+from psph_bench.exact.riemann import (
     RiemannSolution,
     VacuumError,
     exact_json,

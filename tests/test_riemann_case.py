@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from psph_bench import config
-from psph_bench.cases import riemann
+from psph_bench.cases import shock_tube as riemann
 from tests.conftest import CONFIGS
 
 

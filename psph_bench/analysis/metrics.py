@@ -2,7 +2,7 @@
 
 Every function takes plain arrays (positions and fields of the particles of
 one snapshot, shape (n,), any order) and, where needed, the
-:class:`~psph_bench.riemann.RiemannSolution` of the case; none touches a
+:class:`~psph_bench.exact.riemann.RiemannSolution` of the case; none touches a
 file, a scheme or a configuration.
 
 * :func:`r2`, :func:`l1` -- the r^2 of Tables 3-6 and the L1 errors;
@@ -45,7 +45,7 @@ from scipy.optimize import least_squares
 from scipy.signal import fftconvolve
 from scipy.special import ndtr
 
-from psph_bench.riemann import RiemannSolution
+from psph_bench.exact.riemann import RiemannSolution
 
 __all__ = [
     "WIDTH_FACTOR",

@@ -7,11 +7,17 @@ states), ``RANGES`` (its keys' ranges, config.py's notation),
 the ConfigError naming the value's true source),
 ``setup(cfg, scheme) -> Particles``, ``exact(cfg)`` (an exact solution or
 None), ``analyse(final, initial, cfg, history) -> dict`` and
-``quality(metrics, cfg, history) -> (ok, reason)``.
+``quality(metrics, cfg, history) -> (ok, reason)``, and the runner's hooks:
+``check_step(sim, energies, cfg)`` (raise Unstable on a per-step criterion),
+``settled(history, cfg)`` (stop early) or None, ``ANALYSE_PARTIAL`` (analyse
+the last state of an unstable or timed-out run too) and
+``summary_fields(metrics) -> dict`` (the case's part of the run's JSON).
+The runner knows no case by name.
 """
 
 from __future__ import annotations
 
-from psph_bench.cases import riemann, settling
+from psph_bench.cases import settling, shock_tube
 
-CASES = {m.NAME: m for m in (riemann, settling)}
+#: The registry, by config name (``case: riemann`` is the shock-tube module).
+CASES = {m.NAME: m for m in (shock_tube, settling)}

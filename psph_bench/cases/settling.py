@@ -11,8 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from psph_bench.analysis.order import lattice_floor, order_parameter, rdf
 from psph_bench.eos import energy_for_sound_speed
+from psph_bench.errors import Unstable
 from psph_bench.neighbours import spatial_order
+from psph_bench.schemes.psph import shared_start_positions
 from psph_bench.solver import Particles
 
 NAME = "settling"
@@ -54,8 +57,6 @@ def setup(cfg: dict, scheme: str) -> Particles:
     box = np.asarray(cfg["box"], dtype=float)
     x = raw_positions(cfg)
     if cfg["shared_start"]:
-        from psph_bench.schemes.psph import shared_start_positions
-
         x = shared_start_positions(cfg, x)
     vol = float(np.prod(box))
     # Number the random draw in cell order (ParticleIDs keep the draw index):
@@ -78,8 +79,6 @@ def exact(cfg: dict):
 
 
 def analyse(final: dict, initial: dict, cfg: dict, history: dict) -> dict:
-    from psph_bench.analysis.order import lattice_floor, order_parameter, rdf
-
     box = np.asarray(cfg["box"], dtype=float)
     n = final["x"].shape[0]
     floor, floor_desc = lattice_floor(n, box)
@@ -126,3 +125,24 @@ def quality(metrics: dict, cfg: dict, history: dict) -> tuple[bool, str]:
                        f">= initial {op['initial']:.2f} %")
     return True, (f"settled (KE {ratio:.1e} of peak), order parameter "
                   f"{op['initial']:.1f} -> {op['final']:.1f} %")
+
+
+# --- the runner's hooks (settled, above, stops a run once settled)
+
+#: An unstable or timed-out settling run still reports its order parameter.
+ANALYSE_PARTIAL = True
+
+
+def check_step(sim, energies: dict, cfg: dict) -> None:
+    """A runaway: kinetic energy above ``stability.ke_max`` M c0^2 is unstable."""
+    M = float(np.sum(sim.m))
+    lim = cfg["stability"]["ke_max"] * M * cfg["c0"] ** 2
+    if energies["E_kin"] > lim:
+        raise Unstable(f"kinetic energy {energies['E_kin']:.3g} above stability.ke_max "
+                       f"M c0^2 = {lim:.3g}", t=sim.t)
+
+
+def summary_fields(metrics: dict) -> dict:
+    """The case's part of the run's JSON: the order parameter and the rest apart."""
+    return {"order_parameter": metrics.get("order_parameter"),
+            "settling": {k: v for k, v in metrics.items() if k != "order_parameter"}}

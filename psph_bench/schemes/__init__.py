@@ -47,10 +47,7 @@ class Scheme(Protocol):
         """Extra per-particle snapshot datasets: {name: (array, description)}."""
 
 
-def _registry() -> dict[str, Scheme]:
-    from psph_bench.schemes import gsph, mpm, psph
+from psph_bench.schemes import gsph, mpm, psph  # noqa: E402  (after the interface they follow)
 
-    return {m.NAME: m for m in (mpm, gsph, psph)}
-
-
-SCHEMES: dict[str, Scheme] = _registry()
+#: The registry, in the order of every table.
+SCHEMES: dict[str, Scheme] = {m.NAME: m for m in (mpm, gsph, psph)}

@@ -56,9 +56,9 @@ first order for the pair: the slope may not exceed 2 |f_i - f_j| / r_ij, the
 bound of the monotonised-central limiter, and rho, P stay positive. On
 PySPH's Sod set-up this rule lowers L1(rho) from 3.2e-3 to 2.5e-3.
 
-Riemann solver (``gsph.riemann``): ``exact`` (:func:`psph_bench.riemann.star_pu`,
+Riemann solver (``gsph.riemann``): ``exact`` (:func:`psph_bench.exact.riemann.star_pu`,
 Newton on P*, tolerance ``gsph.riemann_tol``, at most 20 iterations) or
-``hllc`` (:func:`psph_bench.riemann.hllc_pu`). No artificial viscosity.
+``hllc`` (:func:`psph_bench.exact.riemann.hllc_pu`). No artificial viscosity.
 Optional ADKE-style conduction (``gsph.adke``, Puri & Ramachandran 2014, as
 PySPH's GSPH): de_i/dt += sum_j m_j (D_i + D_j)(e_i - e_j) x_ij . grad W_ij /
 (rho_bar r^2), D_i = g1 h_i c_i + g2 h_i^2 (|div v_i| - div v_i), h = H/2
@@ -89,8 +89,8 @@ import numpy as np
 from numba import njit, prange
 
 from psph_bench.dissipation import signal_term
+from psph_bench.exact.riemann import hllc_pu, star_pu
 from psph_bench.kernels import KERNEL_GAMMA, dw_q
-from psph_bench.riemann import hllc_pu, star_pu
 
 NAME = "gsph"
 LABEL = "GSPH"

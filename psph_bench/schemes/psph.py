@@ -62,7 +62,7 @@ from psph_bench.boundaries import mirror_extend
 from psph_bench.density import V_D, eta_for_neighbours, solve_density
 from psph_bench.dissipation import conduction, signal_term, viscosity
 from psph_bench.errors import Infeasible, Unstable
-from psph_bench.kernels import KERNEL_IDS, _lattice, dw_q, w_q
+from psph_bench.kernels import KERNEL_IDS, dw_q, lattice, w_q
 
 NAME = "psph"
 LABEL = "P-SPH"
@@ -223,7 +223,7 @@ def lattice_h(dim: int, n_ngb: float, kid: int = 0) -> tuple[float, float, float
     eta = eta_for_neighbours(n_ngb, dim)
     n_lat = _LATTICE_DENSITY[dim]
     H_nom = eta * (1.0 / n_lat) ** (1.0 / dim)
-    pts, _ = _lattice(dim, 2.0 * H_nom)
+    pts, _ = lattice(dim, 2.0 * H_nom)
     r = np.sqrt(np.sum(pts * pts, axis=1))
 
     def g(H):
@@ -249,7 +249,7 @@ def calibrate(dim: int, n_ngb: float, eps_q: float, zeta: float, kid: int = 0) -
         sum_j r_j f(q_j) <= 0 (no positive pressure response); with the numbers.
     """
     H, H_nom, bias = lattice_h(dim, n_ngb, kid)
-    pts, _ = _lattice(dim, H)
+    pts, _ = lattice(dim, H)
     r = np.sqrt(np.sum(pts * pts, axis=1))
     r = np.sort(r[(r > 0.0) & (r < H)])
     q = r / H

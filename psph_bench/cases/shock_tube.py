@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from psph_bench.analysis.metrics import shock_tube_metrics
 from psph_bench.errors import Infeasible
-from psph_bench.riemann import VacuumError, solve
+from psph_bench.exact.riemann import VacuumError, solve
 from psph_bench.solver import Particles
 
 NAME = "riemann"
@@ -133,8 +134,6 @@ def window(cfg: dict) -> tuple[float, float]:
 
 
 def analyse(final: dict, initial: dict, cfg: dict, history: dict) -> dict:
-    from psph_bench.analysis.metrics import shock_tube_metrics
-
     sol = exact(cfg)
     x = final["x"][:, 0]
     lo, hi = cfg["domain"]
@@ -154,3 +153,20 @@ def quality(metrics: dict, cfg: dict, history: dict) -> tuple[bool, str]:
     if r2 < gate:
         return False, f"r2(rho) = {r2:.4f} below the quality gate {gate}"
     return True, f"r2(rho) = {r2:.4f} >= {gate}"
+
+
+# --- the runner's hooks
+
+#: A broken tube's last state is not scored (the metrics need the whole run).
+ANALYSE_PARTIAL = False
+#: A shock tube runs to t_end (no early stop).
+settled = None
+
+
+def check_step(sim, energies: dict, cfg: dict) -> None:
+    """No per-step criterion beyond the driver's (energy, dt, H bound)."""
+
+
+def summary_fields(metrics: dict) -> dict:
+    """The case's part of the run's JSON: the shock-tube metrics (None if none)."""
+    return {"metrics": metrics or None}
