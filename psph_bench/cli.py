@@ -9,6 +9,10 @@ results root defaults to the repository's ``results/`` inside the repository
 and to ``./results`` elsewhere (:func:`psph_bench.runner.default_results_root`).
 Every command checks its arguments before it writes anything, and creates
 no results folder for a command it refuses.
+
+The commands import the suite's modules inside their functions on purpose:
+``psph --help``, ``--version`` and ``list`` then start without importing
+numba and the compiled schemes.
 """
 
 from __future__ import annotations
