@@ -102,6 +102,9 @@ def test_timeout_guard(tmp_path):
     cfg = config.load(CONFIGS / "sod.yaml", ["particles.n=100", "run.max_wall_s=0.001"])
     s = run_one(cfg, "mpm", tmp_path)
     assert s["status"] == "timeout" and "max_wall_s" in s["status_reason"]
+    # The configured guard, never what setup left of it (it read "-0.345968 s").
+    assert "run.max_wall_s = 0.001 s" in s["status_reason"], s["status_reason"]
+    assert " -" not in s["status_reason"]
 
 
 def test_compile_timer_counts_nested_compiles_once():
@@ -111,7 +114,7 @@ def test_compile_timer_counts_nested_compiles_once():
 
     from numba import njit
 
-    from psph_bench.runner import _compile_timer
+    from psph_bench.runner import compile_timer
 
     @njit
     def inner(x):
@@ -125,7 +128,7 @@ def test_compile_timer_counts_nested_compiles_once():
     def outer(x):
         return middle(x) - 0.5
 
-    with _compile_timer() as acc:
+    with compile_timer() as acc:
         t0 = time.perf_counter()
         outer(1.0)
         wall = time.perf_counter() - t0

@@ -11,27 +11,39 @@ from __future__ import annotations
 
 import numpy as np
 
-from psph_bench.config import ConfigError
+from psph_bench.analysis.order import lattice_floor, order_parameter, rdf
 from psph_bench.eos import energy_for_sound_speed
+from psph_bench.errors import Unstable
 from psph_bench.neighbours import spatial_order
+from psph_bench.schemes.psph import shared_start_positions
 from psph_bench.solver import Particles
 
 NAME = "settling"
 DESCRIPTION = "settling of a random 2D distribution in a periodic box (order parameter)"
+#: The top-level keys only this case reads.
+KEYS = ("box", "rho0", "c0", "damping_time", "shared_start", "seed")
+#: What a case file must state itself (the defaults are the paper's settling test).
+REQUIRED: dict[str, tuple[str, ...]] = {}
+#: Fewest particles: the order parameter needs each particle's 6 nearest
+#: neighbours (analysis.order).
+MIN_PARTICLES = 7
+#: Ranges of this case's keys (config.py's notation); the box in :func:`validate`.
+RANGES = {"rho0": "> 0", "c0": "> 0", "damping_time": ">= 0; 0 = no damping",
+          "seed": ">= 0; numpy's generators take no negative seed"}
 
 
-def validate(cfg: dict, source: str) -> None:
+def validate(cfg: dict, err) -> None:
+    """Checks beyond the ranges; ``err(key, problem)`` makes the error."""
     d = cfg["dimension"]
     box = cfg["box"]
-    if len(box) != d or not all(isinstance(b, (int, float)) for b in box):
-        raise ConfigError(source, "box", f"must list {d} side lengths (dimension {d})")
+    if len(box) != d or not all(isinstance(b, (int, float)) and not isinstance(b, bool)
+                                and np.isfinite(b) for b in box):
+        raise err("box", f"must list {d} side lengths (dimension {d}), got {box!r}")
     if not all(b > 0 for b in box):
-        raise ConfigError(source, "box", f"side lengths must be > 0, got {box}")
-    for key in ("rho0", "c0"):
-        if not cfg[key] > 0:
-            raise ConfigError(source, key, f"must be > 0, got {cfg[key]}")
-    if cfg["damping_time"] < 0:
-        raise ConfigError(source, "damping_time", "must be >= 0 (0 = no damping)")
+        raise err("box", f"side lengths must be > 0, got {box}")
+    if cfg["particles"]["n"] < MIN_PARTICLES:
+        raise err("particles.n", f"the settling case needs at least {MIN_PARTICLES} particles "
+                  f"(the order parameter reads 6 neighbours each), got {cfg['particles']['n']}")
 
 
 def raw_positions(cfg: dict) -> np.ndarray:
@@ -45,8 +57,6 @@ def setup(cfg: dict, scheme: str) -> Particles:
     box = np.asarray(cfg["box"], dtype=float)
     x = raw_positions(cfg)
     if cfg["shared_start"]:
-        from psph_bench.schemes.psph import shared_start_positions
-
         x = shared_start_positions(cfg, x)
     vol = float(np.prod(box))
     # Number the random draw in cell order (ParticleIDs keep the draw index):
@@ -69,8 +79,6 @@ def exact(cfg: dict):
 
 
 def analyse(final: dict, initial: dict, cfg: dict, history: dict) -> dict:
-    from psph_bench.analysis.order import lattice_floor, order_parameter, rdf
-
     box = np.asarray(cfg["box"], dtype=float)
     n = final["x"].shape[0]
     floor, floor_desc = lattice_floor(n, box)
@@ -117,3 +125,24 @@ def quality(metrics: dict, cfg: dict, history: dict) -> tuple[bool, str]:
                        f">= initial {op['initial']:.2f} %")
     return True, (f"settled (KE {ratio:.1e} of peak), order parameter "
                   f"{op['initial']:.1f} -> {op['final']:.1f} %")
+
+
+# --- the runner's hooks (settled, above, stops a run once settled)
+
+#: An unstable or timed-out settling run still reports its order parameter.
+ANALYSE_PARTIAL = True
+
+
+def check_step(sim, energies: dict, cfg: dict) -> None:
+    """A runaway: kinetic energy above ``stability.ke_max`` M c0^2 is unstable."""
+    M = float(np.sum(sim.m))
+    lim = cfg["stability"]["ke_max"] * M * cfg["c0"] ** 2
+    if energies["E_kin"] > lim:
+        raise Unstable(f"kinetic energy {energies['E_kin']:.3g} above stability.ke_max "
+                       f"M c0^2 = {lim:.3g}", t=sim.t)
+
+
+def summary_fields(metrics: dict) -> dict:
+    """The case's part of the run's JSON: the order parameter and the rest apart."""
+    return {"order_parameter": metrics.get("order_parameter"),
+            "settling": {k: v for k, v in metrics.items() if k != "order_parameter"}}
