@@ -244,7 +244,6 @@ def load_yaml(path: Path) -> dict:
     return data
 
 
-_load_yaml = load_yaml  # the name sweep.py reads (kept until it imports load_yaml)
 
 
 def _preset_hint(path: Path) -> str:

@@ -148,7 +148,7 @@ def expand(sweep: Sweep, root: Path | None = None) -> list[Point]:
     for pi, part in enumerate(sweep.parts):
         for bi, base in enumerate(part.bases):
             if part.schemes is None:
-                schemes = list(config_mod._load_yaml(base).get("schemes")
+                schemes = list(config_mod.load_yaml(base).get("schemes")
                                or config_mod.defaults()["schemes"])
             else:
                 schemes = part.schemes

@@ -431,7 +431,7 @@ def load_sweep(config: str | Path | None = None, neighbours: str | None = None,
     else:
         path = Path(config)
         # config.py's reader, for its messages (not found, YAML syntax, not a mapping).
-        data = config_mod._load_yaml(path)
+        data = config_mod.load_yaml(path)
         if "case" in data:
             if counts is None:
                 raise ConfigError(str(path), None, "a case config needs --neighbours "
