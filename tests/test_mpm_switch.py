@@ -215,9 +215,11 @@ def test_bad_switch_bounds_are_infeasible():
     cfg = _sod_cfg(MM, "mpm.alpha_min=1.5")
     with pytest.raises(Infeasible, match="alpha_min"):
         Simulation(cfg, SCHEMES["mpm"], riemann.setup(cfg, "mpm"))
-    cfg = _sod_cfg(MM, "mpm.switch_decay=0")
-    with pytest.raises(Infeasible, match="switch_decay"):
-        Simulation(cfg, SCHEMES["mpm"], riemann.setup(cfg, "mpm"))
+    # A decay time scale of 0 is an impossible value: refused as bad input
+    # (exit 2) by the range schema before anything runs (issue 13, item 4).
+    with pytest.raises(ConfigError, match="switch_decay") as err:
+        _sod_cfg(MM, "mpm.switch_decay=0")
+    assert err.value.source == "--set"
 
 
 def test_snapshot_and_diagnostics_carry_alpha(tmp_path):
