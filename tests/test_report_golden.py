@@ -1,0 +1,39 @@
+"""The report, byte for byte: every table and REPORT.md rendered from a frozen results tree.
+
+The fixture (``tests/golden.py``) is a complete ``make report-full`` tree's
+summaries and sweep indices; the expected files were recorded from it. A
+change that moves report code around must leave them identical; a deliberate
+change to the output re-records them (``python -m tests.golden``) and shows
+up as a reviewable diff under ``tests/data/golden``.
+"""
+
+from __future__ import annotations
+
+import difflib
+
+import pytest
+
+from tests import golden
+
+
+@pytest.fixture(scope="module")
+def fixture_root(tmp_path_factory):
+    root = tmp_path_factory.mktemp("golden") / "results"
+    return root, golden.build_tree(root)
+
+
+def _compare(got: dict[str, bytes], want: dict[str, bytes]) -> None:
+    assert sorted(got) == sorted(want), "the set of table and report files changed"
+    bad = [k for k in sorted(want) if got[k] != want[k]]
+    if bad:
+        k = bad[0]
+        diff = "".join(list(difflib.unified_diff(
+            want[k].decode().splitlines(True), got[k].decode().splitlines(True),
+            f"expected/{k}", f"rendered/{k}"))[:60])
+        pytest.fail(f"{len(bad)} file(s) differ ({', '.join(bad)}); first diff:\n{diff}")
+
+
+@pytest.mark.parametrize("full", [True, False], ids=["full", "default"])
+def test_report_renders_the_recorded_files(fixture_root, full):
+    root, source_hash = fixture_root
+    _compare(golden.render_tree(root, source_hash, full), golden.expected(full))
