@@ -9,16 +9,16 @@ from pathlib import Path
 __version__ = "0.1.0"
 
 _PKG = Path(__file__).resolve().parent
-# Modules that present numbers but never change them: editing them neither
-# invalidates finished runs nor the compiled cache.
-PRESENTATION = {"report.py", "figures.py", "cli.py", "sweep.py", "bench.py", "progress.py",
+# Modules and packages (top level of psph_bench) that present numbers but never
+# change them: editing them neither invalidates finished runs nor the compiled cache.
+PRESENTATION = {"report", "figures.py", "cli.py", "sweep.py", "bench.py", "progress.py",
                 "scene_cost.py", "plot.py", "__init__.py"}
 
 
 def solver_sources() -> list[Path]:
     """The files whose content decides a run's numbers (sorted)."""
     files = [f for f in sorted(_PKG.rglob("*.py"))
-             if not (f.parent == _PKG and f.name in PRESENTATION)]
+             if f.relative_to(_PKG).parts[0] not in PRESENTATION]
     defaults = _PKG.parent / "configs" / "defaults.yaml"
     return files + ([defaults] if defaults.exists() else [])
 

@@ -22,6 +22,8 @@ from typer.testing import CliRunner
 from psph_bench import config as config_mod
 from psph_bench import io, report
 from psph_bench.cli import app
+from psph_bench.report import build, document, gathering, model, provenance, studies, verdicts
+from psph_bench.report.studies import dissipation, parity_pysph
 from psph_bench.runner import run_dir_for, run_one
 
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -188,7 +190,7 @@ def tree(tmp_path_factory):
 
     runner = CliRunner()
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(report, "default_plan", lambda: plan)
+        mp.setattr(studies, "default_plan", lambda: plan)
         first = runner.invoke(app, ["report", "--results", str(root), "--quiet"])
         written_before = sorted(
             p.relative_to(root).as_posix()
@@ -322,7 +324,7 @@ def test_summaries_copied(tree):
     assert len(copied) == 5 + 12
     for p in copied:
         s = json.loads(p.read_text())
-        assert p.relative_to(root).as_posix() == report.summary_relpath(s)
+        assert p.relative_to(root).as_posix() == gathering.summary_relpath(s)
 
 
 def test_failure_leaves_outputs_untouched(tree, monkeypatch):
@@ -389,19 +391,19 @@ def test_ranking_and_verdict():
         s: {"text": f"{v}", "value": v, "paper": p, "paper_text": f"{p}"}
         for s, v, p in (("mpm", 0.02, 0.1), ("gsph", 0.03, 0.07), ("psph", 0.01, 0.02))
     }
-    t = report.Table(
+    t = model.Table(
         "t",
         "T",
         "cite",
         "cap",
         ["mpm", "gsph", "psph"],
-        [report.Row("w", "W", "W", "smaller", cells)],
+        [model.Row("w", "W", "W", "smaller", cells)],
     )
-    report.judge(t, {})
+    verdicts.judge(t, {})
     assert "does **not** hold" in t.verdicts[0]
     assert "does not hold in the one row" in t.verdict and "P-SPH is best there" in t.verdict
     t.rows.append(
-        report.Row(
+        model.Row(
             "r2",
             "r²",
             "r2",
@@ -412,7 +414,7 @@ def test_ranking_and_verdict():
             },
         )
     )
-    report.judge(t, {})
+    verdicts.judge(t, {})
     assert "holds in 1 of the 2 rows" in t.verdict and "P-SPH is best in 2" in t.verdict
 
 
@@ -503,7 +505,7 @@ def test_full_studies_from_synthetic_sweeps(tmp_path):
 def test_time_to_accuracy_interpolates_log_log():
     import pandas as pd
 
-    from psph_bench.report import extra_time_to_accuracy
+    from psph_bench.report.studies.tradeoff import extra_time_to_accuracy
 
     ran = pd.DataFrame({"config": ["sod"] * 3, "scheme": ["mpm"] * 3, "neighbours": [6.0] * 3,
                         "N": [100, 200, 400], "wall_s": [1.0, 4.0, 16.0],
@@ -521,16 +523,16 @@ def test_parity_rows_and_pysph_measurements():
     from types import SimpleNamespace
 
     plan = report.default_plan()
-    parity = [r for r in plan.runs if r.role.startswith(report.PARITY)]
+    parity = [r for r in plan.runs if r.role.startswith(parity_pysph.PARITY)]
     for case in ("sod", "blast"):
-        for key in report.PARITY_SETTINGS:
-            spec = next(r for r in parity if r.role == f"{report.PARITY}{case}_{key}")
+        for key in parity_pysph.PARITY_SETTINGS:
+            spec = next(r for r in parity if r.role == f"{parity_pysph.PARITY}{case}_{key}")
             cfg = config_mod.load(spec.path(), list(spec.overrides))  # valid, gamma 1.4
             assert cfg["gamma"] == 1.4 and spec.scheme == "mpm" and spec.label
-    gauss = next(r for r in parity if r.role == f"{report.PARITY}sod_gaussian")
+    gauss = next(r for r in parity if r.role == f"{parity_pysph.PARITY}sod_gaussian")
     assert config_mod.load(gauss.path(), list(gauss.overrides))["kernel"] == "gaussian"
 
-    runs = [r for r in parity if r.role.startswith(f"{report.PARITY}sod") and r.scheme == "mpm"]
+    runs = [r for r in parity if r.role.startswith(f"{parity_pysph.PARITY}sod") and r.scheme == "mpm"]
     entries = {r.id: SimpleNamespace(summary={
         "case": "riemann", "status": "stable", "metrics": {"l1_rho": 2.5e-3 + i * 1e-4},
         "config": "sod", "scheme": "mpm", "hash": f"h{i}"}) for i, r in enumerate(runs)}
@@ -541,13 +543,13 @@ def test_parity_rows_and_pysph_measurements():
             "default": {"dt_default": 2.68e-3, "dt_quarter": 2.74e-3, "dt_tenth": 2.76e-3},
             "own": {"dt_fortieth": 2.6e-3},
             "gaussian": {"dt_default": 2.29e-3, "dt_quarter": 2.39e-3}}}}}}
-    ex = report.extra_parity(g, paper)
+    ex = parity_pysph.extra_parity(g, paper)
     df = ex.df.set_index("setting")
     assert df.loc["default", "verdict"] == "missed" and df.loc["default", "PySPH 1.0b2"] == 2.38e-3
     assert df.loc["default", "PySPH, same setting, dt/4"] == 2.74e-3
     assert df.loc["default", "PySPH, same setting, dt/10"] == 2.76e-3
     assert df.loc["default", "PySPH 1.0b2, its dt/40"] == 2.6e-3
-    glabel = report.PARITY_SETTINGS["gaussian"][0]
+    glabel = parity_pysph.PARITY_SETTINGS["gaussian"][0]
     assert df.loc[glabel, "PySPH, same setting, its dt"] == 2.29e-3
     assert pd.isna(df.loc[glabel, "verdict"])  # a setting row is not judged against the target
     assert "measured note" in ex.notes
@@ -559,22 +561,22 @@ def test_dissipation_study_runs_and_verdicts():
     from types import SimpleNamespace
 
     plan = report.default_plan()
-    study = [r for r in plan.runs if r.role.startswith(report.STUDY)]
-    assert len(study) == 2 * sum(len(st.keys) * len(st.values) for st in report.STUDIES)
+    study = [r for r in plan.runs if isinstance(r.side, dissipation.StudyRun)]
+    assert len(study) == 2 * sum(len(st.keys) * len(st.values) for st in dissipation.PARAMETERS)
     for r in study:
-        st, key, v = report._study_of(r)
+        st, key, v = r.side.param, r.side.key, r.side.value
         assert key == st.keys[r.scheme] and v in st.values
         assert config_mod.get(config_mod.load(r.path(), list(r.overrides)), key) == v
     # MPM on Sod: alpha_u 0.1 best on L1 rho and W_cd, 1.0 best on L1 P; P-SPH's
     # 0.1 run is inaccurate. The other metrics are absent (not counted). The
     # kernel-average study: hbar lower on L1 rho only, the rest a tie.
     assert len({r.id for r in plan.runs}) == len(plan.runs)  # the report keys entries by id
-    runs = [r for r in study if r.role.startswith(f"{report.STUDY}sod")]
+    runs = [r for r in study if r.side.case == "sod"]
     by_value = {0.1: (1.0, 2.0, 3.0), 0.3: (2.0, 3.0, 2.0), 1.0: (3.0, 4.0, 1.0),
                 "mean": (1.0, 2.0, 3.0), "hbar": (0.9, 2.0, 3.0)}
     entries = {}
     for i, r in enumerate(runs):
-        v = report._study_of(r)[2]
+        v = r.side.value
         l1, wcd, l1p = by_value[v]
         entries[r.id] = SimpleNamespace(summary={
             "case": "riemann", "config": "sod", "scheme": r.scheme, "hash": f"h{i}",
@@ -582,8 +584,8 @@ def test_dissipation_study_runs_and_verdicts():
             "metrics": {"l1_rho": l1, "w_cd_rho": wcd, "l1_p": l1p, "r2_rho": 0.8,
                         "precursor": 0.2 * (1.0 + 1e-5 * (v if isinstance(v, float) else 1))}})
     g = SimpleNamespace(plan=SimpleNamespace(runs=runs), entries=entries)
-    assert report._suite_sources(g) == [] and report._suite_sources(g, parity=True) == []
-    ex = report.extra_dissipation(g)
+    assert provenance.suite_sources(g) == []
+    ex = dissipation.extra_dissipation(g)
     df = ex.df
     assert len(df) == len(runs)
     mine = df[(df["scheme"] == "MPM") & (df["default"] == "yes")]
@@ -612,7 +614,7 @@ def test_dissipation_study_runs_and_verdicts():
     near = df.copy()
     near.loc[near["value"] == "hbar", "L1 ρ"] = 0.97  # a 3 % gain: under the bar
     kern = near[(near["parameter"] == "mpm.dissipation_kernel")]
-    assert report._study_verdict(kern, "MPM", "mpm.dissipation_kernel").endswith(
+    assert dissipation.study_verdict(kern, "MPM", "mpm.dissipation_kernel").endswith(
         "keeps schemes.md's value: no other value stable on both tubes lowers L1 ρ by more "
         "than 5% on both (the best, hbar: -3.0% on sod).")
 
@@ -624,18 +626,18 @@ def test_committed_summary_copies_carry_relative_run_dirs(tmp_path):
     rd.mkdir(parents=True)
     s = {"case": "riemann", "run_dir": str(rd), "wall_s": 0.1234567890123}
     (rd / "summary.json").write_text(json.dumps(s, indent=1))
-    out = json.loads(report._portable_summary(rd, tmp_path))
+    out = json.loads(build.portable_summary(rd, tmp_path))
     assert out == {**s, "run_dir": "runs/sod/mpm/abc"}
     s["run_dir"] = "/elsewhere/runs/x"  # outside the root: kept
     (rd / "summary.json").write_text(json.dumps(s, indent=1))
-    assert json.loads(report._portable_summary(rd, tmp_path))["run_dir"] == "/elsewhere/runs/x"
+    assert json.loads(build.portable_summary(rd, tmp_path))["run_dir"] == "/elsewhere/runs/x"
 
 
 def test_contents_links_every_heading_by_githubs_anchor():
     lines = ["# Title", "## Verdicts at a glance", "text", "### Table 3: Sod's shock tube, density",
              "## Figures\n### fig_gr.png", "### Extra: speed–accuracy (`make bench`, 1.0)",
              "## Figures"]
-    toc = report._contents(lines)
+    toc = document.contents(lines)
     assert toc[:2] == ["## Contents", ""]
     assert toc[2:] == [
         "* [Verdicts at a glance](#verdicts-at-a-glance)",

@@ -1,0 +1,106 @@
+"""The numbers the settling and shock-tube figures draw, read from the picked
+runs' snapshots (``io.read_snapshot``)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from psph_bench import io
+from psph_bench.cases import riemann as riemann_case
+from psph_bench.report.gathering import Gathered, Pick, Source, pick, schemes_in
+from psph_bench.report.model import fmt_num, scheme_label
+
+
+def _snap(src: Source, which: int) -> dict | None:
+    names = src.summary.get("snapshots") or []
+    if not names:
+        return None
+    p = src.run_dir / names[which]
+    if not p.exists():
+        return None
+    return io.read_snapshot(p)
+
+def _panel_title(p: Pick) -> tuple[str, str]:
+    lab = scheme_label(p.scheme)
+    if p.used is None:
+        return lab, ""
+    if p.substituted:
+        return f"{lab} [{p.used.label}]", (
+            f"stands in for N_ngb "
+            f"{fmt_num(p.primary.cfg['neighbours'][p.scheme])}: "
+            f"{p.primary.status}"
+        )
+    return lab, ""
+
+def settling_panels(g: Gathered, role: str = "settling") -> list[dict]:
+    out = []
+    for s in schemes_in(g, role):
+        p = pick(g, role, s)
+        title, sub = _panel_title(p)
+        c = p.primary.cfg
+        d: dict[str, Any] = {
+            "scheme": s,
+            "title": title,
+            "subtitle": sub,
+            "box": tuple(float(b) for b in c["box"]),
+            "status": p.primary.status,
+            "reason": (p.primary.summary or {}).get("status_reason", ""),
+        }
+        if p.used is not None:
+            first, last = _snap(p.used, 0), _snap(p.used, -1)
+            op = p.used.summary.get("order_parameter") or {}
+            st = p.used.summary.get("settling") or {}
+            d.update(
+                {
+                    "x0": None if first is None else first["x"],
+                    "x1": None if last is None else last["x"],
+                    "sig0": op.get("initial"),
+                    "sig1": op.get("final"),
+                    "used_status": p.used.status,
+                    "n_ngb": p.used.summary.get("neighbours_target"),
+                    "gr": st.get("gr"),
+                    "n": p.used.summary.get("n_particles"),
+                }
+            )
+        out.append(d)
+    return out
+
+def shock_panels(g: Gathered, role: str) -> tuple[list[dict], dict]:
+    schemes = schemes_in(g, role)
+    cfg = g.entries[f"{role}/{schemes[0]}"].cfg
+    sol = riemann_case.exact(cfg)
+    info = {
+        "sol": sol,
+        "t": float(cfg["t_end"]),
+        "x0": float(cfg["x0"]),
+        "domain": tuple(cfg["domain"]),
+        "window": riemann_case.window(cfg),
+        "gamma": cfg["gamma"],
+        "name": cfg["_name"],
+    }
+    panels = []
+    for s in schemes:
+        p = pick(g, role, s)
+        title, sub = _panel_title(p)
+        d: dict[str, Any] = {
+            "scheme": s,
+            "title": title,
+            "subtitle": sub,
+            "status": p.primary.status,
+            "reason": (p.primary.summary or {}).get("status_reason", ""),
+        }
+        if p.used is not None:
+            last = _snap(p.used, -1)
+            if last is not None:
+                d.update(
+                    {
+                        "x": last["x"][:, 0],
+                        "rho": last["rho"],
+                        "u": last["v"][:, 0],
+                        "time": last["time"],
+                    }
+                )
+            d["metrics"] = p.used.summary.get("metrics") or {}
+            d["used_status"] = p.used.status
+        panels.append(d)
+    return panels, info

@@ -1,0 +1,123 @@
+"""Parity with PySPH 1.0b2 on its own set-ups (gamma 1.4): L1(rho) of every
+scheme against PySPH's, and MPM beside its default with each setting that
+separates it from PySPH's MPM (extra_parity)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import pandas as pd
+
+from psph_bench import config as config_mod
+from psph_bench.report.gathering import Entry, Gathered, summary_relpath
+from psph_bench.report.model import Extra, scheme_label
+from psph_bench.report.plan import SCHEME_ORDER, RunSpec
+from psph_bench.report.provenance import suite_sources
+from psph_bench.report.study import Build, Study
+
+PARITY = "pysph_"  # role prefix of the runs on PySPH's own set-ups
+PARITY_SETTINGS = {
+    "switch": ("Morris-Monaghan switch", ("mpm.switch=morris_monaghan",)),
+    "cullen_dehnen": ("Cullen-Dehnen switch", ("mpm.switch=cullen_dehnen",)),
+    "price2008": ("Price 2008's α_u = 1", ("mpm.alpha_u=1.0",)),
+    "gaussian": ("PySPH's kernel (Gaussian, h = 1.2 dx)",
+                 ("kernel=gaussian", "neighbours.mpm=7.2")),
+    # PySPH's discretisation whole: its kernel and its dissipation kernel average.
+    "pysph_form": ("PySPH's kernel and dissipation average (hbar)",
+                   ("kernel=gaussian", "neighbours.mpm=7.2", "mpm.dissipation_kernel=hbar")),
+}
+
+
+@dataclass(frozen=True)
+class ParityRun:
+    """A run on PySPH's set-up of ``case``: ``key`` names its PARITY_SETTINGS entry
+    ("" for the scheme's default)."""
+
+    case: str
+    key: str = ""
+
+
+def parity_runs() -> list[RunSpec]:
+    """Every scheme on PySPH's set-ups, and MPM with each of PARITY_SETTINGS."""
+    runs: list[RunSpec] = []
+    for case in ("sod", "blast"):
+        runs += [RunSpec(f"{PARITY}{case}", f"{case}.yaml", s, ("gamma=1.4",),
+                         side=ParityRun(case)) for s in SCHEME_ORDER]
+        runs += [RunSpec(f"{PARITY}{case}_{key}", f"{case}.yaml", "mpm", ("gamma=1.4", *sets),
+                         label=label, side=ParityRun(case, key))
+                 for key, (label, sets) in PARITY_SETTINGS.items()]
+    return runs
+
+
+def _sources(g: Gathered, parity: bool) -> list[tuple[RunSpec, Entry]]:
+    """The runs on PySPH's set-ups (parity) or the paper suite's, with a summary."""
+    if not parity:
+        return suite_sources(g)
+    return [(spec, g.entries[spec.id]) for spec in g.plan.runs
+            if g.entries[spec.id].summary is not None and isinstance(spec.side, ParityRun)]
+
+
+def extra_parity(g: Gathered, paper: dict) -> Extra | None:
+    """L1(rho) on PySPH's set-ups against PySPH 1.0b2, and at the paper's gamma."""
+    ref = paper.get("pysph_parity")
+    recs = []
+    for parity in (True, False):
+        for spec, e in _sources(g, parity):
+            s = e.summary
+            if s.get("case") != "riemann":
+                continue
+            case, key = (spec.side.case, spec.side.key) if parity else (spec.role, "")
+            l1 = (s.get("metrics") or {}).get("l1_rho")
+            pysph = target = verdict = None
+            same, own = {}, {}
+            if parity and ref:
+                # PySPH 1.0b2 itself run with this row's setting, at up to four time steps.
+                measured = ref.get("measured", {}).get(case, {}).get(spec.scheme, {})
+                same = measured.get(key or "default", {})
+                if not spec.label:  # PySPH's own scheme at a refined step
+                    own = measured.get("own", {})
+            if parity and ref and not spec.label:
+                pysph = ref["l1_rho"].get(case, {}).get(spec.scheme)
+                target = ref["target"].get(case, {}).get(spec.scheme)
+                if target is not None:
+                    verdict = ("no result" if l1 is None
+                               else "met" if l1 <= target else "missed")
+            recs.append({
+                "case": case,
+                "γ": float(config_mod.load(spec.path(), list(spec.overrides))["gamma"]),
+                "scheme": scheme_label(spec.scheme),
+                "setting": spec.label or "default",
+                "status": s["status"],
+                "L1 ρ": l1,
+                "PySPH 1.0b2": pysph,
+                "PySPH 1.0b2, its dt/40": own.get("dt_fortieth"),
+                "target (≤)": target,
+                "verdict": verdict,
+                "PySPH, same setting, its dt": same.get("dt_default"),
+                "PySPH, same setting, dt/4": same.get("dt_quarter"),
+                "PySPH, same setting, dt/10": same.get("dt_tenth"),
+                "PySPH, same setting, dt/40": same.get("dt_fortieth"),
+                "summary": summary_relpath(s),
+            })
+    if not recs:
+        return None
+    return Extra(
+        "parity",
+        "Extra: accuracy against PySPH 1.0b2 on its own set-ups (and at the paper's γ)",
+        pd.DataFrame.from_records(recs),
+        [f"{ref['cite']}: Sod 640 + 80 equal-mass particles at t = 0.15, blast wave 400 "
+         "particles at t = 0.0075, L1(ρ) over [−0.4, 0.4]; PySPH's GSPH figure is without its "
+         "hybrid blend and with ADKE conduction, which the suite's default GSPH lacks."
+         if ref else "No PySPH reference values in paper_values.yaml.",
+         "Rows at γ = 1.46 are the paper-suite runs of Tables 3-6 (no PySPH figure exists).",
+         "The switch rows are MPM with mpm.switch = morris_monaghan or cullen_dehnen (α "
+         "between 0.1 and 1); the default keeps α = 1 (schemes.md).",
+         *(ref.get("measured", {}).get("notes", []) if ref else [])],
+    )
+
+
+def build(b: Build) -> None:
+    b.extra(extra_parity(b.g, b.paper))
+
+
+STUDY = Study("parity_pysph", build, runs=tuple(parity_runs()))

@@ -1,0 +1,197 @@
+"""Table 1 (settling: the stable neighbour range per scheme, from the
+neighbour sweep) and its figure (every sweep run's status)."""
+
+from __future__ import annotations
+
+from psph_bench import figures as figs
+from psph_bench.report.analysis import stable_range
+from psph_bench.report.gathering import Gathered, main_variant, pick, schemes_in, sweep_groups
+from psph_bench.report.model import Row, Table, fmt_num, scheme_label
+from psph_bench.report.plan import SCHEME_ORDER, TABLE1_SWEEP, settling_runs
+from psph_bench.report.provenance import run_settings, sweep_scheme_versions, sweep_versions
+from psph_bench.report.study import Build, Study
+from psph_bench.report.verdicts import judge, make_cell
+
+
+def _table1_sweep_cells(g: Gathered, schemes: list[str]) -> tuple[dict, dict]:
+    """Per scheme: {variant: (lo, hi, best)} from the Table-1 sweep (empty if none)."""
+    out: dict[str, dict] = {s: {} for s in schemes}
+    refs: dict[str, dict] = {s: {} for s in schemes}
+    sw = g.sweeps.get("table1")
+    if sw is None:
+        return out, refs
+    for (s, variant), rows in sweep_groups(sw, schemes):
+        out[s][variant] = stable_range(rows)
+        refs[s][variant] = rows
+    return out, refs
+
+def _range_text(r: tuple) -> str:
+    lo, hi, _ = r
+    if lo is None:
+        return "none stable"
+    return f"{fmt_num(lo)}–{fmt_num(hi)}"
+
+def table1(g: Gathered, paper: dict) -> Table:
+    pv = paper["table1"]
+    schemes = [
+        s
+        for s in SCHEME_ORDER
+        if s in set(schemes_in(g, "settling"))
+        or ("table1" in g.sweeps and s in set(g.sweeps["table1"].rows["scheme"]))
+    ]
+    ranges, _ = _table1_sweep_cells(g, schemes)
+    has_sweep = "table1" in g.sweeps
+    rng_cells: dict[str, dict] = {}
+    best_cells: dict[str, dict] = {}
+    width_cells: dict[str, dict] = {}
+    ref = g.sweeps["table1"].index if has_sweep else None
+    for s in schemes:
+        p_lo, p_hi = pv["stable_range"].get(s, [None, None])
+        variants = ranges.get(s, {})
+        if not has_sweep:
+            txt = best = "no sweep"
+            main = (None, None, None)
+        elif not variants:
+            txt = best = "not swept"
+            main = (None, None, None)
+        else:
+            main_key = main_variant(list(variants))
+            main = variants[main_key]
+            variants = {main_key: main, **{k: v for k, v in variants.items() if k != main_key}}
+            if len(variants) == 1:
+                txt = _range_text(main)
+                best = fmt_num(main[2]) if main[2] is not None else "—"
+            else:
+                txt = "; ".join(f"{_range_text(r)} ({v or 'default'})" for v, r in variants.items())
+                best = "; ".join(
+                    f"{fmt_num(r[2]) if r[2] is not None else '—'} ({v or 'default'})"
+                    for v, r in variants.items()
+                )
+        width = (float(main[1]) - float(main[0])) if main[0] is not None else None
+        common = {
+            "status": "stable" if main[0] is not None else "none",
+            "summary": str(ref.relative_to(g.root)) if ref is not None else "",
+            "run_dir": "",
+            # The versions of the scheme's sweep runs, not this report's code.
+            "code_version": sweep_scheme_versions(g.sweeps["table1"], s) if has_sweep else "",
+        }
+        rng_cells[s] = {
+            **common,
+            "text": txt,
+            "value": None,
+            "paper": None,
+            "paper_text": f"{p_lo}–{p_hi}",
+            "lo": main[0],
+            "hi": main[1],
+        }
+        best_cells[s] = {**common, "text": best, "value": main[2], "paper": None, "paper_text": "—"}
+        width_cells[s] = {
+            **common,
+            "text": fmt_num(width) if width is not None else "—",
+            "value": width,
+            "paper": p_hi - p_lo,
+            "paper_text": str(p_hi - p_lo),
+        }
+    rows = [
+        Row("stable_range", "stable range N_i", r"$N_i$", None, rng_cells),
+        Row("range_width", "range width (max − min)", r"width", "wider", width_cells),
+        Row("best", "best count (lowest ς final)", r"best", None, best_cells),
+    ]
+    if "settling" in {s.role for s in g.plan.runs}:
+        used_cells = {}
+        for s in schemes:
+            if f"settling/{s}" not in g.entries:
+                used_cells[s] = {
+                    "text": "—",
+                    "value": None,
+                    "paper": pv["used"].get(s),
+                    "paper_text": fmt_num(pv["used"].get(s)),
+                }
+                continue
+            p = pick(g, "settling", s)
+            c = make_cell(
+                p, lambda x: x.get("neighbours_target"), fmt_num, pv["used"].get(s), tag=False
+            )
+            st = p.primary.status
+            if not p.substituted and p.used is not None:
+                c["text"] = f"{c['text']} ({st})"
+            elif p.used is None:
+                c["text"] = f"{fmt_num(p.primary.cfg['neighbours'][s])} ({st})"
+            used_cells[s] = c
+        rows.append(Row("used", "count used 𝒩_i (status)", r"$\mathcal{N}_i$", None, used_cells))
+    t = Table(
+        "table1",
+        "Table 1: settling, stable neighbour range",
+        pv["cite"],
+        pv["caption"].strip(),
+        schemes,
+        rows,
+        figure="fig_table1.png" if has_sweep else None,
+    )
+    judge(t, {"range_width": fmt_num})
+    covers = []
+    for s in schemes:
+        p_lo, p_hi = pv["stable_range"].get(s, [None, None])
+        variants = ranges.get(s, {})
+        if not variants:
+            covers.append(
+                f"{scheme_label(s)}: not measured ({rng_cells[s]['text']}); the paper "
+                f"claims {p_lo}–{p_hi}."
+            )
+            continue
+        for v, r in variants.items():
+            name = scheme_label(s) + (f" ({v})" if len(variants) > 1 else "")
+            if r[0] is None:
+                covers.append(f"{name}: no stable count measured; the paper claims {p_lo}–{p_hi}.")
+                continue
+            word = "covers" if float(r[0]) <= p_lo and float(r[1]) >= p_hi else "does not cover"
+            covers.append(
+                f"{name}: the measured range {_range_text(r)} {word} the paper's {p_lo}–{p_hi}."
+            )
+    t.verdicts += covers
+    if has_sweep:
+        sw = g.sweeps["table1"]
+        counts = (
+            sorted({float(v) for v in sw.rows["neighbours"]}) if "neighbours" in sw.rows else []
+        )
+        t.settings = [
+            f"sweep `{sw.spec.command()}`: {len(sw.rows)} runs, neighbour counts "
+            f"{', '.join(fmt_num(c) for c in counts)}; index "
+            f"`{sw.index.relative_to(g.root)}`"
+        ] + sweep_versions(sw)
+    t.settings += run_settings(g, "settling")
+    t.notes = [
+        "The range is the contiguous run of `stable` counts around the best count "
+        "(lowest final ς); `stable` means ran to t_end, not unstable, settled "
+        "(final KE ≤ 1e-3 of its peak) and ordered (ς final < ς initial); metrics.md.",
+        "The ranking row compares range widths (max − min count).",
+    ]
+    return t
+
+
+def sweep_ranges(g: Gathered, role: str) -> dict[tuple[str, str], tuple]:
+    """(scheme, variant) -> the stable range of a neighbour sweep (its figure's bars)."""
+    sw = g.sweeps[role]
+    schemes = list(dict.fromkeys(list(SCHEME_ORDER) + list(sw.rows["scheme"].unique())))
+    return {k: stable_range(rows) for k, rows in sweep_groups(sw, schemes)}
+
+
+def build(b: Build) -> None:
+    if "settling" in b.roles or "table1" in b.g.sweeps:
+        b.table(table1(b.g, b.paper))
+    if "table1" in b.g.sweeps:
+        sw = b.g.sweeps["table1"]
+        b.figure(
+            "fig_table1.png",
+            figs.fig_neighbour_sweep(
+                sw.rows,
+                b.paper["table1"]["stable_range"],
+                sweep_ranges(b.g, "table1"),
+                "Neighbour sweep (Table 1)",
+            ),
+            "Status of every settling run of the neighbour sweep, per scheme and neighbour "
+            "count; the measured stable range (bar) and the paper's (grey) beside it.",
+        )
+
+
+STUDY = Study("table1_neighbours", build, runs=tuple(settling_runs()), sweeps=(TABLE1_SWEEP,))
