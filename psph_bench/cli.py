@@ -250,10 +250,9 @@ def report(results: Path = typer.Option(None, "--results", help="results root"),
            workers: int = typer.Option(None, "--workers", help="local worker processes"),
            quiet: bool = typer.Option(False, "--quiet", help="no progress output")) -> None:
     """Regenerate Tables 1-6, the figures and REPORT.md from runs on disk."""
-    from psph_bench.report import build_report
-    from psph_bench.runner import results_root
+    from psph_bench.report import build_report, default_root
 
-    root = results_root(results)
+    root = results if results is not None else default_root()  # created only when written
     missing = build_report(root, run_missing=run_missing, full=full, workers=workers, quiet=quiet)
     if missing:
         typer.echo("error: runs the report needs are missing (nothing was overwritten); "

@@ -73,7 +73,7 @@ def build_tree(root: Path) -> str:
         d.mkdir(parents=True, exist_ok=True)
         shutil.copy(idx, d / "index.csv")
         (d / "sweep.json").write_text(json.dumps({"name": idx.parent.name, "complete": True}))
-    shutil.rmtree(root / "summaries")  # the report writes these itself
+    # summaries/ stays, as in a clone: a default build reads the full-only sweeps from it.
     return str(meta["source_hash"])
 
 

@@ -37,3 +37,20 @@ def _compare(got: dict[str, bytes], want: dict[str, bytes]) -> None:
 def test_report_renders_the_recorded_files(fixture_root, full):
     root, source_hash = fixture_root
     _compare(golden.render_tree(root, source_hash, full), golden.expected(full))
+
+
+def test_default_build_keeps_the_full_sweeps_committed(fixture_root):
+    """A default build renders the full-only sweeps from their committed summaries
+    (every table as the full build's) and rewrites none of those summaries."""
+    from psph_bench.report import default_plan, gather, render
+
+    root, source_hash = fixture_root
+    with golden.patched(source_hash):
+        g = gather(default_plan(), root, full=False)
+        files, notes = render(g)
+    kept = {r for r, sw in g.sweeps.items() if sw.committed}
+    assert kept == {"fine", "tradeoff", "extremes"}
+    assert not [f for f in files if f.startswith(("summaries/sweeps/neighbours_fine",
+                                                  "summaries/sweeps/tradeoff",
+                                                  "summaries/sweeps/extremes"))]
+    assert any("make report-full" in n for n in notes)

@@ -38,7 +38,7 @@ from __future__ import annotations
 from psph_bench.report.analysis import pareto_mask, stable_range
 from psph_bench.report.build import build_report, render, write_outputs
 from psph_bench.report.formats import markdown_table
-from psph_bench.report.gathering import gather, pick
+from psph_bench.report.gathering import default_root, gather, pick
 from psph_bench.report.plan import Plan, RunSpec, SweepSpec
 from psph_bench.report.studies import STUDIES, default_plan
 from psph_bench.report.verdicts import ranking
@@ -50,6 +50,7 @@ __all__ = [
     "SweepSpec",
     "build_report",
     "default_plan",
+    "default_root",
     "gather",
     "markdown_table",
     "pareto_mask",

@@ -11,11 +11,18 @@ from psph_bench import io
 from psph_bench.report import running, studies
 from psph_bench.report.document import report_markdown
 from psph_bench.report.formats import extra_markdown, latex_table, table_csv, table_file_markdown
-from psph_bench.report.gathering import Gathered, gather, resolve_run_dir, summary_relpath
+from psph_bench.report.gathering import (
+    Gathered,
+    default_root,
+    gather,
+    resolve_run_dir,
+    summary_relpath,
+)
 from psph_bench.report.plan import Plan
 from psph_bench.report.provenance import load_paper
 from psph_bench.report.running import say
 from psph_bench.report.study import Build
+from psph_bench.runner import results_root
 
 
 def portable_summary(run_dir: Path, root: Path) -> bytes:
@@ -33,6 +40,17 @@ def portable_summary(run_dir: Path, root: Path) -> bytes:
 def render(g: Gathered) -> tuple[dict[str, bytes], list[str]]:
     """Every output file (path relative to the results root -> bytes), and notes."""
     b = Build(g, load_paper(g.plan.paper))
+    kept = [sw for sw in g.sweeps.values() if sw.committed]
+    if kept:
+        versions = sorted({str(s.get("code_version")) for sw in kept for s in sw.rows["_summary"]})
+        b.note(
+            "Default build: the full studies' sweeps ("
+            + ", ".join(f"`{sw.name}`" for sw in kept)
+            + ") are read from the last full build's summaries under `summaries/` (code version "
+            + ", ".join(versions)
+            + "); their sections, tables and figures are rendered from them unchanged. "
+            "`make report-full` (`psph report --run-missing --full`) reruns them."
+        )
     for st in studies.STUDIES:
         st.build(b)
     tables = dict(sorted(b.tables.items()))  # the paper's order, Table 1 to 6
@@ -51,6 +69,8 @@ def render(g: Gathered) -> tuple[dict[str, bytes], list[str]]:
         if e.summary is not None:
             out[summary_relpath(e.summary)] = portable_summary(e.run_dir, g.root)
     for sw in g.sweeps.values():
+        if sw.committed:
+            continue  # read from these very copies: left untouched
         for _, r in sw.rows.iterrows():
             s = r["_summary"]
             if s:
@@ -71,7 +91,7 @@ def write_outputs(root: Path, files: dict[str, bytes]) -> None:
 
 
 def build_report(
-    root: Path,
+    root: Path | None,
     run_missing: bool = False,
     full: bool = False,
     workers: int | None = None,
@@ -82,7 +102,9 @@ def build_report(
 
     Parameters
     ----------
-    root : the results root.
+    root : the results root (None: the repository's results/); created only
+        when something is run or written, so a report that stops on missing
+        runs leaves a new root uncreated.
     run_missing : run what is missing first (``psph report --run-missing``).
     full : include the fine sweeps, the trade-off and the extremes.
     workers : local worker processes for missing runs and sweeps (default: cores).
@@ -95,19 +117,21 @@ def build_report(
         not empty, nothing was written.
     """
     plan = plan or studies.default_plan()
-    root = Path(root)
+    root = Path(root) if root is not None else default_root()
     g = gather(plan, root, full)
     rounds = 0
     while g.missing and run_missing:
         rounds += 1
         if rounds > 4:
             raise RuntimeError("runs still missing after running them: " + "; ".join(g.missing))
+        results_root(root)  # created (and checked writable) only now that something runs
         running.run_missing(g, workers, quiet)
         g = gather(plan, root, full)
     if g.missing:
         return g.missing
     say("rendering tables and figures", quiet)
     files, notes = render(g)
+    results_root(root)  # created (and checked writable) only now that something is written
     write_outputs(root, files)
     for n in notes:
         say(n, quiet)

@@ -43,8 +43,9 @@ class Entry:
     def has_result(self) -> bool:
         return self.summary is not None and self.status not in NO_RESULT
 
-    def describe(self) -> str:
-        return f"{self.spec.command()}  (-> {self.run_dir})"
+    def describe(self, root: Path | None = None) -> str:
+        """The command that makes this run (with ``--results`` for ``root``) and its directory."""
+        return f"{self.spec.command()}{results_flag(root)}  (-> {self.run_dir})"
 
 @dataclass
 class Source:
@@ -82,6 +83,10 @@ class SweepData:
     index: Path
     rows: pd.DataFrame  # the index, one row per run, plus a `_summary` column of dicts
     swept: list[str]  # the swept columns (those before `config` in the index)
+    #: Read from the copies a full build committed under summaries/ (a default
+    #: build's full-only sweep), not from run directories: left as it is on disk.
+    committed: bool = False
+
 
 @dataclass
 class Gathered:
@@ -93,6 +98,18 @@ class Gathered:
     missing: list[str]
     runs_to_do: list[Entry]
     sweeps_to_do: list[SweepSpec]
+
+def default_root() -> Path:
+    """The results root ``psph`` uses without ``--results``: the repository's results/."""
+    return config_mod.REPO_ROOT / "results"
+
+
+def results_flag(root: Path | None) -> str:
+    """`` --results ROOT`` for a command that must write under ``root``; "" for the default."""
+    if root is None or Path(root).resolve() == default_root().resolve():
+        return ""
+    return f" --results {root}"
+
 
 def summary_relpath(summary: dict) -> str:
     """Where the report copies a run's summary: ``summaries/<config>/<scheme>/<hash>.json``."""
@@ -146,8 +163,9 @@ def _load_index(spec: SweepSpec, root: Path) -> tuple[SweepData | None, str | No
     the current code version.
     """
     path = spec.path()
+    flag = results_flag(root)
     if not path.exists():
-        return None, f"{spec.command()}  (sweep file {rel_config(path)} does not exist)"
+        return None, f"{spec.command()}{flag}  (sweep file {rel_config(path)} does not exist)"
     current = io.code_version()
     current_src = io.source_hash()
     try:
@@ -165,7 +183,7 @@ def _load_index(spec: SweepSpec, root: Path) -> tuple[SweepData | None, str | No
         undone = [d for d in dirs if not (Path(d) / "DONE").exists()]
         if undone:
             return None, (
-                f"{spec.command()}  ({len(undone)} of {len(dirs)} runs not done for "
+                f"{spec.command()}{flag}  ({len(undone)} of {len(dirs)} runs not done for "
                 f"code version {current})"
             )
         if any(getattr(p, "refine", None) for p in sw.parts):
@@ -175,13 +193,13 @@ def _load_index(spec: SweepSpec, root: Path) -> tuple[SweepData | None, str | No
             except (OSError, json.JSONDecodeError):
                 complete = False
             if not complete:
-                return None, f"{spec.command()}  (range refinement not complete: {info_path})"
+                return None, f"{spec.command()}{flag}  (range refinement not complete: {info_path})"
         df = sweep_mod.collect(sw, root)
     else:
         name = _sweep_name(path)
         index = root / "sweeps" / name / "index.csv"
         if not index.exists():
-            return None, f"{spec.command()}  (no index at {index})"
+            return None, f"{spec.command()}{flag}  (no index at {index})"
         df = pd.read_csv(index, keep_default_na=False, na_values=[""])
     df = df.reset_index(drop=True)
     summaries: list[dict | None] = []
@@ -202,7 +220,7 @@ def _load_index(spec: SweepSpec, root: Path) -> tuple[SweepData | None, str | No
             why.append(f"{undone_n} of {len(df)} indexed runs not done")
         if stale:
             why.append(f"{stale} of {len(df)} runs from another code version than {current}")
-        return None, f"{spec.command()}  ({'; '.join(why)}; index {index})"
+        return None, f"{spec.command()}{flag}  ({'; '.join(why)}; index {index})"
     df = df.copy()
     df["_summary"] = summaries
     return SweepData(spec, name, index, df, _swept_columns(list(df.columns))), None
@@ -232,11 +250,14 @@ def gather(plan: Plan, root: Path, full: bool) -> Gathered:
                 to_do.append(e)
         elif _fallback_needed(e, plan, entries) and e.summary is None:
             to_do.append(e)
-    missing += [e.describe() for e in to_do]
+    missing += [e.describe(root) for e in to_do]
     sweeps: dict[str, SweepData] = {}
     sweeps_to_do: list[SweepSpec] = []
     for spec in plan.sweeps:
         if spec.full_only and not full:
+            data = load_committed(spec, root)
+            if data is not None:
+                sweeps[spec.role] = data
             continue
         data, why = _load_index(spec, root)
         if data is None:
@@ -245,6 +266,40 @@ def gather(plan: Plan, root: Path, full: bool) -> Gathered:
         else:
             sweeps[spec.role] = data
     return Gathered(plan, root, full, entries, sweeps, missing, to_do, sweeps_to_do)
+
+
+def load_committed(spec: SweepSpec, root: Path) -> SweepData | None:
+    """A full-only sweep as the last full build left it under ``summaries/``.
+
+    ``summaries/sweeps/<name>/index.csv`` and every row's
+    ``summaries/<config>/<scheme>/<hash>.json``, of whatever code version; None
+    when either is absent. A default build renders the sweep's sections from
+    these (nothing of them is rewritten), so that it keeps what
+    ``make report-full`` made; the report names their code versions.
+    """
+    path = spec.path()
+    if not path.exists():
+        return None
+    name = _sweep_name(path)
+    base = root / "summaries"
+    index = base / "sweeps" / name / "index.csv"
+    if not index.exists():
+        return None
+    df = pd.read_csv(index, keep_default_na=False, na_values=[""])
+    summaries = []
+    for _, row in df.iterrows():
+        rd = row.get("run_dir")
+        f = base / str(row.get("config")) / str(row.get("scheme")) / f"{Path(str(rd)).name}.json"
+        try:
+            summaries.append(json.loads(f.read_text()))
+        except (OSError, json.JSONDecodeError):
+            return None
+    if df.empty:
+        return None
+    df = df.copy()
+    df["_summary"] = summaries
+    return SweepData(spec, name, root / "sweeps" / name / "index.csv", df,
+                     _swept_columns(list(df.columns)), committed=True)
 
 def _fallback_needed(e: Entry, plan: Plan, entries: dict[str, Entry]) -> bool:
     """A stand-in is needed when its primary and every earlier stand-in ran without result."""

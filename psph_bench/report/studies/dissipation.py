@@ -5,6 +5,7 @@ docs/schemes.md's value."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -74,6 +75,15 @@ def study_runs() -> list[RunSpec]:
             for p in PARAMETERS for s, key in p.keys.items() for v in p.values]
 
 
+def _finite(v: Any) -> float | None:
+    """``v`` as a float, None where undefined (None, NaN, infinite)."""
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return None
+    return f if math.isfinite(f) else None
+
+
 def study_verdict(grp: pd.DataFrame, scheme: str, key: str) -> str:
     """Whether the default keeps schemes.md's value or leaves it, against STUDY_DEPART."""
     st = next(st for st in PARAMETERS if key in st.keys.values())
@@ -88,7 +98,10 @@ def study_verdict(grp: pd.DataFrame, scheme: str, key: str) -> str:
             a, b = c[c["value"] == design], c[c["value"] == v]
             if a.empty or b.empty or (b["status"] != "stable").any():
                 return None
-            out[case] = 1.0 - float(b["L1 ρ"].iloc[0]) / float(a["L1 ρ"].iloc[0])
+            la, lb = _finite(a["L1 ρ"].iloc[0]), _finite(b["L1 ρ"].iloc[0])
+            if la is None or lb is None or la == 0:
+                return None  # an undefined L1 compares with nothing
+            out[case] = 1.0 - lb / la
         return out
 
     def said(d: dict[str, float]) -> str:

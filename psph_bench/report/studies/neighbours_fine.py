@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-from psph_bench import figures as figs
 from psph_bench.report.plan import FINE_SWEEP
-from psph_bench.report.studies.table1_neighbours import sweep_ranges
+from psph_bench.report.studies.table1_neighbours import fig_neighbour_sweep, sweep_ranges
 from psph_bench.report.study import Build, Study
 
 
@@ -14,7 +13,7 @@ def build(b: Build) -> None:
     sw = b.g.sweeps["fine"]
     b.figure(
         "fig_table1_fine.png",
-        figs.fig_neighbour_sweep(
+        fig_neighbour_sweep(
             sw.rows,
             b.paper["table1"]["stable_range"],
             sweep_ranges(b.g, "fine"),

@@ -3,7 +3,11 @@ neighbour sweep) and its figure (every sweep run's status)."""
 
 from __future__ import annotations
 
-from psph_bench import figures as figs
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+
+from psph_bench.figures import STATUS_COLOURS, STATUS_ORDER, colour, label, plt, status_of, style
 from psph_bench.report.analysis import stable_range
 from psph_bench.report.gathering import Gathered, main_variant, pick, schemes_in, sweep_groups
 from psph_bench.report.model import Row, Table, fmt_num, scheme_label
@@ -176,6 +180,94 @@ def sweep_ranges(g: Gathered, role: str) -> dict[tuple[str, str], tuple]:
     return {k: stable_range(rows) for k, rows in sweep_groups(sw, schemes)}
 
 
+# --- the figure ---------------------------------------------------------------
+
+
+def fig_neighbour_sweep(rows, paper_ranges: dict, ranges: dict, title: str) -> Figure:
+    """Status per neighbour count per scheme (and variant), with the stable ranges."""
+    df = rows
+    var = "variant" in df.columns
+    keys = list(ranges)
+    with style():
+        fig, ax = plt.subplots(figsize=(9.0, 1.2 + 0.75 * max(len(keys), 1) + 0.9))
+        ylabels = []
+        for k, (scheme, variant) in enumerate(keys):
+            y = len(keys) - 1 - k
+            sub = df[df["scheme"] == scheme]
+            if var:
+                sub = sub[sub["variant"].fillna("").astype(str) == variant]
+            xs = sub["neighbours"].astype(float).to_numpy()
+            st = [status_of(s) for s in sub["status"]]
+            lo, hi, best = ranges[(scheme, variant)]
+            if lo is not None:
+                ax.plot(
+                    [lo, hi],
+                    [y + 0.18, y + 0.18],
+                    color=colour(scheme),
+                    lw=5,
+                    alpha=0.55,
+                    solid_capstyle="butt",
+                )
+                if best is not None:
+                    ax.plot(
+                        [best],
+                        [y + 0.18],
+                        marker="*",
+                        ms=11,
+                        color=colour(scheme),
+                        mec="k",
+                        mew=0.5,
+                        zorder=5,
+                    )
+            pr = paper_ranges.get(scheme)
+            if pr:
+                ax.plot(pr, [y - 0.2, y - 0.2], color="#999999", lw=3, solid_capstyle="butt")
+            ax.scatter(
+                xs,
+                np.full(xs.shape, y),
+                c=[STATUS_COLOURS[s] for s in st],
+                s=46,
+                edgecolors="#333333",
+                linewidths=0.6,
+                zorder=4,
+            )
+            ylabels.append(
+                label(scheme) + (f"\n{variant}" if variant not in ("", "default") else "")
+            )
+        ax.set_yticks(range(len(keys)))
+        ax.set_yticklabels(ylabels[::-1])
+        ax.set_ylim(-0.7, len(keys) - 0.3)
+        ax.set_xscale("log")
+        ax.set_xlabel("target neighbour count N_ngb")
+        ax.grid(axis="y", visible=False)
+        present = [s for s in STATUS_ORDER if s in {status_of(x) for x in df["status"]}]
+        handles = [
+            Line2D(
+                [], [], ls="none", marker="o", ms=7, mfc=STATUS_COLOURS[s], mec="#333333", label=s
+            )
+            for s in present
+        ]
+        handles += [
+            Line2D([], [], color="#777777", lw=5, alpha=0.55, label="measured stable range"),
+            Line2D(
+                [],
+                [],
+                ls="none",
+                marker="*",
+                ms=10,
+                color="#777777",
+                mec="k",
+                label="best count (lowest ς)",
+            ),
+            Line2D([], [], color="#999999", lw=3, label="paper's range (Table 1)"),
+        ]
+        ax.legend(
+            handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=4, fontsize=8.5
+        )
+        ax.set_title(title)
+    return fig
+
+
 def build(b: Build) -> None:
     if "settling" in b.roles or "table1" in b.g.sweeps:
         b.table(table1(b.g, b.paper))
@@ -183,7 +275,7 @@ def build(b: Build) -> None:
         sw = b.g.sweeps["table1"]
         b.figure(
             "fig_table1.png",
-            figs.fig_neighbour_sweep(
+            fig_neighbour_sweep(
                 sw.rows,
                 b.paper["table1"]["stable_range"],
                 sweep_ranges(b.g, "table1"),

@@ -3,9 +3,14 @@ also from the shared start), g(r), and every settling run (extra_settling)."""
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 import pandas as pd
+from matplotlib.figure import Figure
 
 from psph_bench import figures as figs
+from psph_bench.figures import colour, pct, plt, style
 from psph_bench.report.gathering import Gathered, pick, schemes_in, summary_relpath
 from psph_bench.report.model import Extra, Row, Table, fmt2, fmt_num, scheme_label
 from psph_bench.report.panels import settling_panels
@@ -155,6 +160,57 @@ def extra_settling(g: Gathered) -> Extra:
     )
 
 
+# --- the figure ---------------------------------------------------------------
+
+
+def fig_gr(panels: list[dict]) -> Figure:
+    """g(r) of the settled states, r in units of the hexagonal spacing d_l."""
+    from psph_bench.analysis.order import hex_spacing, rdf
+
+    with style():
+        fig, ax = plt.subplots(figsize=(7.5, 4.6))
+        ref_drawn = False
+        for p in panels:
+            gr = p.get("gr")
+            if not gr:
+                continue
+            box = p["box"]
+            n = p.get("n") or 980
+            d_l = hex_spacing(int(n), float(box[0] * box[1]))
+            r = np.asarray(gr["r"], float) / d_l
+            g = np.asarray(gr["g"], float)
+            ax.plot(
+                r, g, color=colour(p["scheme"]), label=f"{p['title']} (ς {pct(p.get('sig1'))})"
+            )
+            if not ref_drawn and p.get("x0") is not None:
+                r0, g0 = rdf(np.asarray(p["x0"])[:, :2], box, nbins=len(r))
+                ax.plot(
+                    r0 / d_l,
+                    g0,
+                    color="#999999",
+                    lw=1.0,
+                    ls="--",
+                    label=f"{p['title']} start (ς {pct(p.get('sig0'))})",
+                )
+                ref_drawn = True
+        for k, shell in enumerate((1.0, math.sqrt(3), 2.0, math.sqrt(7), 3.0)):
+            ax.axvline(
+                shell,
+                color="#777777",
+                lw=0.7,
+                ls=":",
+                label="hexagonal lattice shells" if k == 0 else None,
+            )
+        ax.axhline(1.0, color="#555555", lw=0.7)
+        ax.set_xlabel("r / d_l  (d_l: hexagonal spacing at the same density)")
+        ax.set_ylabel("g(r)")
+        ax.set_xlim(0, 5.0)
+        ax.set_ylim(0, None)
+        ax.legend(loc="lower right")
+        ax.set_title("Radial distribution function of the settled states")
+    return fig
+
+
 def build(b: Build) -> None:
     if "settling" not in b.roles:
         return
@@ -190,7 +246,7 @@ def build(b: Build) -> None:
     if any(p.get("gr") for p in panels):
         b.figure(
             "fig_gr.png",
-            figs.fig_gr(panels),
+            fig_gr(panels),
             "Radial distribution function g(r) of the settled states, r in units of the "
             "hexagonal spacing d_l; the shells of a perfect hexagonal lattice are marked.",
         )

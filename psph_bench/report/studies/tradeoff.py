@@ -6,8 +6,10 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+from matplotlib.figure import Figure
+from matplotlib.transforms import Bbox
 
-from psph_bench import figures as figs
+from psph_bench.figures import SCHEME_MARKERS, colour, label, num_key, plt, short, style
 from psph_bench.report.analysis import pareto_mask, sweep_frame
 from psph_bench.report.gathering import SweepData
 from psph_bench.report.model import Extra
@@ -143,6 +145,126 @@ def tradeoff_csv(trade: pd.DataFrame) -> pd.DataFrame:
     return df.sort_values(["case", "scheme", "neighbours", "n_particles"]).reset_index(drop=True)
 
 
+# --- the figure ---------------------------------------------------------------
+
+
+def fig_tradeoff(df, case: str) -> Figure:
+    """L1(ρ) against loop wall time, log-log, one line per scheme, Pareto front marked.
+
+    An undefined L1 or time (None) is NaN here: the point is not drawn."""
+    df = df.assign(**{c: pd.to_numeric(df[c], errors="coerce")
+                      for c in ("wall_s", "l1_rho") if c in df.columns})
+    with style():
+        fig, ax = plt.subplots(figsize=(7.6, 5.2))
+        tags = []
+        groups = [
+            c
+            for c in ("variant", "neighbours")
+            if c in df.columns and df[c].astype(str).nunique() > 1
+        ]
+        for keys, sub in df.groupby(["scheme"] + groups):
+            keys = keys if isinstance(keys, tuple) else (keys,)
+            scheme = keys[0]
+            extra = ", ".join(
+                f"{c} {short(str(v))}" for c, v in zip(groups, keys[1:], strict=True)
+            )
+            sub = sub.sort_values("wall_s")
+            mine = df[df["scheme"] == scheme]
+            rank = 0
+            if groups:
+                vals = sorted(mine[groups[0]].astype(str).unique(), key=num_key)
+                rank = vals.index(str(keys[1]))
+            ax.plot(
+                sub["wall_s"],
+                sub["l1_rho"],
+                marker=SCHEME_MARKERS.get(scheme, "o"),
+                ms=6,
+                ls=["-", "--", "-.", ":"][rank % 4],
+                color=colour(scheme),
+                label=label(scheme) + (f" ({extra})" if extra else ""),
+            )
+            if "N" in sub.columns:
+                for _, r in sub.iterrows():
+                    if np.isfinite(r["wall_s"]) and np.isfinite(r["l1_rho"]):
+                        tags.append(ax.annotate(
+                            f"{int(r['N'])}",
+                            (r["wall_s"], r["l1_rho"]),
+                            textcoords="offset points",
+                            xytext=LABEL_OFFSETS[0],
+                            fontsize=7,
+                            color=colour(scheme),
+                        ))
+        front = df[df["pareto"]].sort_values("wall_s")
+        if not front.empty:
+            ax.step(
+                front["wall_s"],
+                front["l1_rho"],
+                where="post",
+                color="k",
+                lw=1.0,
+                ls=":",
+                label="Pareto front (no run both faster and more accurate)",
+            )
+            ax.scatter(
+                front["wall_s"],
+                front["l1_rho"],
+                s=140,
+                facecolors="none",
+                edgecolors="k",
+                lw=1.0,
+                zorder=5,
+            )
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.autoscale_view()
+        _plain_log_ticks(ax)
+        ax.set_xlabel("solver loop wall time (s)")
+        ax.set_ylabel("L1(ρ) in the evaluation window")
+        ax.set_title(f"Speed–accuracy trade-off: {case} (labels: particle count N)")
+        ax.legend(fontsize=8)
+        _declutter(fig, tags)
+    return fig
+
+
+def _plain_log_ticks(ax) -> None:
+    from matplotlib.ticker import FuncFormatter, NullFormatter
+
+    fmt = FuncFormatter(lambda v, _pos: f"{v:g}")
+    for axis, lim in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
+        axis.set_major_formatter(fmt)
+        few = lim[0] > 0 and np.log10(lim[1] / lim[0]) < 1.3
+        axis.set_minor_formatter(fmt if few else NullFormatter())
+    ax.tick_params(which="minor", labelsize=8)
+
+
+LABEL_OFFSETS = ((6, 1), (6, -9), (-20, 1), (-20, -9), (1, 7), (1, -15), (10, 9), (10, -17))
+
+
+def _declutter(fig: Figure, tags: list) -> None:
+    """Move each point label to the first offset where it overlaps no marker
+    and no label placed before it; a label with no free place is hidden (its
+    line's other labels still give the sequence)."""
+    if not tags:
+        return
+    fig.canvas.draw()  # run the layout so that extents are final
+    renderer = fig.canvas.get_renderer()
+    ax = tags[0].axes
+    r = 4.5 * fig.dpi / 72  # a marker's half-size in pixels (markers are 6 points)
+    placed = [Bbox.from_extents(px - r, py - r, px + r, py + r)
+              for line in ax.get_lines() if line.get_marker() not in (None, "None", "")
+              for px, py in ax.transData.transform(line.get_xydata())
+              if np.isfinite(px) and np.isfinite(py)]
+    for t in tags:
+        for off in LABEL_OFFSETS:
+            t.xyann = off
+            box = t.get_window_extent(renderer)
+            if not any(box.overlaps(b) for b in placed):
+                placed.append(box)
+                break
+        else:
+            t.set_visible(False)
+
+
 def build(b: Build) -> None:
     if "tradeoff" not in b.g.sweeps:
         return
@@ -152,7 +274,7 @@ def build(b: Build) -> None:
     for case, sub in trade.groupby("config"):
         b.figure(
             f"tradeoff_{case}.png",
-            figs.fig_tradeoff(sub, str(case)),
+            fig_tradeoff(sub, str(case)),
             f"Speed–accuracy trade-off on {case}: L1(ρ) against the solver loop's wall "
             "time, one line per scheme; the Pareto front (runs no other run beats on both) "
             "is marked.",
