@@ -35,7 +35,7 @@ PARAMETERS = (
     Parameter("α_u", {"mpm": "mpm.alpha_u", "psph": "psph.alpha_u"}, (0.1, 0.3, 1.0), 1.0),
     Parameter("dissipation kernel", {"mpm": "mpm.dissipation_kernel"}, ("mean", "hbar"), "mean"),
 )
-#: A default leaves schemes.md's value only for one that lowers L1(rho) by more
+#: A default leaves docs/schemes.md's value only for one that lowers L1(rho) by more
 #: than this fraction on both shock tubes, stable on both: the bar that keeps
 #: a one-percent difference from rewriting the design.
 STUDY_DEPART = 0.05
@@ -85,7 +85,7 @@ def _finite(v: Any) -> float | None:
 
 
 def study_verdict(grp: pd.DataFrame, scheme: str, key: str) -> str:
-    """Whether the default keeps schemes.md's value or leaves it, against STUDY_DEPART."""
+    """Whether the default keeps docs/schemes.md's value or leaves it, against STUDY_DEPART."""
     st = next(st for st in PARAMETERS if key in st.keys.values())
     design = value_text(st.design)
     default = grp.loc[grp["default"] == "yes", "value"]

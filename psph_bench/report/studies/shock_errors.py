@@ -12,12 +12,14 @@ from psph_bench.report.provenance import suite_sources
 from psph_bench.report.study import Build, Study
 
 
+def _riemann(g: Gathered):
+    """(spec, summary) of the paper suite's shock-tube runs with a summary."""
+    return [(spec, e.summary) for spec, e in suite_sources(g) if e.summary.get("case") == "riemann"]
+
+
 def extra_l1(g: Gathered) -> Extra:
     recs = []
-    for spec, e in suite_sources(g):
-        s = e.summary
-        if s.get("case") != "riemann":
-            continue
+    for spec, s in _riemann(g):
         m = s.get("metrics") or {}
         recs.append(
             {
@@ -48,10 +50,7 @@ def extra_l1(g: Gathered) -> Extra:
 
 def extra_features(g: Gathered) -> Extra:
     recs = []
-    for spec, e in suite_sources(g):
-        s = e.summary
-        if s.get("case") != "riemann":
-            continue
+    for spec, s in _riemann(g):
         widths = (s.get("metrics") or {}).get("widths") or {}
         for fld in ("rho", "u"):
             for w in widths.get(fld) or []:

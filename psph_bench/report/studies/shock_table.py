@@ -6,9 +6,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
+from psph_bench import figures as figs
 from psph_bench.report.gathering import Gathered, pick, schemes_in
 from psph_bench.report.model import Row, Table, fmt4
+from psph_bench.report.panels import shock_panels
 from psph_bench.report.provenance import run_settings
+from psph_bench.report.study import Build
 from psph_bench.report.verdicts import judge, make_cell
 
 _SHOCK_ROWS = (
@@ -60,3 +63,14 @@ def shock_table(g: Gathered, paper: dict, name: str, role: str) -> Table:
             "the full width at half maximum of the velocity blip there (metrics.md)."
         )
     return t
+
+
+def build_tube(b: Build, role: str, names: tuple[str, str], figure: str, title: str,
+               caption: str) -> None:
+    """A shock tube's two tables (density, velocity) and its figure, where ``role`` is planned."""
+    if role not in b.roles:
+        return
+    for name in names:
+        b.table(shock_table(b.g, b.paper, name, role))
+    panels, info = shock_panels(b.g, role)
+    b.figure(figure, figs.fig_shock(panels, info, title), caption)

@@ -271,19 +271,20 @@ def fig_neighbour_sweep(rows, paper_ranges: dict, ranges: dict, title: str) -> F
 def build(b: Build) -> None:
     if "settling" in b.roles or "table1" in b.g.sweeps:
         b.table(table1(b.g, b.paper))
-    if "table1" in b.g.sweeps:
-        sw = b.g.sweeps["table1"]
-        b.figure(
-            "fig_table1.png",
-            fig_neighbour_sweep(
-                sw.rows,
-                b.paper["table1"]["stable_range"],
-                sweep_ranges(b.g, "table1"),
-                "Neighbour sweep (Table 1)",
-            ),
-            "Status of every settling run of the neighbour sweep, per scheme and neighbour "
-            "count; the measured stable range (bar) and the paper's (grey) beside it.",
-        )
+    sweep_figure(
+        b, "table1", "fig_table1.png", "Neighbour sweep (Table 1)",
+        "Status of every settling run of the neighbour sweep, per scheme and neighbour "
+        "count; the measured stable range (bar) and the paper's (grey) beside it.",
+    )
+
+
+def sweep_figure(b: Build, role: str, name: str, title: str, caption: str) -> None:
+    """A neighbour sweep's figure (statuses, measured and paper ranges), where it was gathered."""
+    sw = b.g.sweeps.get(role)
+    if sw is not None:
+        fig = fig_neighbour_sweep(sw.rows, b.paper["table1"]["stable_range"],
+                                  sweep_ranges(b.g, role), title)
+        b.figure(name, fig, caption)
 
 
 STUDY = Study("table1_neighbours", build, runs=tuple(settling_runs()), sweeps=(TABLE1_SWEEP,))

@@ -2,22 +2,18 @@
 
 from __future__ import annotations
 
-from psph_bench import figures as figs
-from psph_bench.report.panels import shock_panels
 from psph_bench.report.plan import suite_runs
-from psph_bench.report.studies.shock_table import shock_table
+from psph_bench.report.studies.shock_table import build_tube
 from psph_bench.report.study import Build, Study
 
 
 def build(b: Build) -> None:
-    if "sod" not in b.roles:
-        return
-    b.table(shock_table(b.g, b.paper, "table3", "sod"))
-    b.table(shock_table(b.g, b.paper, "table4", "sod"))
-    panels, info = shock_panels(b.g, "sod")
-    b.figure(
+    build_tube(
+        b,
+        "sod",
+        ("table3", "table4"),
         "fig3_sod.png",
-        figs.fig_shock(panels, info, "Sod's shock tube"),
+        "Sod's shock tube",
         "Sod's shock tube at t_end: density (top) and velocity (bottom) per scheme; exact "
         "solution as a line, particles as dots, exact wave positions dashed (RH/RT: "
         "rarefaction head/tail, CD: contact, SW: shock), outside the evaluation window "
