@@ -1,4 +1,7 @@
-"""The report's figures (matplotlib, Agg, the house style ``psph.mplstyle``).
+"""The figures shared by the report, ``psph plot`` and ``psph exact``
+(matplotlib, Agg, the house style ``psph.mplstyle``): settling and shock-tube
+panels, the exact solution, and the house style, colours and helpers that the
+report's study modules (``psph_bench.report.studies``) draw their own figures with.
 
 Every function takes plain numbers and arrays (gathered by
 :mod:`psph_bench.report`) and returns a :class:`matplotlib.figure.Figure`;
