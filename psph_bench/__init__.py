@@ -9,11 +9,10 @@ from pathlib import Path
 __version__ = "0.1.0"
 
 _PKG = Path(__file__).resolve().parent
-# Modules and packages (directories) of psph_bench that present numbers but
-# never change them: editing them neither invalidates finished runs nor the
-# compiled cache.
-PRESENTATION = {"report.py", "figures.py", "cli.py", "bench.py", "progress.py",
-                "scene_cost.py", "plot.py", "__init__.py", "sweeps"}
+# Modules and packages (top level of psph_bench) that present numbers but never
+# change them: editing them neither invalidates finished runs nor the compiled cache.
+PRESENTATION = {"report", "sweeps", "figures.py", "cli.py", "bench.py", "progress.py",
+                "scene_cost.py", "plot.py", "__init__.py"}
 
 
 def solver_sources() -> list[Path]:

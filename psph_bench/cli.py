@@ -361,15 +361,6 @@ def sweep(config: Path = typer.Argument(None, metavar="CONFIG", help="a sweep YA
         raise typer.Exit(1)
 
 
-def _with_results(line: str, root: Path) -> str:
-    """A missing-run line ``"psph run ...  (why)"`` with ``--results ROOT`` added
-    to its command, so that it writes where this report reads."""
-    cmd, sep, why = line.partition("  (")
-    if not cmd.startswith("psph ") or "--results" in cmd:
-        return line
-    return f"{cmd} --results {root}{sep}{why}"
-
-
 @app.command(epilog=_epilog("psph report --run-missing --workers 2"))
 @_guard
 def report(results: Path = typer.Option(None, "--results", metavar="DIR", help=RESULTS_HELP),
@@ -382,18 +373,18 @@ def report(results: Path = typer.Option(None, "--results", metavar="DIR", help=R
            quiet: bool = typer.Option(False, "--quiet/--no-quiet", help="no progress output")
            ) -> None:
     """Regenerate Tables 1-6, the figures and REPORT.md from runs on disk."""
-    from psph_bench.report import build_report
-    from psph_bench.runner import results_root
+    from psph_bench.report import build_report  # lazy: see the module docstring
+    from psph_bench.runner import results_root  # lazy: see the module docstring
 
     if workers is not None and workers < 1:
         raise ConfigError("--workers", None, f"must be >= 1, got {workers}")
-    root = results_root(results)
+    root = results_root(results)  # checked writable, created only when written
     missing = build_report(root, run_missing=run_missing, full=full, workers=workers, quiet=quiet)
     if missing:
         typer.echo("error: runs the report needs are missing (nothing was overwritten); "
                    "rerun with --run-missing:", err=True)
         for m in missing:
-            typer.echo(f"  {_with_results(m, root) if results is not None else m}", err=True)
+            typer.echo(f"  {m}", err=True)  # each command carries the --results it needs
         raise typer.Exit(EXIT_BAD_INPUT)
     typer.echo(f"report written to {root / 'REPORT.md'}")
 

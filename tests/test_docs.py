@@ -21,11 +21,6 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 
-# psph_bench/report.py and psph_bench/sweep.py are being split into the
-# packages psph_bench/report/ and psph_bench/sweeps/ on other branches, whose
-# authors fix the design-file references they move (issue 14). Skipped until
-# that work is merged; the lead removes this skip at the merge.
-SKIP = {"psph_bench/report.py", "psph_bench/sweep.py"}
 
 #: A path ending in .md: segments of word characters, dots and dashes.
 REF = re.compile(r"(?<![\w./-])((?:[\w.-]+/)*[\w.-]*\w\.md)\b")
@@ -62,7 +57,7 @@ def _rel(p: Path) -> str:
 
 def python_files() -> list[Path]:
     files = sorted((ROOT / "psph_bench").rglob("*.py")) + sorted((ROOT / "tests").rglob("*.py"))
-    return [f for f in files if _rel(f) not in SKIP]
+    return files
 
 
 def markdown_files() -> list[Path]:
