@@ -12,6 +12,8 @@ are kept in ``loop_s_repeats`` so the spread shows.
 This is a benchmark, never a test: nothing here asserts a speed.
 """
 
+# lazy imports: every measurement runs in a fresh subprocess that sets its thread count before
+# numba and the schemes are imported.
 from __future__ import annotations
 
 import argparse

@@ -15,6 +15,8 @@ The commands import the suite's modules inside their functions on purpose:
 numba and the compiled schemes.
 """
 
+# lazy imports: the commands import the suite inside their functions so that `psph --help`,
+# `--version` and `list` start without numba and the compiled schemes.
 from __future__ import annotations
 
 import json

@@ -18,6 +18,8 @@ Range notation: ``"> 0"``, ``">= 0"``, ``"<= 1"``, ``"(0, 1.1]"``,
 number must be finite.
 """
 
+# lazy imports: config reaches the scheme and case registries on first use, so that importing it
+# (the sweep driver, the CLI's help) imports no numba.
 from __future__ import annotations
 
 import copy

@@ -11,6 +11,8 @@ Reads only completed run directories (``DONE`` present) and changes nothing
 in them; the figure is written whole or not at all.
 """
 
+# lazy imports: psph plot validates its arguments before importing the scheme registry (numba)
+# and matplotlib.
 from __future__ import annotations
 
 import json

@@ -20,6 +20,8 @@ results are identical where the extra terms are zero:
 Writes results/tables/scene_cost.{md,csv}. A measurement, not a test.
 """
 
+# lazy imports: each cost row is measured in a process that imports numba and the schemes only
+# once its thread count is set.
 from __future__ import annotations
 
 import sys

@@ -1,4 +1,4 @@
-"""Imports in layers (issue 14, item 4) for config, runner, cases, schemes, io, cli.
+"""Imports in layers (issue 14, item 4): private names, the lower layers, the runner's hooks.
 
 Read from the AST, so nothing is imported to check it.
 """
@@ -12,9 +12,6 @@ import pytest
 from tests.conftest import REPO
 
 PKG = REPO / "psph_bench"
-MINE = ["config.py", "runner.py", "cli.py", "io.py", "progress.py", "errors.py",
-        "exact/riemann.py", "cases/__init__.py", "cases/shock_tube.py", "cases/settling.py",
-        "schemes/__init__.py"]
 
 
 def _imports(path):
@@ -35,7 +32,10 @@ def _imports(path):
     return out
 
 
-@pytest.mark.parametrize("name", MINE)
+ALL = sorted(p.relative_to(PKG).as_posix() for p in PKG.rglob("*.py"))
+
+
+@pytest.mark.parametrize("name", ALL)
 def test_no_private_name_imported_across_modules(name):
     for module, names, _ in _imports(PKG / name):
         private = [n for n in names if n.startswith("_") and n != "__version__"]

@@ -45,7 +45,7 @@ class Extra:
 
 def scheme_label(scheme: str) -> str:
     """The scheme's display name (its module's ``LABEL``)."""
-    from psph_bench.schemes import SCHEMES  # the scheme registry imports numba: only when asked
+    from psph_bench.schemes import SCHEMES  # lazy: the scheme registry imports numba
 
     mod = SCHEMES.get(scheme)
     return getattr(mod, "LABEL", scheme.upper()) if mod is not None else scheme.upper()

@@ -16,6 +16,9 @@ counts between the last stable and the first non-stable count until they are
 adjacent; those runs join the index with ``refined = True``.
 """
 
+# lazy imports: the sweep package imports no numba at import time (psph sweep's argument checks
+# and the report's planning stay fast); the runner and the scheme registry come in when a run
+# needs them.
 from __future__ import annotations
 
 import sys

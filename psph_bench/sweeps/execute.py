@@ -32,6 +32,9 @@ and the workers are stopped: their run directories lack DONE and are redone
 next time. This module imports no numba at module level.
 """
 
+# lazy imports: the sweep package imports no numba at import time (psph sweep's argument checks
+# and the report's planning stay fast); the runner and the scheme registry come in when a run
+# needs them.
 from __future__ import annotations
 
 import concurrent.futures as cf

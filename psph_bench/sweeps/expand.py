@@ -6,6 +6,9 @@ the layer that set the offending key (``--set``, the sweep file's ``set``,
 before any directory exists.
 """
 
+# lazy imports: the sweep package imports no numba at import time (psph sweep's argument checks
+# and the report's planning stay fast); the runner and the scheme registry come in when a run
+# needs them.
 from __future__ import annotations
 
 import itertools

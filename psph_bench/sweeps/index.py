@@ -10,6 +10,9 @@ run's summary, e.g. ``r2_u`` of a stationary contact) is an empty cell:
 undefined, never a number.
 """
 
+# lazy imports: the sweep package imports no numba at import time (psph sweep's argument checks
+# and the report's planning stay fast); the runner and the scheme registry come in when a run
+# needs them.
 from __future__ import annotations
 
 import json

@@ -31,6 +31,9 @@ another scheme's section (``psph.epsilon`` for MPM) does not apply to that
 scheme.
 """
 
+# lazy imports: the sweep package imports no numba at import time (psph sweep's argument checks
+# and the report's planning stay fast); the runner and the scheme registry come in when a run
+# needs them.
 from __future__ import annotations
 
 import difflib

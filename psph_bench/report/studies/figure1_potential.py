@@ -8,49 +8,15 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from psph_bench import figures as figs
-from psph_bench.figures import FigureUnavailable, plt, style
+from psph_bench.figures import plt, style
 from psph_bench.report.study import Build, Study
+from psph_bench.schemes import psph
 
 # --- the figure ---------------------------------------------------------------
 
 
-def _psph_functions():
-    try:
-        from psph_bench.schemes import psph
-    except ImportError as exc:  # pragma: no cover - the package always has it
-        raise FigureUnavailable(f"psph_bench.schemes.psph cannot be imported ({exc})") from None
-    need = ("phi", "force_shape", "Phi")
-    lacking = [n for n in need if not callable(getattr(psph, n, None))]
-    if lacking:
-        raise FigureUnavailable(
-            "psph_bench.schemes.psph does not provide "
-            + ", ".join(lacking)
-            + " (phi(q, eps, zeta, sigma), force_shape(q, eps, zeta), Phi(q, eps, zeta), q0) yet"
-        )
-    return psph
-
-
-def _q0(psph, eps: float, zeta: float) -> float:
-    q0 = getattr(psph, "q0", None)
-    if callable(q0):
-        try:
-            return float(q0(eps, zeta))
-        except TypeError:
-            pass
-    from scipy.optimize import brentq
-
-    def f(q):
-        return float(np.asarray(psph.force_shape(np.array([q]), eps, zeta)).ravel()[0])
-
-    a, b = 0.9 * eps + 1e-6, 1.0 - 1e-7
-    if f(a) * f(b) >= 0:
-        return float("nan")
-    return float(brentq(f, a, b, xtol=1e-12))
-
-
 def fig_potential(paper_fig1: dict | None = None) -> Figure:
     """φ, Φ (top) and f (bottom) against q for the paper's Figure 1 and the defaults."""
-    psph = _psph_functions()
     p1 = paper_fig1 or {"h": 3.0, "epsilon": 0.6, "zeta": 1.25, "sigma": 1.0}
     sets = [
         (
@@ -70,7 +36,7 @@ def fig_potential(paper_fig1: dict | None = None) -> Figure:
             phi = np.asarray(psph.phi(q, eps, zeta, sigma), float)
             Phi = np.asarray(psph.Phi(q, eps, zeta), float)
             f = np.asarray(psph.force_shape(q, eps, zeta), float)
-            q0 = _q0(psph, eps, zeta)
+            q0 = psph.q0(eps, zeta)
             top, bot = axes[0, j], axes[1, j]
             top.plot(q, phi, color="#0072B2", label="φ(q), eq. 12 (the paper's Figure 1)")
             top.plot(q, Phi, color="#D55E00", ls="--", label="Φ(q) = ∫$_q^1$ f ds (true potential)")

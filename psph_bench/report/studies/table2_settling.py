@@ -10,6 +10,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from psph_bench import figures as figs
+from psph_bench.analysis.order import hex_spacing, rdf
 from psph_bench.figures import colour, pct, plt, style
 from psph_bench.report.gathering import Gathered, pick, schemes_in, summary_relpath
 from psph_bench.report.model import Extra, Row, Table, fmt2, fmt_num, scheme_label
@@ -165,8 +166,6 @@ def extra_settling(g: Gathered) -> Extra:
 
 def fig_gr(panels: list[dict]) -> Figure:
     """g(r) of the settled states, r in units of the hexagonal spacing d_l."""
-    from psph_bench.analysis.order import hex_spacing, rdf
-
     with style():
         fig, ax = plt.subplots(figsize=(7.5, 4.6))
         ref_drawn = False
