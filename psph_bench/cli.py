@@ -1,4 +1,4 @@
-"""The ``psph`` command line (cli.md): list, exact, run, sweep, report.
+"""The ``psph`` command line (cli.md): list, exact, run, sweep, report, score.
 
 Bad input raises :class:`~psph_bench.config.ConfigError` anywhere below;
 :func:`_guard` turns it into one line on stderr and exit code 2, before any
@@ -263,6 +263,19 @@ def report(results: Path = typer.Option(None, "--results", help="results root"),
         raise typer.Exit(EXIT_BAD_INPUT)
     typer.echo(f"report written to {root / 'REPORT.md'}")
 
+
+@app.command()
+@_guard
+def score(files: list[Path] = typer.Argument(..., help="snapshots: the suite's, SWIFT's, PySPH's (hdf5, npz)"),
+          case: Path = typer.Option(..., "--case", help="the case config to score against"),
+          set_: list[str] = typer.Option([], "--set", help="override KEY=VALUE of the case"),
+          json_out: bool = typer.Option(False, "--json", help="one JSON object per file")) -> None:
+    """Score other codes' snapshots with the suite's metrics, against the case's
+    exact solution at each snapshot's time, in the case's window."""
+    from psph_bench.peers import score as score_mod
+
+    results = score_mod.score_files(files, case, set_)
+    typer.echo(score_mod.format_json(results) if json_out else score_mod.format_table(results))
 
 def main() -> None:  # pragma: no cover
     app()

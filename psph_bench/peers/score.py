@@ -1,0 +1,211 @@
+"""``psph score``: the suite's metrics for any code's snapshot.
+
+A snapshot is scored by the case's own analysis (``CASES[case].analyse``,
+the function the runner calls on a run's final state), against the case's
+exact solution at the snapshot's time and with the case's window, so a
+score and a run's own metrics are one computation. Everything that can be
+wrong with the input (the file, the case, the match between the two) is a
+:class:`~psph_bench.config.ConfigError`, raised before anything is printed.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from psph_bench import config as config_mod
+from psph_bench.config import ConfigError
+from psph_bench.errors import Infeasible
+from psph_bench.peers.readers import Snapshot, read
+
+#: A snapshot time this close (relative) to the case's t_end is t_end itself:
+#: the suite's last step lands on t_end to round-off, and its run's metrics
+#: were computed at t_end.
+T_MATCH = 1e-9
+#: Relative tolerance of the domain / box comparison.
+BOX_TOL = 1e-6
+#: The riemann metrics in table order (summary.json's ``metrics`` keys).
+RIEMANN_ROWS = ("l1_rho", "l1_u", "l1_p", "l1_e", "r2_rho", "r2_u", "w_rt_rho", "w_cd_rho",
+                "w_sw_rho", "w_rt_u", "w_cd_u", "w_sw_u", "precursor", "entropy_error")
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    return obj
+
+
+def load_case(case: str | Path, overrides: list[str] | None = None) -> dict:
+    """The case configuration, checked to be one ``psph score`` can score."""
+    from psph_bench.cases import CASES
+
+    cfg = config_mod.load(case, overrides or [])
+    if cfg["case"] not in ("riemann", "settling"):
+        raise ConfigError(str(case), "case", f"psph score cannot score case '{cfg['case']}' "
+                          "(it scores riemann and settling cases)")
+    if cfg["case"] == "riemann":
+        try:
+            CASES["riemann"].exact(cfg)
+        except Infeasible as exc:
+            raise ConfigError(str(case), "left/right", f"no exact solution to score "
+                              f"against: {exc.reason}") from None
+    return cfg
+
+
+def _check_match(snap: Snapshot, cfg: dict, path: str) -> list[str]:
+    """Dimension and domain of the snapshot against the case (ConfigError if not)."""
+    notes: list[str] = []
+    dim = int(cfg["dimension"])
+    src = cfg["_source"]
+    if snap.dim != dim:
+        raise ConfigError(path, None, f"a {snap.dim}D snapshot, but the case {src} is {dim}D")
+    if cfg["case"] == "riemann":
+        lo, hi = (np.array([v], dtype=float) for v in cfg["domain"])
+        what = f"the case's domain [{cfg['domain'][0]:g}, {cfg['domain'][1]:g}]"
+    else:
+        lo, hi = np.zeros(dim), np.asarray(cfg["box"], dtype=float)
+        what = f"the case's box {[float(b) for b in cfg['box']]}"
+    tol = BOX_TOL * float(np.max(hi - lo))
+    if snap.box is not None:
+        blo, bhi = (np.asarray(b, dtype=float) for b in snap.box)
+        if np.any(np.abs(blo - lo) > tol) or np.any(np.abs(bhi - hi) > tol):
+            shown = " x ".join(f"[{a:g}, {b:g}]" for a, b in zip(blo, bhi, strict=True))
+            raise ConfigError(path, None, f"the snapshot's box {shown} is not {what}")
+    else:
+        notes.append("the file states no box: checked that every particle lies in the domain")
+    x = snap.pos
+    if np.any(x < lo - tol) or np.any(x > hi + tol):
+        raise ConfigError(path, None, f"particles lie outside {what} (they span "
+                          f"[{float(x.min()):.4g}, {float(x.max()):.4g}])")
+    return notes
+
+
+def _thermo(snap: Snapshot, gamma: float, path: str) -> tuple[np.ndarray, np.ndarray, list]:
+    if snap.rho is None:
+        raise ConfigError(path, None, "snapshot has no densities")
+    notes = []
+    p, u = snap.p, snap.u
+    if p is None and u is None:
+        raise ConfigError(path, None, "snapshot has neither pressures nor internal energies")
+    if p is None:
+        p = (gamma - 1.0) * snap.rho * u
+        notes.append(f"no pressures in the file: P = (gamma - 1) rho e with the case's gamma {gamma:g}")
+    if u is None:
+        u = p / ((gamma - 1.0) * snap.rho)
+        notes.append(f"no internal energies in the file: e = P / ((gamma - 1) rho), gamma {gamma:g}")
+    return p, u, notes
+
+
+def score_snapshot(snap: Snapshot, cfg: dict, path: str) -> dict:
+    """The case's metrics of one snapshot (the JSON object ``psph score --json`` prints)."""
+    from psph_bench.cases import CASES
+
+    notes = list(snap.notes) + _check_match(snap, cfg, path)
+    case = CASES[cfg["case"]]
+    out = {"file": path, "reader": snap.reader, "code": snap.code, "time": snap.time,
+           "dimension": snap.dim, "n_particles": snap.n, "config": cfg["_name"],
+           "case_file": cfg["_source"], "case": cfg["case"]}
+    if cfg["case"] == "riemann":
+        t_end = float(cfg["t_end"])
+        t = snap.time
+        if not t > 0:
+            raise ConfigError(path, None, f"snapshot at t = {t:g}: the initial state has "
+                              "nothing to score")
+        if abs(t - t_end) <= T_MATCH * t_end:
+            t = t_end
+        p, u, more = _thermo(snap, float(cfg["gamma"]), path)
+        notes += more
+        at_t = copy.deepcopy(cfg)
+        at_t["t_end"] = t
+        final = {"x": snap.pos, "v": snap.vel, "rho": snap.rho, "P": p, "e": u, "m": snap.m,
+                 "H": snap.H}
+        metrics = case.analyse(final, None, at_t, {})
+        out["t_exact"] = t
+        out["window"] = list(case.window(cfg))
+    else:
+        v2 = np.sum(snap.vel**2, axis=1)
+        ke = float(0.5 * np.sum(snap.m * v2))
+        state = {"x": snap.pos}
+        metrics = case.analyse(state, state, cfg, {"E_kin": [ke]})
+        # One snapshot: no start and no history (the run's initial and raw
+        # order parameters and its kinetic-energy peak are not in the file).
+        op = metrics["order_parameter"]
+        op.pop("initial", None)
+        op.pop("raw", None)
+        metrics.pop("ke_peak", None)
+        notes.append("one snapshot: the order parameter of this state, no initial value")
+    out["metrics"] = metrics
+    out["notes"] = notes
+    return _jsonable(out)
+
+
+def score_files(files: list[str | Path], case: str | Path,
+                overrides: list[str] | None = None) -> list[dict]:
+    """Score every file against the case; every input is checked before any is scored."""
+    if not files:
+        raise ConfigError("FILE", None, "give at least one snapshot file")
+    cfg = load_case(case, overrides)
+    snaps = [(str(f), read(f)) for f in files]
+    for path, snap in snaps:  # all mismatches before any work
+        _check_match(snap, cfg, path)
+        if cfg["case"] == "riemann":
+            _thermo(snap, float(cfg["gamma"]), path)
+    return [score_snapshot(snap, cfg, path) for path, snap in snaps]
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v)
+
+
+def format_table(results: list[dict]) -> str:
+    """Metrics as rows, one column per file."""
+    if not results:
+        return ""
+    case = results[0]["case"]
+    if case == "riemann":
+        rows = [(k, [r["metrics"].get(k) for r in results]) for k in RIEMANN_ROWS]
+    else:
+        rows = [("order_parameter", [r["metrics"]["order_parameter"]["final"] for r in results]),
+                ("order_floor", [r["metrics"]["order_parameter"]["floor"] for r in results]),
+                ("ke", [r["metrics"]["ke_final"] for r in results])]
+    head = [("file", [Path(r["file"]).name for r in results]),
+            ("code", [f"{r['code']} ({r['reader']})" for r in results]),
+            ("t", [r["time"] for r in results]),
+            ("N", [r["n_particles"] for r in results])]
+    table = head + rows
+    w0 = max(len(k) for k, _ in table)
+    cols = [max(len(_fmt(v[i])) for _, v in table) for i in range(len(results))]
+    lines = [f"case {results[0]['config']} ({results[0]['case_file']})"
+             + (f", window [{results[0]['window'][0]:g}, {results[0]['window'][1]:g}]"
+                if "window" in results[0] else "")]
+    for k, vals in table:
+        lines.append(f"{k:<{w0}s}  " + "  ".join(f"{_fmt(v):>{c}s}"
+                                                 for v, c in zip(vals, cols, strict=True)))
+    for r in results:
+        for n in r["notes"]:
+            lines.append(f"note ({Path(r['file']).name}): {n}")
+    return "\n".join(lines)
+
+
+def format_json(results: list[dict]) -> str:
+    """One JSON object per file, one per line (as ``psph run --json``)."""
+    return "\n".join(json.dumps(r) for r in results)
