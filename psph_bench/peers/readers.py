@@ -157,7 +157,8 @@ class SwiftReader:
             meta = data.metadata
             dim = int(np.asarray(meta.dimension).ravel()[0])
             gas = data.gas
-            names = set(gas.metadata.field_names) if hasattr(gas, "metadata") else set()
+            props = getattr(meta, "gas_properties", None)
+            names = set(getattr(props, "field_names", []) or [])
         except Exception as exc:  # swiftsimio's own complaint, in one line
             raise ConfigError(str(path), None,
                               f"swiftsimio cannot open it: {type(exc).__name__}: {exc}") from None
@@ -195,9 +196,18 @@ class SwiftReader:
             p=get("pressures"), u=get("internal_energies"), m=m, h=h,
             kernel_gamma=float(np.asarray(gk).ravel()[0]),
             H=float(np.asarray(gk).ravel()[0]) * h, box=box,
-            code=str(getattr(meta, "code", {}).get("Code", "SWIFT")
-                     if isinstance(getattr(meta, "code", None), dict) else "SWIFT"),
+            code=_swift_code(path),
             reader=self.name, notes=notes)
+
+
+def _swift_code(path: Path) -> str:
+    """The code that wrote a SWIFT-layout file: /Code "Code", else /Header "Code"."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        if "Code" in f and "Code" in f["Code"].attrs:
+            return str(_h5_attr(f["Code"].attrs, "Code"))
+        return str(_h5_attr(f["Header"].attrs, "Code", "") or "SWIFT")
 
 
 def _pysph_dim(arrays: dict) -> int:

@@ -1,0 +1,132 @@
+"""psph score: readers on real files (tests/data), exact reproduction of a
+run's own metrics, and one exit-2 message for each bad input (issue 16)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from psph_bench.peers import readers
+
+REPO = Path(__file__).resolve().parent.parent
+DATA = Path(__file__).resolve().parent / "data"
+SOD = REPO / "configs" / "sod.yaml"
+SETTLING = REPO / "configs" / "settling.yaml"
+# The committed SWIFT Sod file sits in SWIFT's box [0, 1): the same tube shifted.
+SWIFT_TUBE = ("--set", "domain=[0.0, 1.0]", "--set", "x0=0.5")
+
+
+def _scores(res) -> list[dict]:
+    assert res.exit_code == 0, res.output
+    return [json.loads(line) for line in res.stdout.splitlines() if line.strip()]
+
+
+def _bad(res, *words):
+    """Exit 2, one line on stderr naming the problem, nothing on stdout, no traceback."""
+    assert res.exit_code == 2, res.output
+    assert res.stdout == ""
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), res.stderr
+    assert "Traceback" not in res.stderr
+    for w in words:
+        assert w in lines[0], lines[0]
+
+
+def test_scores_a_suite_run_exactly(cli, tmp_path):
+    """Scoring a run's final snapshot gives that run's own metrics, every one, exactly."""
+    res = cli("run", SOD, "--scheme", "mpm", "--set", "particles.n=90", "--results", tmp_path,
+              "--json", "--quiet")
+    assert res.exit_code == 0, res.output
+    summary = json.loads(res.stdout.strip().splitlines()[-1])
+    final = Path(summary["run_dir"]) / summary["snapshots"][-1]
+    (score,) = _scores(cli("score", final, "--case", SOD, "--json"))
+    assert score["reader"] == "psph" and score["t_exact"] == summary["t_end"]
+    assert score["metrics"] == summary["metrics"]  # widths included
+
+
+def test_suite_fixture_table_and_json(cli):
+    res = cli("score", DATA / "psph_sod_1d.hdf5", "--case", SOD)
+    assert res.exit_code == 0, res.output
+    assert "l1_rho" in res.stdout and "window [-0.4, 0.4]" in res.stdout
+    (s,) = _scores(cli("score", DATA / "psph_sod_1d.hdf5", "--case", SOD, "--json"))
+    assert s["reader"] == "psph" and s["n_particles"] == 90 and s["dimension"] == 1
+    assert s["time"] == pytest.approx(0.15)
+    assert 0 < s["metrics"]["l1_rho"] < 0.05 and s["metrics"]["r2_rho"] > 0.9
+
+
+def test_swift_1d_reads_through_swiftsimio(cli):
+    """The same state in SWIFT's layout (box [0, 1)) scores as the suite's file."""
+    import swiftsimio
+
+    data = swiftsimio.load(str(DATA / "swift_sod_1d.hdf5"))
+    assert data.metadata.dimension == 1 and data.gas.densities.shape == (90,)
+    snap = readers.read(DATA / "swift_sod_1d.hdf5")
+    assert snap.reader == "swift" and snap.dim == 1 and snap.pos.shape == (90, 1)
+    assert snap.kernel_gamma == pytest.approx(1.732051, rel=1e-6)
+    (ref,) = _scores(cli("score", DATA / "psph_sod_1d.hdf5", "--case", SOD, "--json"))
+    (sw,) = _scores(cli("score", DATA / "swift_sod_1d.hdf5", "--case", SOD, *SWIFT_TUBE,
+                        "--json"))
+    assert sw["reader"] == "swift" and sw["code"] == "SWIFT"
+    for k in ("l1_rho", "l1_u", "l1_p", "l1_e", "r2_rho", "r2_u"):  # float32 fields in the file
+        assert sw["metrics"][k] == pytest.approx(ref["metrics"][k], rel=1e-4), k
+
+
+def test_swift_2d_settling(cli):
+    (s,) = _scores(cli("score", DATA / "swift_2d.hdf5", "--case", SETTLING, "--json"))
+    assert s["dimension"] == 2 and s["n_particles"] == 70
+    op = s["metrics"]["order_parameter"]
+    assert op["final"] > 0 and "initial" not in op
+    assert len(s["metrics"]["gr"]["g"]) > 0
+
+
+def test_missing_file(cli):
+    _bad(cli("score", DATA / "nope.hdf5", "--case", SOD), "nope.hdf5", "not found")
+
+
+def test_text_file(cli, tmp_path):
+    p = tmp_path / "notes.txt"
+    p.write_text("x rho\n0.1 1.0\n")
+    _bad(cli("score", p, "--case", SOD), "notes.txt", "neither HDF5 nor npz")
+
+
+def test_hdf5_no_reader_knows(cli, tmp_path):
+    p = tmp_path / "other.hdf5"
+    with h5py.File(p, "w") as f:
+        f.create_dataset("data", data=np.arange(3.0))
+    _bad(cli("score", p, "--case", SOD), "no reader knows")
+
+
+def test_2d_snapshot_for_1d_case(cli):
+    _bad(cli("score", DATA / "swift_2d.hdf5", "--case", SOD), "2D snapshot", "1D")
+
+
+def test_snapshot_without_densities(cli):
+    _bad(cli("score", DATA / "swift_ic_1d.hdf5", "--case", SOD, *SWIFT_TUBE), "no densities")
+
+
+def test_domain_mismatch(cli):
+    _bad(cli("score", DATA / "swift_sod_1d.hdf5", "--case", SOD), "box [0, 1]",
+         "domain [-0.5, 0.5]")
+
+
+def test_case_it_cannot_score(cli):
+    # Receding flows that open a vacuum: no exact solution to score against.
+    _bad(cli("score", DATA / "psph_sod_1d.hdf5", "--case", SOD, "--set", "left.u=-20.0",
+             "--set", "right.u=20.0"), "vacuum")
+
+
+def test_one_bad_file_scores_none(cli):
+    res = cli("score", DATA / "psph_sod_1d.hdf5", DATA / "swift_2d.hdf5", "--case", SOD)
+    _bad(res, "swift_2d.hdf5")
+
+
+def test_registry_interface():
+    assert list(readers.READERS) == ["psph", "swift", "pysph-hdf5", "pysph-npz"]
+    for r in readers.READERS.values():
+        assert callable(r.can_read) and callable(r.read)
+    assert readers.READERS["psph"].can_read(DATA / "psph_sod_1d.hdf5")
+    assert not readers.READERS["psph"].can_read(DATA / "swift_sod_1d.hdf5")
