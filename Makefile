@@ -38,3 +38,18 @@ report-full: $(STAMP)
 
 clean:
 	rm -rf $(VENV) results/runs results/sweeps .pytest_cache
+
+# PySPH 1.0b2 beside the suite (issue 16): its own venv (a Cython build,
+# minutes, once), then its gas-dynamics examples run, timed and scored by
+# psph score under results/peers/ (a second `make peers` reuses every run).
+PEERS_VENV := .venv-peers
+PEERS_STAMP := $(PEERS_VENV)/.installed
+
+$(PEERS_STAMP):
+	$(PY) -m venv $(PEERS_VENV)
+	$(PEERS_VENV)/bin/pip install -q pysph==1.0b2 h5py
+	touch $(PEERS_STAMP)
+
+.PHONY: peers
+peers: $(STAMP) $(PEERS_STAMP)
+	$(BIN)/python -m psph_bench.peers --python $(PEERS_VENV)/bin/python
