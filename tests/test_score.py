@@ -130,3 +130,24 @@ def test_registry_interface():
         assert callable(r.can_read) and callable(r.read)
     assert readers.READERS["psph"].can_read(DATA / "psph_sod_1d.hdf5")
     assert not readers.READERS["psph"].can_read(DATA / "swift_sod_1d.hdf5")
+
+
+def test_peer_runs_are_cached_and_listed(tmp_path):
+    """A run directory whose DONE holds the same spec is not run again (a second
+    `make peers` does nothing), and results() lists it for the report."""
+    from psph_bench.peers import driver, results
+
+    env = driver.Env(python="/nonexistent/python", version="1.0b2")
+    run = driver.RUNS[0]
+    rd = tmp_path / "peers" / "pysph" / run.case / run.setting
+    rd.mkdir(parents=True)
+    rec = {"code": "pysph", "version": "1.0b2", "case": run.case, "scheme": run.scheme,
+           "setting": run.setting, "dt": run.dt, "status": "done", "wall_s": 2.0, "steps": 1500,
+           "n_particles": 720, "updates_per_s": 540000.0, "metrics": {"l1_rho": 2.38e-3}}
+    (rd / "score.json").write_text(json.dumps(rec))
+    (rd / "DONE").write_text(json.dumps({"spec": driver._spec(run, env)}))
+    assert driver.run_one(run, env, tmp_path) == rec  # would fail to start the interpreter
+    (got,) = results(tmp_path)
+    assert got["l1_rho"] == 2.38e-3 and got["setting"] == "mpm" and got["dt"] == 1e-4
+    assert got["score_file"] == str(rd / "score.json") and got["updates_per_s"] == 540000.0
+    assert results(tmp_path / "nothing") == []

@@ -141,8 +141,9 @@ def _command(run: PeerRun, env: Env, out_dir: Path) -> list[str]:
 
 
 def _spec(run: PeerRun, env: Env) -> dict:
-    return {**asdict(run), "pysph_version": env.version, "example": EXAMPLES[run.case],
+    spec = {**asdict(run), "pysph_version": env.version, "example": EXAMPLES[run.case],
             "case_file": str(CASE_FILES[run.case].relative_to(REPO_ROOT))}
+    return json.loads(json.dumps(spec))  # as DONE reads it back (tuples are lists)
 
 
 def run_one(run: PeerRun, env: Env, root: Path, log=print) -> dict:
