@@ -151,3 +151,32 @@ def test_peer_runs_are_cached_and_listed(tmp_path):
     assert got["l1_rho"] == 2.38e-3 and got["setting"] == "mpm" and got["dt"] == 1e-4
     assert got["score_file"] == str(rd / "score.json") and got["updates_per_s"] == 540000.0
     assert results(tmp_path / "nothing") == []
+
+
+PYSPH_SOD = REPO / "configs" / "peers" / "pysph_sod.yaml"
+
+
+def test_pysph_hdf5_and_npz(cli):
+    """Real PySPH 1.0b2 output (its Sod example, MPM, --nl 40: 45 particles at
+    t = 0.15), HDF5 as it writes it and npz through pysph.solver.utils.dump;
+    read without PySPH installed, the two score alike."""
+    h5, npz = DATA / "pysph_sod_mpm_nl40.hdf5", DATA / "pysph_sod_mpm_nl40.npz"
+    a, b = readers.read(h5), readers.read(npz)
+    assert (a.reader, b.reader) == ("pysph-hdf5", "pysph-npz")
+    assert a.dim == 1 and a.n == 45 and a.time == pytest.approx(0.15) and a.box is None
+    np.testing.assert_array_equal(a.rho, b.rho)
+    np.testing.assert_array_equal(a.pos, b.pos)
+    assert a.kernel_gamma == 3.0  # PySPH's gas-dynamics Gaussian
+    sa, sb = _scores(cli("score", h5, npz, "--case", PYSPH_SOD, "--json"))
+    assert sa["metrics"] == sb["metrics"]
+    assert sa["metrics"]["l1_rho"] == pytest.approx(0.027312, rel=1e-4)
+
+
+def test_pysph_hdf5_without_densities(cli, tmp_path):
+    import shutil
+
+    p = tmp_path / "no_rho.hdf5"
+    shutil.copy(DATA / "pysph_sod_mpm_nl40.hdf5", p)
+    with h5py.File(p, "r+") as f:
+        del f["particles/fluid/arrays/rho"]
+    _bad(cli("score", p, "--case", PYSPH_SOD), "no densities")

@@ -65,15 +65,16 @@ class PeerRun:
 
 #: The runs of ``make peers``: PySPH's MPM and GSPH as they ship (Sod's fixed
 #: dt = 1e-4), MPM at the parity table's refined steps, and the blast wave's
-#: schemes as the example ships them.
+#: GSPH as the example ships it.
 RUNS = (
     PeerRun("sod", "mpm", "mpm", 1e-4, label="MPM as it ships (dt = 1e-4)"),
     PeerRun("sod", "mpm", "mpm_dt2.5e-5", 2.5e-5, ("--timestep", "2.5e-5"),
             label="MPM at dt = 2.5e-5"),
     PeerRun("sod", "mpm", "mpm_dt1e-5", 1e-5, ("--timestep", "1e-5"), label="MPM at dt = 1e-5"),
     PeerRun("sod", "gsph", "gsph", 1e-4, label="GSPH as it ships (dt = 1e-4)"),
-    PeerRun("blast", "mpm", "mpm", 1e-6, label="MPM as it ships (dt = 1e-6)"),
-    PeerRun("blast", "adke", "adke", 1e-6, label="ADKE as it ships (dt = 1e-6)"),
+    # PySPH 1.0b2's blastwave example offers adke, gsph, psph, tsph and
+    # magma2: no MPM (its GasDScheme is commented out there).
+    PeerRun("blast", "gsph", "gsph", 1e-6, label="GSPH as it ships (dt = 1e-6)"),
 )
 
 
@@ -310,7 +311,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="run only these (case/setting, e.g. sod/mpm); repeatable")
     ap.add_argument("--no-throughput", action="store_true", help="skip the paired timing")
     args = ap.parse_args(argv)
-    env = Env(python=args.python)
+    # Absolute, not resolved: a venv's python is a symlink that must stay one.
+    env = Env(python=str(Path(args.python).absolute()))
     env.version = _pysph_version(env.python)
     t0 = time.perf_counter()
     runs = [r for r in RUNS if not args.only or f"{r.case}/{r.setting}" in args.only]

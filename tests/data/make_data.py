@@ -13,8 +13,15 @@ SOD_SNAPSHOT: the final snapshot of a small suite Sod run
 * ``swift_ic_1d.hdf5``: swiftsimio's Writer alone (an IC file: no densities);
 * ``swift_2d.hdf5``: a jittered 2D lattice in the settling box [1.0, 0.6].
 
-The PySPH fixtures (``pysph_sod_*.hdf5``, ``.npz``) are real PySPH 1.0b2
-output: ``python -m psph_bench.peers --fixtures tests/data`` writes them.
+The PySPH fixtures ``pysph_sod_mpm_nl40.hdf5`` and ``.npz`` are real PySPH
+1.0b2 output (``make peers`` installs it into .venv-peers):
+
+    .venv-peers/bin/python -m pysph.examples.gas_dynamics.sod_shocktube \
+        --scheme mpm --nl 40 -d out --pfreq 10000000
+    # out/sod_shocktube_01500.hdf5 as written; the npz by PySPH's own writer:
+    .venv-peers/bin/python -c "from pysph.solver.utils import load, dump; \
+        d = load('out/sod_shocktube_01500.hdf5'); \
+        dump('out/sod_shocktube_01500.npz', [d['arrays']['fluid']], d['solver_data'], compress=True)"
 """
 
 from __future__ import annotations
