@@ -183,6 +183,7 @@ def run_one(run: PeerRun, env: Env, root: Path, log=print) -> dict:
         steps, n = _steps_and_n(final)
         wall = _pysph_wall(out_dir)
         (score,) = score_files([final], CASE_FILES[run.case])
+        _relative_paths(score, rd)
         record.update(status="done", final_output=str(final.relative_to(rd)), steps=steps,
                       n_particles=n, wall_s=wall,
                       updates_per_s=(steps * n / wall) if wall else None,
@@ -192,6 +193,16 @@ def run_one(run: PeerRun, env: Env, root: Path, log=print) -> dict:
     io.atomic_write_text(rd / "score.json", json.dumps(record, indent=1))
     io.atomic_write_text(rd / "DONE", json.dumps({"spec": spec}) + "\n")
     return record
+
+
+def _relative_paths(score: dict, rd: Path) -> None:
+    """The score's file relative to its run directory, its case file to the
+    repository (score.json is committed: no machine's paths in it)."""
+    for key, base in (("file", rd), ("case_file", REPO_ROOT)):
+        try:
+            score[key] = str(Path(score[key]).relative_to(base))
+        except ValueError:
+            pass
 
 
 def results(root: str | Path | None = None) -> list[dict]:
