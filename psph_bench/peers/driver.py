@@ -319,17 +319,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--python", default=str(REPO_ROOT / ".venv-peers" / "bin" / "python"),
                     help="the interpreter with PySPH installed")
     ap.add_argument("--only", action="append", default=[],
-                    help="run only these (case/setting, e.g. sod/mpm); repeatable")
+                    help="run only these (case/setting, e.g. sod/mpm, or throughput); repeatable")
     ap.add_argument("--no-throughput", action="store_true", help="skip the paired timing")
+    ap.add_argument("--pairs", type=int, default=PAIRS, help="throughput pairs (default 3)")
     args = ap.parse_args(argv)
     # Absolute, not resolved: a venv's python is a symlink that must stay one.
     env = Env(python=str(Path(args.python).absolute()))
     env.version = _pysph_version(env.python)
     t0 = time.perf_counter()
     runs = [r for r in RUNS if not args.only or f"{r.case}/{r.setting}" in args.only]
+    known = {f"{r.case}/{r.setting}" for r in RUNS} | {"throughput"}
+    for name in args.only:
+        if name not in known:
+            ap.error(f"--only {name}: not a peer run (known: {', '.join(sorted(known))})")
     recs = [run_one(r, env, args.results) for r in runs]
-    if not args.no_throughput and not args.only:
-        run_throughput(env, args.results)
+    if not args.no_throughput and (not args.only or args.only == ["throughput"]):
+        run_throughput(env, args.results, pairs=args.pairs)
     print(f"[peers] PySPH {env.version}: {len(recs)} runs in {time.perf_counter() - t0:.1f} s")
     for r in recs:
         m = r.get("metrics") or {}
