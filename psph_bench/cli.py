@@ -1,4 +1,4 @@
-"""The ``psph`` command line (docs/cli.md): list, exact, run, sweep, report, plot.
+"""The ``psph`` command line (docs/cli.md): list, exact, run, sweep, report, plot, score.
 
 Bad input raises :class:`~psph_bench.errors.ConfigError` anywhere below;
 :func:`_guard` turns it into one line on stderr and exit code 2, before any
@@ -389,6 +389,23 @@ def report(results: Path = typer.Option(None, "--results", metavar="DIR", help=R
             typer.echo(f"  {m}", err=True)  # each command carries the --results it needs
         raise typer.Exit(EXIT_BAD_INPUT)
     typer.echo(f"report written to {root / 'REPORT.md'}")
+
+
+@app.command(epilog=_epilog("psph score out/sod_shocktube_01500.hdf5 --case configs/peers/pysph_sod.yaml"))
+@_guard
+def score(files: list[Path] = typer.Argument(..., metavar="FILE...",
+                                             help="snapshots: the suite's, SWIFT's, PySPH's (hdf5, npz)"),
+          case: Path = typer.Option(..., "--case", metavar="CONFIG",
+                                    help="the case config to score against"),
+          set_: list[str] = typer.Option([], "--set", metavar="KEY=VALUE", help=SET_HELP),
+          json_out: bool = typer.Option(False, "--json/--no-json",
+                                        help="one JSON object per file")) -> None:
+    """Score other codes' snapshots with the suite's metrics, against the case's
+    exact solution at each snapshot's time, in the case's window."""
+    from psph_bench.peers import score as score_mod
+
+    results = score_mod.score_files(files, case, set_)
+    typer.echo(score_mod.format_json(results) if json_out else score_mod.format_table(results))
 
 
 def main() -> None:  # pragma: no cover
