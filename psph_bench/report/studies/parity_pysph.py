@@ -5,10 +5,12 @@ separates it from PySPH's MPM (extra_parity)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import pandas as pd
 
 from psph_bench import config as config_mod
+from psph_bench import peers
 from psph_bench.report.gathering import Entry, Gathered, summary_relpath
 from psph_bench.report.model import Extra, scheme_label
 from psph_bench.report.plan import SCHEME_ORDER, RunSpec
@@ -57,9 +59,36 @@ def _sources(g: Gathered, parity: bool) -> list[tuple[RunSpec, Entry]]:
             if g.entries[spec.id].summary is not None and isinstance(spec.side, ParityRun)]
 
 
+#: ``make peers`` settings behind the measured PySPH columns: (scheme, dt label) -> setting.
+PEER_COLUMNS = {("mpm", "its dt"): "mpm", ("mpm", "dt/4"): "mpm_dt2.5e-5",
+                ("mpm", "dt/10"): "mpm_dt1e-5", ("gsph", "its dt"): "gsph"}
+PEERS_COMMAND = "make peers"
+
+
+def _peer_runs(root) -> dict[tuple[str, str], dict]:
+    """(case, setting) -> the scored ``make peers`` run (status done) under ``root``."""
+    return {(r["case"], r["setting"]): r for r in peers.results(root) if r["status"] == "done"}
+
+
+def _rel(path, root) -> str | None:
+    if not path:
+        return None
+    try:
+        return str(Path(path).resolve().relative_to(Path(root).resolve()))
+    except ValueError:
+        return str(path)
+
+
 def extra_parity(g: Gathered, paper: dict) -> Extra | None:
-    """L1(rho) on PySPH's set-ups against PySPH 1.0b2, and at the paper's gamma."""
+    """L1(rho) on PySPH's set-ups against PySPH 1.0b2, and at the paper's gamma.
+
+    The PySPH columns marked "make peers" come from PySPH's own runs on disk
+    (scored by ``psph score``, each with its score file); the columns marked
+    "recorded" are the values typed into paper_values.yaml from runs made
+    outside the project, kept as the record of what was measured before.
+    """
     ref = paper.get("pysph_parity")
+    peer = _peer_runs(g.root)
     recs = []
     for parity in (True, False):
         for spec, e in _sources(g, parity):
@@ -82,6 +111,17 @@ def extra_parity(g: Gathered, paper: dict) -> Extra | None:
                 if target is not None:
                     verdict = ("no result" if l1 is None
                                else "met" if l1 <= target else "missed")
+            measured_cols = {}
+            score_files = []
+            if parity and not spec.label:
+                for (scheme, dt_label), setting in PEER_COLUMNS.items():
+                    if scheme != spec.scheme:
+                        continue
+                    r = peer.get((case, setting))
+                    measured_cols[f"PySPH 1.0b2 (make peers), {dt_label}"] = (
+                        r["l1_rho"] if r else None)
+                    if r:
+                        score_files.append(_rel(r["score_file"], g.root))
             recs.append({
                 "case": case,
                 "γ": float(config_mod.load(spec.path(), list(spec.overrides))["gamma"]),
@@ -89,14 +129,16 @@ def extra_parity(g: Gathered, paper: dict) -> Extra | None:
                 "setting": spec.label or "default",
                 "status": s["status"],
                 "L1 ρ": l1,
-                "PySPH 1.0b2": pysph,
-                "PySPH 1.0b2, its dt/40": own.get("dt_fortieth"),
+                **measured_cols,
+                "PySPH score files": ", ".join(score_files) or None,
+                "PySPH 1.0b2 (recorded)": pysph,
+                "PySPH 1.0b2, its dt/40 (recorded)": own.get("dt_fortieth"),
                 "target (≤)": target,
                 "verdict": verdict,
-                "PySPH, same setting, its dt": same.get("dt_default"),
-                "PySPH, same setting, dt/4": same.get("dt_quarter"),
-                "PySPH, same setting, dt/10": same.get("dt_tenth"),
-                "PySPH, same setting, dt/40": same.get("dt_fortieth"),
+                "PySPH, same setting, its dt (recorded)": same.get("dt_default"),
+                "PySPH, same setting, dt/4 (recorded)": same.get("dt_quarter"),
+                "PySPH, same setting, dt/10 (recorded)": same.get("dt_tenth"),
+                "PySPH, same setting, dt/40 (recorded)": same.get("dt_fortieth"),
                 "summary": summary_relpath(s),
             })
     if not recs:
@@ -109,6 +151,17 @@ def extra_parity(g: Gathered, paper: dict) -> Extra | None:
          "particles at t = 0.0075, L1(ρ) over [−0.4, 0.4]; PySPH's GSPH figure is without its "
          "hybrid blend and with ADKE conduction, which the suite's default GSPH lacks."
          if ref else "No PySPH reference values in paper_values.yaml.",
+         (f"Columns marked 'make peers' are PySPH 1.0b2's own examples run by `{PEERS_COMMAND}` "
+          "in this results tree (results/peers/), scored by `psph score` against the same "
+          "exact solution and window; their score files are listed per row. PySPH's Sod GSPH "
+          "example ships with its hybrid blend, a different setting from the recorded figure."
+          if peer else
+          f"No PySPH runs in this results tree: `{PEERS_COMMAND}` runs PySPH's examples and "
+          "fills the 'make peers' columns; they are left empty rather than filled from the "
+          "recorded values."),
+         "Columns marked 'recorded' are values measured before `make peers` existed, typed "
+         "into configs/paper_values.yaml; they are the record of that measurement, not a run "
+         "in this tree.",
          "Rows at γ = 1.46 are the paper-suite runs of Tables 3-6 (no PySPH figure exists).",
          "The switch rows are MPM with mpm.switch = morris_monaghan or cullen_dehnen (α "
          "between 0.1 and 1); the default keeps α = 1 (schemes.md).",
@@ -116,8 +169,34 @@ def extra_parity(g: Gathered, paper: dict) -> Extra | None:
     )
 
 
+def extra_peer_throughput(g: Gathered) -> Extra:
+    """PySPH's particle updates per second beside the suite's, from alternating
+    runs of one Sod set-up in the same ``make peers`` session."""
+    t = peers.throughput(g.root)
+    if t is None:
+        df = pd.DataFrame.from_records([{"pair": None, "suite updates/s": None,
+                                         "PySPH updates/s": None, "ratio (suite / PySPH)": None}])
+        return Extra("peer_throughput", "Extra: throughput beside PySPH 1.0b2 (make peers)", df,
+                     [f"Not measured in this results tree: `{PEERS_COMMAND}` runs the suite and "
+                      "PySPH alternately on PySPH's Sod set-up and fills this table."])
+    recs = [{"pair": i + 1, "suite updates/s": p["suite_updates_per_s"],
+             "PySPH updates/s": p["pysph_updates_per_s"], "ratio (suite / PySPH)": p["ratio"],
+             "suite wall s": p["suite_wall_s"], "PySPH wall s": p["pysph_wall_s"]}
+            for i, p in enumerate(t["pairs"])]
+    return Extra(
+        "peer_throughput", "Extra: throughput beside PySPH 1.0b2 (make peers)",
+        pd.DataFrame.from_records(recs),
+        [f"Median ratio {t['median_ratio']:.3g} (suite / PySPH, serial, {len(recs)} pair(s)). "
+         f"Suite: {t['suite_config']} with {' '.join(t['suite_set'])}; PySPH {t['version']}: "
+         f"`{t['pysph_command']}`; {t['n_particles']} particles, {t['steps']['suite']} and "
+         f"{t['steps']['pysph']} steps. Each pair runs the two codes one after the other, so "
+         "both see the same machine load; the ratio is the comparable number "
+         "(results/peers/throughput/throughput.json)."])
+
+
 def build(b: Build) -> None:
     b.extra(extra_parity(b.g, b.paper))
+    b.extra(extra_peer_throughput(b.g))
 
 
 STUDY = Study("parity_pysph", build, runs=tuple(parity_runs()))

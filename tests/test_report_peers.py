@@ -1,0 +1,39 @@
+"""The parity study reads PySPH's figures from ``make peers`` runs, never
+silently from the typed-in record (issue 16, item 3)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from types import SimpleNamespace
+
+from psph_bench.report.studies import parity_pysph
+from tests.conftest import REPO
+
+PEERS = REPO / "results" / "peers"
+
+
+def _tree(tmp_path):
+    root = tmp_path / "results"
+    shutil.copytree(PEERS, root / "peers")
+    return root
+
+
+def test_peer_columns_come_from_the_scored_runs(tmp_path):
+    root = _tree(tmp_path)
+    runs = parity_pysph._peer_runs(root)
+    score = json.loads((root / "peers/pysph/sod/mpm/score.json").read_text())
+    assert runs[("sod", "mpm")]["l1_rho"] == score["metrics"]["l1_rho"]
+    # PySPH's own MPM at its fixed dt = 1e-4 is the figure the issue quotes (2.38e-3).
+    assert f"{runs[('sod', 'mpm')]['l1_rho']:.3g}" == "0.00238"
+    assert f"{runs[('sod', 'mpm_dt1e-5')]['l1_rho']:.3g}" == "0.00258"
+
+
+def test_throughput_table_from_the_pairs_or_says_how_to_get_it(tmp_path):
+    x = parity_pysph.extra_peer_throughput(SimpleNamespace(root=_tree(tmp_path)))
+    t = json.loads((PEERS / "throughput" / "throughput.json").read_text())
+    assert list(x.df["ratio (suite / PySPH)"]) == [p["ratio"] for p in t["pairs"]]
+    assert "Median ratio" in x.notes[0]
+    empty = parity_pysph.extra_peer_throughput(SimpleNamespace(root=tmp_path / "none"))
+    assert "make peers" in empty.notes[0] and empty.df.iloc[0].isna().all()
+    assert parity_pysph._peer_runs(tmp_path / "none") == {}
