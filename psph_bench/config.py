@@ -35,6 +35,7 @@ from typing import Any
 
 import yaml
 
+from psph_bench import io
 from psph_bench.errors import ConfigError
 
 __all__ = ["CASE_KEYS", "CHOICES", "CONFIG_DIR", "ConfigError", "DEFAULTS_PATH", "RANGES",
@@ -541,19 +542,7 @@ def _check_snapshots(cfg: dict, err) -> None:
 
 def flatten(cfg: dict, sep: str = ":") -> dict[str, Any]:
     """``{"time": {"cfl": 0.3}}`` -> ``{"time:cfl": 0.3}`` (private keys dropped)."""
-    out: dict[str, Any] = {}
-
-    def rec(d: dict, prefix: str) -> None:
-        for k, v in d.items():
-            if k.startswith("_"):
-                continue
-            if isinstance(v, dict):
-                rec(v, f"{prefix}{k}{sep}")
-            else:
-                out[f"{prefix}{k}"] = v
-
-    rec(cfg, "")
-    return out
+    return io.flatten(cfg, sep, private=False)
 
 
 def for_scheme(cfg: dict, scheme: str) -> dict:

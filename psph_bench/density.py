@@ -8,12 +8,9 @@ The self term is included; periodic self-images arrive from the neighbour list.
 
 from __future__ import annotations
 
-import numpy as np
 from numba import njit, prange
 
-from psph_bench.kernels import dWdH, w_q
-
-V_D = (0.0, 2.0, np.pi, 4.0 * np.pi / 3.0)  # volume of the unit ball in 1, 2, 3 D
+from psph_bench.kernels import V_D, dWdH, w_q
 
 
 def eta_for_neighbours(n_ngb: float, dim: int) -> float:

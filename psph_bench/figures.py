@@ -43,7 +43,6 @@ STATUS_COLOURS = {
     "timeout": "#6A3D9A",
     "missing": "#FFFFFF",
 }
-LABELS = {"mpm": "MPM", "gsph": "GSPH", "psph": "P-SPH"}
 
 
 class FigureUnavailable(RuntimeError):
@@ -62,7 +61,11 @@ def colour(scheme: str) -> str:
 
 
 def label(scheme: str) -> str:
-    return LABELS.get(scheme, scheme.upper())
+    """The scheme's display name: its module's ``LABEL`` (the one home of the names)."""
+    from psph_bench.schemes import SCHEMES  # lazy: the scheme registry imports numba
+
+    mod = SCHEMES.get(scheme)
+    return getattr(mod, "LABEL", scheme.upper()) if mod is not None else scheme.upper()
 
 
 def png_bytes(fig: Figure, fmt: str = "png") -> bytes:

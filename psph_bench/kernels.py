@@ -245,7 +245,8 @@ def lattice(dim: int, H: float) -> tuple[np.ndarray, float]:
     return pts, 4.0 / a**3
 
 
-_LATTICE_DENSITY = (0.0, 1.0, 2.0 / math.sqrt(3.0), math.sqrt(2.0))
+#: Sites per unit volume of the unit-spacing lattice :func:`lattice` builds in 1, 2, 3 D.
+LATTICE_DENSITY = (0.0, 1.0, 2.0 / math.sqrt(3.0), math.sqrt(2.0))
 
 
 def lattice_bias(dim: int, n_ngb: float, kernel: str | int = "wendland_c4") -> float:
@@ -263,7 +264,7 @@ def lattice_bias(dim: int, n_ngb: float, kernel: str | int = "wendland_c4") -> f
     dim, kid = _check_dim(dim), kernel_id(kernel)
     if not n_ngb > 0.0:
         raise ValueError("n_ngb must be positive")
-    H = (n_ngb / (_LATTICE_DENSITY[dim] * V_D[dim])) ** (1.0 / dim)
+    H = (n_ngb / (LATTICE_DENSITY[dim] * V_D[dim])) ** (1.0 / dim)
     pts, n = lattice(dim, H)
     r = np.sqrt(np.sum(pts * pts, axis=1))
     rho_sum = float(np.sum(W(r, H, dim, kid)))  # m = 1/n, so rho_true = 1

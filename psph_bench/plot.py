@@ -23,6 +23,7 @@ from typing import Any
 
 import yaml
 
+from psph_bench import config as config_mod
 from psph_bench import io
 from psph_bench.config import ConfigError
 
@@ -62,16 +63,6 @@ def load(path: Path) -> Run:
     return Run(path, summary, cfg)
 
 
-def _flat(d: dict, prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(_flat(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
-
-
 def _differences(runs: list[Run]) -> list[str]:
     """Per run, the configuration keys that differ between the runs, wrapped
     for a panel title. A scheme's own section (``mpm.*``, ...) is compared only
@@ -80,7 +71,7 @@ def _differences(runs: list[Run]) -> list[str]:
 
     flats = []
     for r in runs:
-        f = {k: v for k, v in _flat(r.cfg).items()
+        f = {k: v for k, v in config_mod.flatten(r.cfg, ".").items()
              if not k.startswith(QUIET) and not k.startswith("neighbours.")
              and not any(k.startswith(f"{o}.") for o in SCHEMES if o != r.scheme)}
         f["neighbours"] = r.cfg.get("neighbours", {}).get(r.scheme)

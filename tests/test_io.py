@@ -170,7 +170,7 @@ def test_layout_quirks(tmp_path):
 
         g = f["PartType0"]
         assert g["Coordinates"].shape == (64, 3) and g["Velocities"].shape == (64, 3)
-        for name in io._STANDARD_FIELDS + ("PressureGradients", "Flags"):
+        for name in io.snapshots._STANDARD_FIELDS + ("PressureGradients", "Flags"):
             d = g[name]
             assert d.chunks is not None and d.compression == "gzip", name
             assert d.shuffle and d.fletcher32, name
@@ -215,24 +215,24 @@ def test_atomic_writes_leave_no_temp_file(tmp_path):
 
 
 def test_interrupted_snapshot_write_leaves_no_file(tmp_path, monkeypatch):
-    real = io._write_particle_group
+    real = io.snapshots._write_particle_group
 
     def crash_midway(f, fields):
         real(f, fields[:3])  # some datasets are already on disk ...
         f.flush()
         raise RuntimeError("simulated crash mid-write")  # ... when the writer dies
 
-    monkeypatch.setattr(io, "_write_particle_group", crash_midway)
+    monkeypatch.setattr(io.snapshots, "_write_particle_group", crash_midway)
     path = tmp_path / io.snapshot_name(5)
     with pytest.raises(RuntimeError, match="simulated crash"):
         _write(path, 2)
     assert os.listdir(tmp_path) == []
 
     # Over an existing snapshot: the old file survives untouched.
-    monkeypatch.setattr(io, "_write_particle_group", real)
+    monkeypatch.setattr(io.snapshots, "_write_particle_group", real)
     _write(path, 2, time=1.0)
     before = path.read_bytes()
-    monkeypatch.setattr(io, "_write_particle_group", crash_midway)
+    monkeypatch.setattr(io.snapshots, "_write_particle_group", crash_midway)
     with pytest.raises(RuntimeError):
         _write(path, 2, time=2.0)
     assert os.listdir(tmp_path) == [path.name]
@@ -264,4 +264,4 @@ def test_snapshot_says_its_units_are_code_units(tmp_path):
         note = f["psph"].attrs["units"].decode()
         assert note == io.UNITS_NOTE and "code units" in note and "to_value" in note
         assert set(f["Units"].attrs) == set(f["InternalCodeUnits"].attrs)  # nothing extra
-    assert "code units" in io.__doc__ and "to_value()" in io.__doc__
+    assert "code units" in io.snapshots.__doc__ and "to_value()" in io.snapshots.__doc__

@@ -51,7 +51,8 @@ def test_lower_layers_do_not_import_config_or_runner(name):
 
 
 @pytest.mark.parametrize("name", ["cases/shock_tube.py", "cases/settling.py", "runner.py",
-                                  "schemes/__init__.py", "io.py"])
+                                  "schemes/__init__.py", "io/__init__.py", "io/atomic.py",
+                                  "io/snapshots.py", "io/version.py"])
 def test_no_imports_inside_functions(name):
     inside = [m for m, _, fn in _imports(PKG / name) if fn]
     assert not inside, f"{name} imports {inside} inside functions"

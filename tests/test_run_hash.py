@@ -32,7 +32,10 @@ psph_bench/exact/riemann.py
 psph_bench/exact/sedov.py
 psph_bench/exact/square.py
 psph_bench/exact/taylor_green.py
-psph_bench/io.py
+psph_bench/io/__init__.py
+psph_bench/io/atomic.py
+psph_bench/io/snapshots.py
+psph_bench/io/version.py
 psph_bench/kernels.py
 psph_bench/lattice.py
 psph_bench/neighbours.py

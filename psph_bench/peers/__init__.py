@@ -11,16 +11,6 @@
 
 from __future__ import annotations
 
+from psph_bench.peers.driver import results, throughput
 
-def results(root=None):
-    """The scored peer runs under ``<root>/peers`` (see driver.results)."""
-    from psph_bench.peers.driver import results as _results
-
-    return _results(root)
-
-
-def throughput(root=None):
-    """The paired suite/PySPH throughput measurement (see driver.throughput)."""
-    from psph_bench.peers.driver import throughput as _throughput
-
-    return _throughput(root)
+__all__ = ["results", "throughput"]

@@ -32,8 +32,12 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+from psph_bench import config as config_mod
 from psph_bench import io
 from psph_bench.config import CONFIG_DIR, REPO_ROOT
+from psph_bench.peers.readers import read
+from psph_bench.peers.score import score_files
+from psph_bench.runner import run_one as suite_run
 
 PEERS_DIR = "peers"
 #: The cases the peer runs are scored against (PySPH's set-ups: gamma 1.4).
@@ -120,7 +124,6 @@ def _pysph_wall(out_dir: Path) -> float | None:
 
 
 def _steps_and_n(final: Path) -> tuple[int, int]:
-    from psph_bench.peers.readers import read
 
     snap = read(final)
     if final.suffix == ".hdf5":
@@ -149,7 +152,6 @@ def _spec(run: PeerRun, env: Env) -> dict:
 
 def run_one(run: PeerRun, env: Env, root: Path, log=print) -> dict:
     """Run one peer configuration (or return its score.json if done with the same spec)."""
-    from psph_bench.peers.score import score_files
 
     rd = root / PEERS_DIR / run.code / run.case / run.setting
     spec = _spec(run, env)
@@ -263,8 +265,6 @@ def throughput(root: str | Path | None = None) -> dict | None:
 
 
 def run_throughput(env: Env, root: Path, pairs: int = PAIRS, log=print) -> dict:
-    from psph_bench import config as config_mod
-    from psph_bench.runner import run_one as suite_run
 
     base = root / PEERS_DIR / "throughput"
     spec = {"suite_set": list(SUITE_SET), "pairs": pairs, "pysph_version": env.version,

@@ -30,6 +30,7 @@ from typing import Protocol
 
 import numpy as np
 
+from psph_bench import io
 from psph_bench.config import ConfigError
 
 #: SWIFT's cubic-spline kernel gamma (H / h) by dimension, used when a SWIFT
@@ -121,7 +122,6 @@ class SuiteReader:
     def read(self, path: Path) -> Snapshot:
         import h5py
 
-        from psph_bench import io
 
         with h5py.File(path, "r") as f:
             g = f["PartType0"]

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from psph_bench import config as config_mod
+from psph_bench.cases import CASES
 from psph_bench.config import ConfigError
 from psph_bench.errors import Infeasible
 from psph_bench.peers.readers import Snapshot, read
@@ -52,7 +53,6 @@ def _jsonable(obj):
 
 def load_case(case: str | Path, overrides: list[str] | None = None) -> dict:
     """The case configuration, checked to be one ``psph score`` can score."""
-    from psph_bench.cases import CASES
 
     cfg = config_mod.load(case, overrides or [])
     if cfg["case"] not in ("riemann", "settling"):
@@ -113,7 +113,6 @@ def _thermo(snap: Snapshot, gamma: float, path: str) -> tuple[np.ndarray, np.nda
 
 def score_snapshot(snap: Snapshot, cfg: dict, path: str) -> dict:
     """The case's metrics of one snapshot (the JSON object ``psph score --json`` prints)."""
-    from psph_bench.cases import CASES
 
     notes = list(snap.notes) + _check_match(snap, cfg, path)
     case = CASES[cfg["case"]]

@@ -11,6 +11,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from psph_bench import figures as figs
+
 
 @dataclass
 class Row:
@@ -45,10 +47,7 @@ class Extra:
 
 def scheme_label(scheme: str) -> str:
     """The scheme's display name (its module's ``LABEL``)."""
-    from psph_bench.schemes import SCHEMES  # lazy: the scheme registry imports numba
-
-    mod = SCHEMES.get(scheme)
-    return getattr(mod, "LABEL", scheme.upper()) if mod is not None else scheme.upper()
+    return figs.label(scheme)
 
 
 def fmt_num(v: Any, spec: str = ".4g") -> str:

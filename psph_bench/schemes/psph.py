@@ -59,10 +59,11 @@ from numba import njit, prange
 
 from psph_bench import neighbours
 from psph_bench.boundaries import mirror_extend
-from psph_bench.density import V_D, eta_for_neighbours, solve_density
+from psph_bench.density import eta_for_neighbours, solve_density
 from psph_bench.dissipation import conduction, signal_term, viscosity
 from psph_bench.errors import Infeasible, Unstable
-from psph_bench.kernels import KERNEL_IDS, dw_q, lattice, w_q
+from psph_bench.kernels import KERNEL_IDS, LATTICE_DENSITY, V_D, dw_q, lattice, w_q
+from psph_bench.solver import SEARCH_SLACK
 
 NAME = "psph"
 LABEL = "P-SPH"
@@ -89,8 +90,6 @@ XI_TOL = 1e-9
 PREPASS_RELAX = 0.5
 #: Relative force excess of eq. 16 beyond which the paper refuses a correction.
 FORCE_EXCESS = 0.05
-#: The density solve's neighbour search reaches this factor beyond H (as the solver's).
-SEARCH_SLACK = 1.25
 
 
 # ----------------------------------------------------------------------------
@@ -204,7 +203,6 @@ class Calibration(NamedTuple):
     sum_w: float            # sum_j r_j |W'(q_j)|
 
 
-_LATTICE_DENSITY = (0.0, 1.0, 2.0 / math.sqrt(3.0), math.sqrt(2.0))
 
 
 def _lattice_sum_w(r, H, dim, kid):
@@ -221,7 +219,7 @@ def lattice_h(dim: int, n_ngb: float, kid: int = 0) -> tuple[float, float, float
     from scipy.optimize import brentq
 
     eta = eta_for_neighbours(n_ngb, dim)
-    n_lat = _LATTICE_DENSITY[dim]
+    n_lat = LATTICE_DENSITY[dim]
     H_nom = eta * (1.0 / n_lat) ** (1.0 / dim)
     pts, _ = lattice(dim, 2.0 * H_nom)
     r = np.sqrt(np.sum(pts * pts, axis=1))

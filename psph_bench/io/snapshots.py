@@ -1,4 +1,4 @@
-"""Snapshot and file I/O; the only module of psph-bench that imports h5py.
+"""Snapshots: the only module of psph-bench that imports h5py.
 
 Snapshots follow SWIFT's HDF5 layout (docs/outputs.md, "Snapshots")
 closely enough that ``swiftsimio.load(path)`` opens every snapshot the suite
@@ -51,14 +51,10 @@ Conventions
 
 from __future__ import annotations
 
-import contextlib
 import datetime
-import functools
 import os
 import platform
-import subprocess
-import tempfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -66,214 +62,30 @@ from typing import Any
 import h5py
 import numpy as np
 
-from psph_bench import sources_digest
-
-__all__ = [
-    "atomic_path",
-    "atomic_write_bytes",
-    "atomic_write_text",
-    "code_version",
-    "read_snapshot",
-    "snapshot_name",
-    "write_snapshot",
-]
-
-_PACKAGE = "psph-bench"
-_FALLBACK_VERSION = "0.1.0"
-_PACKAGE_DIR = Path(__file__).resolve().parent
-
-# ---------------------------------------------------------------------------
-# Code version
-# ---------------------------------------------------------------------------
-
-
-def _package_version() -> str:
-    try:
-        return metadata.version(_PACKAGE)
-    except metadata.PackageNotFoundError:
-        return _FALLBACK_VERSION
-
-
-def _git(*args: str) -> str | None:
-    """Run a read-only git command in the package's directory; None on any failure."""
-    env = dict(os.environ, GIT_OPTIONAL_LOCKS="0", LC_ALL="C")  # never take index.lock
-    try:
-        out = subprocess.run(
-            ["git", "-C", str(_PACKAGE_DIR), *args],
-            capture_output=True,
-            text=True,
-            timeout=10,
-            env=env,
-            check=True,
-        )
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return out.stdout.strip()
-
-
-@functools.lru_cache(maxsize=1)
-def _git_info() -> dict[str, str] | None:
-    """Revision, dirty flag, branch and date of the checkout holding this package.
-
-    None when git is unavailable, the package is not inside a git work tree of
-    its own (an installed copy), or the repository has no commit yet.
-    """
-    top = _git("rev-parse", "--show-toplevel")
-    if not top or Path(top).resolve() != _PACKAGE_DIR.parent:
-        return None
-    rev = _git("rev-parse", "--short", "HEAD")
-    if not rev:
-        return None
-    # Dirty means the code or configs differ from the commit; regenerated
-    # results/ (which a report run rewrites) do not make the code dirty.
-    status = _git("status", "--porcelain", "--untracked-files=no", "--", "psph_bench", "configs")
-    return {
-        "rev": rev,
-        "dirty": "1" if status else "0",  # unknown status counts as clean
-        "branch": _git("rev-parse", "--abbrev-ref", "HEAD") or "unknown",
-        "date": _git("show", "-s", "--format=%ci", "HEAD") or "unknown",
-    }
-
-
-@functools.lru_cache(maxsize=1)
-def code_version() -> str:
-    """The code version, ``"<version>+g<short git rev>[-dirty]"``.
-
-    ``-dirty`` marks uncommitted changes to tracked files.  Without git (or
-    outside the project's checkout, or before its first commit) the plain
-    package version from ``importlib.metadata`` is returned ("0.1.0" when the
-    package is not installed).  Cached for the life of the process.
-
-    Returns
-    -------
-    str
-        For example ``"0.1.0+g1a2b3c4-dirty"`` or ``"0.1.0"``.
-    """
-    version = _package_version()
-    info = _git_info()
-    if info is None:
-        return f"{version}+src{source_hash()}"
-    suffix = "-dirty" if info["dirty"] == "1" else ""
-    return f"{version}+g{info['rev']}{suffix}.src{source_hash()}"
-
-
-@functools.lru_cache(maxsize=1)
-def source_hash() -> str:
-    """Short hash of what decides a run's numbers: the solver's sources and
-    ``configs/defaults.yaml`` (:func:`psph_bench.solver_sources`).
-
-    Run directories are keyed by it (not by the git revision), so any change
-    to the solver, even uncommitted, gives new runs, while a commit that only
-    touches the report, docs or tests reuses finished ones.
-    """
-    return sources_digest()[:10]
-
-
-# ---------------------------------------------------------------------------
-# Atomic writes
-# ---------------------------------------------------------------------------
-
-
-def _fsync_dir(directory: Path) -> None:
-    """Make a rename durable (best effort: not every platform can open a directory)."""
-    try:
-        fd = os.open(directory, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
-@contextlib.contextmanager
-def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
-    """Context manager giving a temporary path that becomes ``path`` on success.
-
-    The temporary file lives in the destination directory under a hidden name
-    (``.<name>.<random>.tmp<suffix>``, so globs such as ``snapshot_*.hdf5`` never
-    see it, and tools that pick a format from the suffix still can).  On a
-    clean exit it is fsync'ed and renamed onto ``path`` with ``os.replace``; on
-    any exception (KeyboardInterrupt included) it is removed and ``path`` is
-    left as it was.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        Final destination; its directory must exist.
-
-    Yields
-    ------
-    pathlib.Path
-        The temporary path to write to (it exists, empty, when yielded).
-    """
-    final = Path(path)
-    directory = final.parent
-    fd, tmp_name = tempfile.mkstemp(
-        dir=directory, prefix=f".{final.name}.", suffix=f".tmp{final.suffix}"
-    )
-    os.close(fd)
-    tmp = Path(tmp_name)
-    try:
-        yield tmp
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        # mkstemp creates 0600; give the file the mode a plain open() would.
-        try:
-            mode = final.stat().st_mode & 0o777
-        except FileNotFoundError:
-            mode = 0o644
-        os.chmod(tmp, mode)
-        os.replace(tmp, final)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
-        raise
-    _fsync_dir(directory)
-
-
-def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically (temporary file, fsync, ``os.replace``).
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        Destination file.
-    data : bytes
-        Content.
-    """
-    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
-        fh.write(data)
-        fh.flush()
-
-
-def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
-    """Write ``text`` (UTF-8, newlines untranslated) to ``path`` atomically.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        Destination file.
-    text : str
-        Content.
-    """
-    atomic_write_bytes(path, text.encode("utf-8"))
-
+from psph_bench.io.atomic import atomic_path
+from psph_bench.io.version import code_version, git_info, package_version
 
 # ---------------------------------------------------------------------------
 # Attribute conversion
 # ---------------------------------------------------------------------------
 
 
-def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Flatten nested mappings, joining keys with ":" (SWIFT's ``section:key``)."""
+def flatten(d: Mapping[str, Any], sep: str = ":", private: bool = True,
+            prefix: str = "") -> dict[str, Any]:
+    """Flatten nested mappings, joining keys with ``sep`` (SWIFT's ``section:key``).
+
+    The suite's one flattener (snapshot attributes, the resolved configuration,
+    ``psph plot``'s titles). ``private=False`` drops keys starting with "_" at
+    every level (the configuration's ``_name``, ``_source``).
+    """
     out: dict[str, Any] = {}
     for key, value in d.items():
-        name = f"{prefix}:{key}" if prefix else str(key)
+        key = str(key)
+        if not private and key.startswith("_"):
+            continue
+        name = f"{prefix}{sep}{key}" if prefix else key
         if isinstance(value, Mapping):
-            out.update(_flatten(value, name))
+            out.update(flatten(value, sep, private, name))
         else:
             out[name] = value
     return out
@@ -310,7 +122,7 @@ def _attr_value(value: Any) -> Any:
 
 
 def _write_attrs(obj: h5py.HLObject, attrs: Mapping[str, Any]) -> None:
-    for name, value in _flatten(attrs).items():
+    for name, value in flatten(attrs).items():
         obj.attrs.create(name, _attr_value(value))
 
 
@@ -436,11 +248,11 @@ def _code_attrs() -> dict[str, Any]:
         except metadata.PackageNotFoundError:
             return "not installed"
 
-    info = _git_info() or {}
+    info = git_info() or {}
     return {
         "Code": "psph",
         "Code Version": code_version(),
-        "Package version": _package_version(),
+        "Package version": package_version(),
         "Git Revision": info.get("rev", "unknown") + ("-dirty" if info.get("dirty") == "1" else ""),
         "Git Branch": info.get("branch", "unknown"),
         "Git Date": info.get("date", "unknown"),
@@ -530,7 +342,7 @@ def _write_metadata_groups(
     hydro_group = f.create_group("HydroScheme")
     _write_attrs(hydro_group, hydro)
     # Scheme parameters beside the fixed keys; a clash must not overwrite them.
-    for key, value in _flatten(scheme_params).items():
+    for key, value in flatten(scheme_params).items():
         if key in hydro:
             raise ValueError(f"scheme parameter {key!r} clashes with a /HydroScheme key")
         hydro_group.attrs.create(key, _attr_value(value))
