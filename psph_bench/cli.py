@@ -391,7 +391,7 @@ def report(results: Path = typer.Option(None, "--results", metavar="DIR", help=R
     typer.echo(f"report written to {root / 'REPORT.md'}")
 
 
-@app.command(epilog=_epilog("psph score out/sod_shocktube_01500.hdf5 --case configs/peers/pysph_sod.yaml"))
+@app.command(epilog=_epilog("psph score tests/data/pysph_sod_mpm_nl40.hdf5 --case configs/peers/pysph_sod.yaml"))
 @_guard
 def score(files: list[Path] = typer.Argument(..., metavar="FILE...",
                                              help="snapshots: the suite's, SWIFT's, PySPH's (hdf5, npz)"),
