@@ -3,8 +3,8 @@
 # In configs and JSON `u` is velocity and `e` specific internal energy.
 # A key not listed here is an error (it names the nearest valid key).
 
-case: riemann            # case module that builds the particles: riemann | settling
-dimension: 1             # spatial dimension the case runs in (riemann: 1; settling: 2)
+case: riemann            # case module that builds the particles: riemann | settling | gresho | square | kelvin_helmholtz
+dimension: 1             # spatial dimension the case runs in (riemann: 1; settling and the scenes: 2)
 gamma: 1.46              # adiabatic index of the ideal gas (the paper: 1.46 in every test)
 t_end: 0.15              # end time of the run (code units)
 schemes: [mpm, gsph, psph]                 # schemes to run, in this order
@@ -12,7 +12,7 @@ neighbours: {mpm: 6, gsph: 6, psph: 4}     # target N_ngb = n V_d H^d per scheme
 kernel: wendland_c4      # smoothing kernel: wendland_c4 | cubic_spline | gaussian (PySPH's MPM kernel, cut at 3h); the paper: C4 only
 
 particles:
-  n: 720                 # total particle count (riemann: split by mass, equal masses)
+  n: 720                 # total particle count (riemann: split by mass, equal masses; the scenes: the nearest lattice)
 
 # --- riemann case (any left/right states; sod.yaml, blast.yaml are presets)
 domain: [-0.5, 0.5]      # tube [lo, hi]; mirror-ghost walls at both ends
@@ -28,6 +28,9 @@ c0: 1.0                  # initial sound speed (sets the uniform e at rest)
 damping_time: 0.06       # velocity damping time tau (0.1 L_y/c0); 0 = no damping
 shared_start: false      # true: every scheme starts from P-SPH's pre-passed positions
 seed: 1                  # seed of the random start
+
+# --- the periodic 2D scenes (gresho, square, kelvin_helmholtz: issue #15)
+lattice: square          # initial lattice of the scenes: square | hexagonal (rows dx/2 apart, stretched to the box); the square case: square only
 
 time:
   cfl: 0.3               # C_cfl in dt = C_cfl h_dt / c_max (h_dt = H/2)

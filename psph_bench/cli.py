@@ -244,9 +244,13 @@ def _format_summary(s: dict) -> str:
             f"N={s['n_particles']}, {s['steps']} steps, loop {fmt(s.get('wall_s'), '.3g')} s, "
             f"compile {fmt(s.get('compile_s'), '.3g')} s")
     m = s.get("metrics")
-    if m:
+    if m and "r2_rho" in m:
         head += (f"\n    L1 rho {fmt(m.get('l1_rho'), '.4g')}  L1 u {fmt(m.get('l1_u'), '.4g')}  "
                  f"r2 rho {fmt(m.get('r2_rho'), '.4f')}  r2 u {fmt(m.get('r2_u'), '.4f')}")
+    elif m:  # a scene: its scalar metrics, as named in --json
+        head += "\n    " + "  ".join(
+            f"{k} {fmt(v, '.4g')}" for k, v in m.items()
+            if isinstance(v, (int, float)) and not isinstance(v, bool))
     op = s.get("order_parameter")
     if op:
         head += (f"\n    order parameter {fmt(op.get('initial'), '.2f')} -> "

@@ -520,8 +520,9 @@ def validate(cfg: dict, source: str, origins: Origins | None = None) -> None:
     case = CASES[cfg["case"]]
     for key, spec in schema().items():
         top = key.split(".", 1)[0]
-        if any(top in keys for c, keys in CASE_KEYS.items() if c != cfg["case"]):
-            continue  # the other case's keys: not read by this run
+        if top not in CASE_KEYS[cfg["case"]] and any(
+                top in keys for c, keys in CASE_KEYS.items() if c != cfg["case"]):
+            continue  # another case's keys (and not this one's too): not read by this run
         check_value(cfg, key, spec, err)
     _check_snapshots(cfg, err)
     case.validate(cfg, err)
@@ -572,9 +573,12 @@ def for_scheme(cfg: dict, scheme: str) -> dict:
         run["psph"] = copy.deepcopy(cfg["psph"])
     # Case keys of the other case are irrelevant to this run: drop them so
     # that the hash only depends on what the run reads.
+    # (A key several cases share, such as the scenes' lattice, stays when
+    # this run's case reads it.)
+    mine = CASE_KEYS[cfg["case"]]
     for case, keys in CASE_KEYS.items():
         if case != cfg["case"]:
-            for k in keys:
+            for k in keys - mine:
                 run.pop(k, None)
     return run
 

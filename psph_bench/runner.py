@@ -208,6 +208,27 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
         if s.t < t_end * (1 - 1e-14):  # the final one waits for the status
             write_snap(s, idx, "running")
 
+    rec_every = max(int(cfg["output"]["statistics_every"]), 1)
+    record_cols: list[str] = []
+
+    def record_row(s: Simulation, last: bool = False) -> None:
+        """The case's per-step numbers (``case.record``) at the statistics
+        cadence, NaN between; ``last`` fills the final row if it fell between."""
+        if case.record is None:
+            return
+        due = last or s.step_count % rec_every == 0
+        vals = case.record(s) if due else {}
+        if not record_cols:  # the first row (the initial state, step 0) names them
+            record_cols.extend(vals)
+            for k in record_cols:
+                history.setdefault(k, [])
+        for k in record_cols:
+            v = float(vals.get(k, math.nan))
+            if last:
+                history[k][-1] = v
+            else:
+                history[k].append(v)
+
     def on_step(s: Simulation) -> None:
         en = s.energies()
         mom = s.momentum()
@@ -219,6 +240,7 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
         for a, key in enumerate(("px", "py", "pz")):
             history[key].append(float(mom[a]) if a < dim else 0.0)
         history["n_ngb_mean"].append(s.neighbour_count()[0])
+        record_row(s)
         if s.energy and s.tau == 0.0:
             err = abs(en["E_tot"] - s.E0) / max(abs(s.E0), 1e-300)
             if err > cfg["stability"]["energy_tol"]:
@@ -227,6 +249,13 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
         case.check_step(s, en, cfg)
         if progress is not None:
             progress(s.t / t_end)
+
+    def _record_last(s: Simulation) -> None:
+        # Only when the history's last row is this state (an outcome raised
+        # inside a step leaves the state past it).
+        if (record_cols and history["step"] and history["step"][-1] == s.step_count
+                and not math.isfinite(history[record_cols[0]][-1])):
+            record_row(s, last=True)
 
     with compile_timer() as compile_acc:
         try:
@@ -255,6 +284,7 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
                               "the first step)", t=out.t, **out.numbers) from None
             finally:
                 loop_s = _time.perf_counter() - t_loop - (compile_acc[0] - c_init)
+            _record_last(sim)
             final = _state(sim)
             metrics = case.analyse(final, initial, cfg, history)
             ok, why = case.quality(metrics, cfg, history)
@@ -267,6 +297,7 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
     if sim is not None:
         diag = sim.scheme.diagnostics(sim, sim.params)
         if final is None:
+            _record_last(sim)
             final = _state(sim)
         if initial is not None:
             try:
@@ -309,7 +340,9 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
     }
     summary.update(case.summary_fields(metrics))
     summary = jsonable(summary)
-    _write_statistics(run_dir, history, int(cfg["output"]["statistics_every"]))
+    _write_statistics(run_dir, history, int(cfg["output"]["statistics_every"]), record_cols)
+    if case.RECORD_FILE and record_cols:
+        _write_record(run_dir / case.RECORD_FILE, history, record_cols)
     log(f"{scheme} on {cfg['_name']}: {status} ({reason}); {steps} steps, "
         f"loop {loop_s:.3f} s, compile {compile_s:.2f} s")
     io.atomic_write_text(run_dir / "log.txt", "\n".join(log_lines) + "\n")
@@ -350,13 +383,28 @@ def _momentum_error(history: dict, sim):
     return float(np.max(np.abs(p - p[0]))) / scale
 
 
-def _write_statistics(run_dir: Path, history: dict, every: int = 1) -> None:
+def _write_statistics(run_dir: Path, history: dict, every: int = 1,
+                      extra: list[str] | tuple = ()) -> None:
     """statistics.csv: every ``every``-th step and always the last (the run's
-    checks see every step; the file keeps what output.statistics_every asks)."""
-    rows = [",".join(STAT_COLUMNS)]
+    checks see every step; the file keeps what output.statistics_every asks).
+    ``extra`` are the case's recorded columns (``case.record``), after the
+    standard ones."""
+    cols = STAT_COLUMNS + [c for c in extra if c not in STAT_COLUMNS]
+    rows = [",".join(cols)]
     n = len(history["t"])
     for i in range(n):
         if i % max(every, 1) and i != n - 1:
             continue
-        rows.append(",".join(repr(float(history[c][i])) for c in STAT_COLUMNS))
+        rows.append(",".join(repr(float(history[c][i])) for c in cols))
     io.atomic_write_text(run_dir / "statistics.csv", "\n".join(rows) + "\n")
+
+
+def _write_record(path: Path, history: dict, cols: list[str]) -> None:
+    """The case's recorded series alone: step, t and its columns, recorded rows only."""
+    rows = [",".join(["step", "t"] + cols)]
+    for i in range(len(history["t"])):
+        vals = [float(history[c][i]) for c in cols]
+        if all(math.isfinite(v) for v in vals):
+            rows.append(",".join([str(int(history["step"][i])), repr(float(history["t"][i]))]
+                                 + [repr(v) for v in vals]))
+    io.atomic_write_text(path, "\n".join(rows) + "\n")

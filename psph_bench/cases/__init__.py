@@ -11,13 +11,17 @@ None), ``analyse(final, initial, cfg, history) -> dict`` and
 ``check_step(sim, energies, cfg)`` (raise Unstable on a per-step criterion),
 ``settled(history, cfg)`` (stop early) or None, ``ANALYSE_PARTIAL`` (analyse
 the last state of an unstable or timed-out run too) and
-``summary_fields(metrics) -> dict`` (the case's part of the run's JSON).
+``summary_fields(metrics) -> dict`` (the case's part of the run's JSON),
+``record(sim) -> dict`` or None (numbers of the current state, called every
+``output.statistics_every`` steps and at the last: they become columns of
+the history ``analyse`` reads and of statistics.csv) and ``RECORD_FILE``
+(a file name in the run directory for that series alone, or None).
 The runner knows no case by name.
 """
 
 from __future__ import annotations
 
-from psph_bench.cases import settling, shock_tube
+from psph_bench.cases import gresho, kelvin_helmholtz, settling, shock_tube, square
 
 #: The registry, by config name (``case: riemann`` is the shock-tube module).
-CASES = {m.NAME: m for m in (shock_tube, settling)}
+CASES = {m.NAME: m for m in (shock_tube, settling, gresho, square, kelvin_helmholtz)}

@@ -131,6 +131,9 @@ def quality(metrics: dict, cfg: dict, history: dict) -> tuple[bool, str]:
 
 #: An unstable or timed-out settling run still reports its order parameter.
 ANALYSE_PARTIAL = True
+#: No per-step case quantity.
+record = None
+RECORD_FILE = None
 
 
 def check_step(sim, energies: dict, cfg: dict) -> None:

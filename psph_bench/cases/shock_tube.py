@@ -161,6 +161,9 @@ def quality(metrics: dict, cfg: dict, history: dict) -> tuple[bool, str]:
 ANALYSE_PARTIAL = False
 #: A shock tube runs to t_end (no early stop).
 settled = None
+#: No per-step case quantity.
+record = None
+RECORD_FILE = None
 
 
 def check_step(sim, energies: dict, cfg: dict) -> None:

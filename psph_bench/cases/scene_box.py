@@ -1,0 +1,78 @@
+"""What the periodic 2D scenes share: the unit box, its lattices, an ideal gas.
+
+Gresho, Kelvin--Helmholtz and the pressure-equilibrium square (issue #15)
+all run in the periodic unit box with an integrated ideal-gas energy and no
+damping; their particles start on a lattice (``lattice: square`` by default,
+or ``hexagonal``: rows dx/2 apart, stretched to fit the box). ``particles.n``
+is the total: the nearest lattice that fits is used and the run's JSON
+reports the count (``n_particles``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from psph_bench.analysis.order import hexagonal_lattice
+from psph_bench.lattice import square_lattice
+from psph_bench.neighbours import spatial_order
+from psph_bench.solver import Particles
+
+__all__ = ["BOX", "LATTICES", "lattice_shape", "unit_box_lattice", "check_2d", "cell_order",
+           "gas_in_unit_box"]
+
+BOX = (1.0, 1.0)
+#: The lattices a scene may start on (``lattice`` key).
+LATTICES = ("square", "hexagonal")
+
+
+def lattice_shape(n: int, kind: str) -> tuple[int, int]:
+    """(nx, ny) of the ``kind`` lattice of the unit box nearest ``n`` sites in total.
+
+    Square: nx = ny = round(sqrt(n)). Hexagonal: an even number of rows
+    ny ~ sqrt(n sqrt(3) / 2) (so rows lie sqrt(3)/2 spacings apart) and
+    nx = round(n / ny) sites per row.
+    """
+    if kind == "square":
+        s = max(2, int(round(math.sqrt(n))))
+        return s, s
+    ny = max(2, 2 * int(round(math.sqrt(n * math.sqrt(3.0) / 2.0) / 2.0)))
+    return max(1, int(round(n / ny))), ny
+
+
+def unit_box_lattice(n: int, kind: str) -> np.ndarray:
+    """Sites of the lattice of :func:`lattice_shape` in the unit box, shape (nx ny, 2)."""
+    nx, ny = lattice_shape(n, kind)
+    if kind == "square":
+        return square_lattice(nx, ny)
+    return hexagonal_lattice(nx, ny, BOX)
+
+
+def check_2d(cfg: dict, err, name: str, min_particles: int) -> None:
+    """The scenes are 2D; ``particles.n`` must give at least ``min_particles``."""
+    if cfg["dimension"] != 2:
+        raise err("dimension", f"the {name} case is 2D (dimension: 2), got {cfg['dimension']}")
+    if cfg["particles"]["n"] < min_particles:
+        raise err("particles.n", f"the {name} case needs at least {min_particles} particles, "
+                  f"got {cfg['particles']['n']}")
+
+
+def cell_order(x: np.ndarray, spacing: float) -> np.ndarray:
+    """A reproducible numbering in cells of two spacings (pair loops read nearby
+    memory; every scheme numbers alike), as the settling case does."""
+    return spatial_order(x, np.zeros(2), np.asarray(BOX), 2.0 * spacing)
+
+
+def gas_in_unit_box(x, v, m, e, rho, ids, info: dict) -> Particles:
+    """An ideal gas with integrated energy in the periodic unit box, undamped.
+
+    ``rho`` (n,) is the set-up's density at each particle; it only sets the
+    initial (m/rho)^(1/2) that bounds H; ``ids`` the lattice index of each.
+    """
+    return Particles(
+        x=np.ascontiguousarray(x, dtype=float), v=np.ascontiguousarray(v, dtype=float),
+        m=np.asarray(m, dtype=float), e=np.asarray(e, dtype=float),
+        spacing=np.sqrt(np.asarray(m, dtype=float) / np.asarray(rho, dtype=float)), dim=2,
+        box_lo=np.zeros(2), box_hi=np.asarray(BOX), periodic=(True, True), walls=False,
+        energy=True, rho0=None, damping_time=0.0, ids=np.asarray(ids, dtype=np.int64), info=info)

@@ -1,0 +1,114 @@
+"""Pressure-equilibrium square (Saitoh & Makino 2013; issue #15, scenes.md).
+
+A rho = 4 square of side 1/2 centred in a rho = 1 periodic unit box, P = 2.5
+everywhere, at rest, ideal gas (gamma 5/3 in the preset), energy integrated,
+no damping. Exact: nothing moves (:mod:`psph_bench.exact.square`).
+Equal-mass particles on two square lattices, spacings in the ratio 2
+(:func:`psph_bench.lattice.two_density_square`): ``particles.n`` is the total,
+n = (7/4) n_out^2 for an n_out x n_out outer lattice (n_out even, so both
+lattices meet the square's faces); 1792 is 32^2 outside. Each particle
+gets e = P0 / ((gamma - 1) rho) with rho its lattice's exact density (a
+sharp jump: the blip SPH makes at the contact is what the scene measures).
+Only ``lattice: square`` is available here.
+
+Metrics (:func:`psph_bench.analysis.scenes.square_metrics`): ``v_rms``,
+``l1_p`` (mean |P_i - 2.5|), ``escaped`` (dense particles more than one
+dense spacing outside the square).
+
+Quality gate: the square stays a square: ``escaped`` <= 5 % of the dense
+particles and ``v_rms`` < 0.1 (5 % of the light gas's sound speed 2.04).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from psph_bench.analysis.scenes import square_metrics
+from psph_bench.cases.scene_box import BOX, LATTICES, cell_order, check_2d, gas_in_unit_box
+from psph_bench.exact.square import SAITOH_MAKINO
+from psph_bench.lattice import two_density_square
+
+NAME = "square"
+DESCRIPTION = "pressure-equilibrium square, periodic unit box (static; v_rms, L1(P), escaped)"
+KEYS = ("lattice",)
+REQUIRED: dict[str, tuple[str, ...]] = {}
+RANGES = {"lattice": LATTICES}
+#: Fewest particles: a 4 x 4 outer lattice (12 light + 16 dense).
+MIN_PARTICLES = 28
+RATIO = 2  # spacing ratio: density ratio 4
+GATE_ESCAPED = 0.05
+GATE_V_RMS = 0.1
+
+
+def validate(cfg: dict, err) -> None:
+    check_2d(cfg, err, NAME, MIN_PARTICLES)
+    if cfg["lattice"] != "square":
+        raise err("lattice", "the square case starts on two square lattices only "
+                  f"(lattice: square), got {cfg['lattice']!r}")
+
+
+def outer_side(n: int) -> int:
+    """The even n_out whose layout, (7/4) n_out^2 particles, is nearest ``n``."""
+    return max(4, 2 * int(round(math.sqrt(n / 1.75) / 2.0)))
+
+
+def positions(cfg: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Positions in cell order, their dense flags and layout indices."""
+    n_out = outer_side(cfg["particles"]["n"])
+    x, dense = two_density_square(n_out, RATIO, SAITOH_MAKINO["side"], SAITOH_MAKINO["centre"])
+    ids = cell_order(x, 1.0 / n_out)
+    return x[ids], dense[ids], ids
+
+
+def setup(cfg: dict, scheme: str):
+    x, dense, ids = positions(cfg)
+    n = x.shape[0]
+    sm = SAITOH_MAKINO
+    rho = np.where(dense, sm["rho_in"], sm["rho_out"])
+    m = sm["rho_out"] / outer_side(cfg["particles"]["n"]) ** 2
+    e = sm["P0"] / ((cfg["gamma"] - 1.0) * rho)
+    return gas_in_unit_box(x, np.zeros((n, 2)), np.full(n, m), e, rho, ids,
+                           {"lattice": "square", "n_dense": int(dense.sum())})
+
+
+def exact(cfg: dict):
+    return None  # static: v = 0, P = P0, the square keeps its shape
+
+
+def analyse(final: dict, initial: dict, cfg: dict, history: dict) -> dict:
+    _, dense, _ = positions(cfg)  # the solver keeps the set-up's order
+    sm = SAITOH_MAKINO
+    out = square_metrics(final["x"], final["v"], final["P"], dense, P0=sm["P0"],
+                         side=sm["side"], centre=sm["centre"], box=BOX)
+    out["n_dense"] = int(dense.sum())
+    out["lattice"] = "square"
+    return out
+
+
+def quality(metrics: dict, cfg: dict, history: dict) -> tuple[bool, str]:
+    v, esc, nd = metrics.get("v_rms"), metrics.get("escaped"), metrics.get("n_dense")
+    if v is None or not np.isfinite(v):
+        return False, "v_rms could not be computed"
+    if esc > GATE_ESCAPED * nd:
+        return False, f"the square broke up: {esc} of {nd} dense particles escaped"
+    if not v < GATE_V_RMS:
+        return False, f"v_rms = {v:.3g} >= {GATE_V_RMS} (the square does not stay at rest)"
+    return True, f"v_rms = {v:.3g}, L1(P) = {metrics['l1_p']:.3g}, {esc} escaped"
+
+
+# --- the runner's hooks
+
+ANALYSE_PARTIAL = True
+settled = None
+record = None
+RECORD_FILE = None
+
+
+def check_step(sim, energies: dict, cfg: dict) -> None:
+    """No per-step criterion beyond the driver's (energy, dt, H bound)."""
+
+
+def summary_fields(metrics: dict) -> dict:
+    return {"metrics": metrics or None}
