@@ -25,6 +25,9 @@ from tests.conftest import CONFIGS
 SOD = str(CONFIGS / "sod.yaml")
 SETTLING = str(CONFIGS / "settling.yaml")
 SWEEP = str(CONFIGS / "sweeps" / "neighbours.yaml")
+GRESHO = str(CONFIGS / "gresho.yaml")
+SQUARE = str(CONFIGS / "square.yaml")
+KH = str(CONFIGS / "kelvin_helmholtz.yaml")
 STATES = "left: {rho: 1.0, u: 0.0, p: 1.0}\nright: {rho: 0.125, u: 0.0, p: 0.1}\n"
 RIEMANN = "case: riemann\n" + STATES
 
@@ -89,6 +92,18 @@ CORPUS: list[tuple[str | None, str, int, tuple[str, ...]]] = [
     (None, f"sweep {SWEEP} --set seed=-1 --results {{new}}", 2, ("seed", ">= 0")),
     (None, "report --workers 0 --results {new}", 2, ("--workers", ">= 1")),
     (None, "report --results {new}", 2, ("missing", "--results")),
+    # --- issue 15: the periodic scenes' key (lattice) and geometry
+    (None, f"run {GRESHO} --set lattice=glass", 2, ("--set", "lattice", "square, hexagonal")),
+    (None, f"run {KH} --set lattice=3", 2, ("--set", "lattice", "must be a string")),
+    (None, f"run {SQUARE} --set lattice=hexagonal", 2, ("--set", "lattice", "square lattices only")),
+    (None, f"run {GRESHO} --set dimension=1", 2, ("--set", "dimension", "2D")),
+    (None, f"run {GRESHO} --set particles.n=9", 2, ("particles.n", "at least 16")),
+    (None, f"run {SQUARE} --set particles.n=20", 2, ("particles.n", "at least 28")),
+    (None, f"run {KH} --set particles.n=50", 2, ("particles.n", "at least 64")),
+    (None, f"run {SETTLING} --set lattice=square", 2, ("--set", "lattice", "does not apply")),
+    (None, f"run {GRESHO} --set box=[1,1]", 2, ("--set", "box", "does not apply")),
+    ("case: square\ndimension: 2\nlattice: hexagonal\n", "run {cfg}", 2,
+     ("lattice", "square lattices only")),
     # --- already handled before issue 13 (kept so that they stay handled)
     (RIEMANN + "left: {rho: 1.0, u: 0.0, p: 1.0\n", "run {cfg}", 2, ("YAML syntax error",)),
     (RIEMANN + "gamam: 1.4\n", "run {cfg}", 2, ("did you mean 'gamma'",)),

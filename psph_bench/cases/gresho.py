@@ -24,8 +24,14 @@ from __future__ import annotations
 import numpy as np
 
 from psph_bench.analysis.scenes import gresho_metrics, polar
-from psph_bench.cases.scene_box import (BOX, LATTICES, cell_order, check_2d, gas_in_unit_box,
-                                        unit_box_lattice)
+from psph_bench.cases.scene_box import (
+    BOX,
+    LATTICES,
+    cell_order,
+    check_2d,
+    gas_in_unit_box,
+    unit_box_lattice,
+)
 from psph_bench.exact import gresho as exact_gresho
 
 NAME = "gresho"

@@ -29,7 +29,13 @@ from __future__ import annotations
 import numpy as np
 
 from psph_bench.analysis.scenes import kelvin_helmholtz_metrics, mode_amplitude
-from psph_bench.cases.scene_box import LATTICES, cell_order, check_2d, gas_in_unit_box, unit_box_lattice
+from psph_bench.cases.scene_box import (
+    LATTICES,
+    cell_order,
+    check_2d,
+    gas_in_unit_box,
+    unit_box_lattice,
+)
 from psph_bench.exact.kelvin_helmholtz import MCNALLY, initial_velocity, linear_growth_rate, profile
 
 NAME = "kelvin_helmholtz"

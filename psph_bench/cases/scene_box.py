@@ -31,13 +31,13 @@ def lattice_shape(n: int, kind: str) -> tuple[int, int]:
     """(nx, ny) of the ``kind`` lattice of the unit box nearest ``n`` sites in total.
 
     Square: nx = ny = round(sqrt(n)). Hexagonal: an even number of rows
-    ny ~ sqrt(n sqrt(3) / 2) (so rows lie sqrt(3)/2 spacings apart) and
-    nx = round(n / ny) sites per row.
+    ny ~ sqrt(2 n / sqrt(3)) (so rows lie sqrt(3)/2 site spacings apart:
+    ny = nx 2 / sqrt(3)) and nx = round(n / ny) sites per row.
     """
     if kind == "square":
         s = max(2, int(round(math.sqrt(n))))
         return s, s
-    ny = max(2, 2 * int(round(math.sqrt(n * math.sqrt(3.0) / 2.0) / 2.0)))
+    ny = max(2, 2 * int(round(math.sqrt(2.0 * n / math.sqrt(3.0)) / 2.0)))
     return max(1, int(round(n / ny))), ny
 
 

@@ -1,0 +1,178 @@
+"""The periodic scene cases (issue #15): set-ups, configuration, the record hook, smoke runs.
+
+Set-up checks build particles only (no solver); the smoke runs go through
+the CLI with one scheme, a few particles and a few steps.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from psph_bench import config
+from psph_bench.analysis.scenes import mode_amplitude
+from psph_bench.cases import CASES
+from psph_bench.cases import gresho as gresho_case
+from psph_bench.cases import kelvin_helmholtz as kh_case
+from psph_bench.cases import square as square_case
+from psph_bench.cases.scene_box import lattice_shape, unit_box_lattice
+from psph_bench.exact import gresho as exact_gresho
+from psph_bench.exact.kelvin_helmholtz import MCNALLY, profile
+from tests.conftest import CONFIGS
+
+SCENES = ("gresho", "square", "kelvin_helmholtz")
+GAMMA = 5.0 / 3.0
+
+
+def _cfg(name: str, *sets: str) -> dict:
+    return config.load(CONFIGS / f"{name}.yaml", list(sets))
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_preset_is_the_scene(name):
+    cfg = _cfg(name)
+    assert cfg["case"] == name and CASES[name].NAME == name
+    assert cfg["dimension"] == 2 and cfg["gamma"] == pytest.approx(GAMMA, rel=1e-15)
+    assert cfg["lattice"] == "square"  # the default lattice is stated in the preset
+
+
+@pytest.mark.parametrize("n,kind", [(1024, "square"), (1000, "square"), (4096, "square"),
+                                    (1024, "hexagonal"), (300, "hexagonal")])
+def test_lattice_is_the_nearest_that_fits(n, kind):
+    nx, ny = lattice_shape(n, kind)
+    x = unit_box_lattice(n, kind)
+    assert x.shape == (nx * ny, 2)
+    assert abs(nx * ny - n) <= max(nx, ny)  # nearest: within one row
+    assert np.all((x > 0) & (x < 1))
+    assert len({tuple(p) for p in np.round(x, 12)}) == len(x)
+    if kind == "hexagonal":
+        assert ny % 2 == 0  # periodic in y
+        assert 1.0 / ny / (1.0 / nx) == pytest.approx(math.sqrt(3) / 2, rel=0.1)
+
+
+def test_gresho_setup_is_the_exact_field_in_pressure_balance():
+    cfg = _cfg("gresho")
+    p = gresho_case.setup(cfg, "mpm")
+    n = p.x.shape[0]
+    assert n == 1024 and p.m.sum() == pytest.approx(1.0, rel=1e-14)
+    assert np.ptp(p.m) == 0.0 and p.energy and p.periodic == (True, True)
+    assert p.damping_time == 0.0 and not p.walls
+    v, P = exact_gresho.fields(p.x, (0.5, 0.5), box=(1.0, 1.0))
+    np.testing.assert_array_equal(p.v, v)
+    # On the particles the pressure is the exact balance: P_i = (gamma - 1) rho e_i,
+    # and P(r) satisfies dP/dr = rho v_phi^2 / r (finite differences at the
+    # particles' radii, away from the breaks).
+    np.testing.assert_allclose((GAMMA - 1.0) * 1.0 * p.e, P, rtol=1e-14)
+    r = np.hypot(*(p.x - 0.5).T)
+    for ri in r[(np.abs(r - 0.2) > 0.01) & (np.abs(r - 0.4) > 0.01) & (r > 0.01)][:50]:
+        h = 1e-6
+        dPdr = (exact_gresho.pressure(ri + h) - exact_gresho.pressure(ri - h)) / (2 * h)
+        assert dPdr == pytest.approx(exact_gresho.v_phi(ri) ** 2 / ri, rel=1e-6, abs=1e-9)
+    # The particles ids are the lattice numbering (a permutation).
+    assert sorted(p.ids) == list(range(n))
+
+
+def test_gresho_hexagonal_and_count():
+    p = gresho_case.setup(_cfg("gresho", "lattice=hexagonal", "particles.n=400"), "mpm")
+    nx, ny = lattice_shape(400, "hexagonal")
+    assert p.x.shape[0] == nx * ny and p.m.sum() == pytest.approx(1.0, rel=1e-14)
+
+
+def test_square_setup_equal_masses_and_densities():
+    cfg = _cfg("square")
+    p = square_case.setup(cfg, "mpm")
+    x, dense, _ = square_case.positions(cfg)
+    assert p.x.shape[0] == 1792 and int(dense.sum()) == 32 * 32  # 32^2 outside
+    assert np.ptp(p.m) == 0.0 and p.m[0] == pytest.approx(1.0 / 32**2, rel=1e-14)
+    assert p.m.sum() == pytest.approx(0.75 * 1.0 + 0.25 * 4.0, rel=1e-12)  # the exact mass
+    rho = p.m / p.spacing**2  # the lattice density m / dx^2
+    np.testing.assert_allclose(rho[dense], 4.0, rtol=1e-12)
+    np.testing.assert_allclose(rho[~dense], 1.0, rtol=1e-12)
+    np.testing.assert_allclose((GAMMA - 1.0) * rho * p.e, 2.5, rtol=1e-12)  # P = 2.5 everywhere
+    assert np.all(p.v == 0.0)
+    d = np.abs(x - 0.5)
+    assert np.all(np.max(d[dense], axis=1) < 0.25) and np.all(np.max(d[~dense], axis=1) > 0.25)
+
+
+@pytest.mark.parametrize("n,n_out", [(1792, 32), (1800, 32), (7168, 64), (112, 8)])
+def test_square_count_is_the_nearest_layout(n, n_out):
+    assert square_case.outer_side(n) == n_out
+    p = square_case.setup(_cfg("square", f"particles.n={n}"), "mpm")
+    assert p.x.shape[0] == 7 * n_out**2 // 4
+
+
+def test_kelvin_helmholtz_setup_is_mcnally():
+    cfg = _cfg("kelvin_helmholtz")
+    p = kh_case.setup(cfg, "mpm")
+    n = p.x.shape[0]
+    assert n == 48 * 48
+    y = p.x[:, 1]
+    rho, U, _ = profile(y)
+    np.testing.assert_allclose(p.m, rho / n, rtol=1e-14)  # m = rho(y) V on the lattice
+    np.testing.assert_allclose(p.v[:, 0], U, rtol=1e-14)
+    np.testing.assert_allclose(p.v[:, 1], 0.01 * np.sin(4 * np.pi * p.x[:, 0]), atol=1e-16)
+    np.testing.assert_allclose((GAMMA - 1.0) * rho * p.e, MCNALLY["P0"], rtol=1e-13)
+    # The profile: rho 1 / 2 away from the layers, +-0.5 shear, the mean across
+    # each layer's centre.
+    far = np.abs(np.abs(y - 0.5) - 0.25) > 0.2
+    inner = np.abs(y - 0.5) < 0.25
+    np.testing.assert_allclose(p.m[far & inner] * n, 2.0, rtol=1e-3)
+    np.testing.assert_allclose(p.m[far & ~inner] * n, 1.0, rtol=1e-3)
+    np.testing.assert_allclose(p.v[far & inner, 0], -0.5, rtol=1e-3)
+    assert p.m.sum() == pytest.approx(1.5, rel=1e-3)
+    # The seeded mode is what McNally's amplitude measures (0.01).
+    assert mode_amplitude(p.x, p.v, p.m, rho) == pytest.approx(0.01, rel=1e-12)
+
+
+def test_shared_key_stays_in_each_scenes_run_config_only():
+    for name in SCENES:
+        assert config.for_scheme(_cfg(name), "mpm")["lattice"] == "square"
+    assert "lattice" not in config.for_scheme(config.load(CONFIGS / "settling.yaml"), "mpm")
+    assert "lattice" not in config.for_scheme(config.load(CONFIGS / "sod.yaml"), "mpm")
+    assert config.load(CONFIGS / "gresho.yaml", ["lattice=hexagonal"])["lattice"] == "hexagonal"
+
+
+# --- smoke runs through the CLI (one scheme, a few particles, a few steps)
+
+SMOKE = {
+    "gresho": (["particles.n=64", "t_end=0.05"], ("l1_vphi", "l1_vphi_core", "max_vr")),
+    "square": (["particles.n=112", "t_end=0.05"], ("v_rms", "l1_p", "escaped")),
+    "kelvin_helmholtz": (["particles.n=64", "t_end=0.4", "output.statistics_every=2"],
+                         ("growth_rate", "growth_rate_linear", "mode_amplitude_final")),
+}
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_smoke_run(cli, tmp_path, name):
+    sets, keys = SMOKE[name]
+    args = ["run", CONFIGS / f"{name}.yaml", "--scheme", "mpm", "--results", tmp_path,
+            "--json", "--quiet", "--set", "output.snapshots=2"]
+    for s in sets:
+        args += ["--set", s]
+    res = cli(*args)
+    assert res.exit_code == 0, res.output
+    s = json.loads(res.output.strip().splitlines()[-1])
+    assert s["status"] in ("stable", "inaccurate"), s["status_reason"]
+    assert s["n_particles"] > 0 and s["steps"] > 0
+    for k in keys:
+        assert k in s["metrics"], k
+        assert isinstance(s["metrics"][k], (int, float)) and math.isfinite(s["metrics"][k]), k
+    if name == "kelvin_helmholtz":
+        _check_record(tmp_path / "runs" / name / "mpm" / s["hash"], s)
+
+
+def _check_record(d, s):
+    """The record hook: M at every 2nd step and the last, in both files."""
+    stats = np.genfromtxt(d / "statistics.csv", delimiter=",", names=True)
+    assert "mode_amplitude" in stats.dtype.names
+    assert np.all(np.isfinite(stats["mode_amplitude"]))  # recorded rows only are written
+    rec = np.genfromtxt(d / "mode_amplitude.csv", delimiter=",", names=True)
+    steps = rec["step"].astype(int)
+    assert steps[0] == 0 and steps[-1] == s["steps"]
+    assert np.all(steps[:-1] % 2 == 0)
+    assert rec["mode_amplitude"][0] == pytest.approx(0.01, rel=1e-12)
+    assert s["metrics"]["mode_amplitude_final"] == pytest.approx(rec["mode_amplitude"][-1])
+    assert len(s["metrics"]["mode_amplitude"]) == len(s["metrics"]["mode_amplitude_t"])
