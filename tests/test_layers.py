@@ -12,9 +12,12 @@ import pytest
 from tests.conftest import REPO
 
 PKG = REPO / "psph_bench"
+#: The periodic scenes of issue #15 and their shared module.
+SCENE_CASES = ["cases/scene_box.py", "cases/gresho.py", "cases/square.py",
+               "cases/kelvin_helmholtz.py"]
 MINE = ["config.py", "runner.py", "cli.py", "io.py", "progress.py", "errors.py",
         "exact/riemann.py", "cases/__init__.py", "cases/shock_tube.py", "cases/settling.py",
-        "schemes/__init__.py"]
+        "schemes/__init__.py", *SCENE_CASES]
 
 
 def _imports(path):
@@ -43,7 +46,8 @@ def test_no_private_name_imported_across_modules(name):
 
 
 @pytest.mark.parametrize("name", ["cases/__init__.py", "cases/shock_tube.py",
-                                  "cases/settling.py", "schemes/__init__.py", "exact/riemann.py"])
+                                  "cases/settling.py", "schemes/__init__.py", "exact/riemann.py",
+                                  *SCENE_CASES])
 def test_lower_layers_do_not_import_config_or_runner(name):
     for module, names, _ in _imports(PKG / name):
         assert module not in ("psph_bench.config", "psph_bench.runner", "psph_bench.cli")
@@ -51,15 +55,18 @@ def test_lower_layers_do_not_import_config_or_runner(name):
 
 
 @pytest.mark.parametrize("name", ["cases/shock_tube.py", "cases/settling.py", "runner.py",
-                                  "schemes/__init__.py", "io.py"])
+                                  "schemes/__init__.py", "io.py", *SCENE_CASES])
 def test_no_imports_inside_functions(name):
     inside = [m for m, _, fn in _imports(PKG / name) if fn]
     assert not inside, f"{name} imports {inside} inside functions"
 
 
 def test_runner_knows_no_case_by_name():
+    from psph_bench.cases import CASES
+
     text = (PKG / "runner.py").read_text()
-    assert '"settling"' not in text and '"riemann"' not in text
+    for name in CASES:
+        assert f'"{name}"' not in text and f"'{name}'" not in text, name
 
 
 def test_the_two_riemann_modules_say_which_is_which():

@@ -176,3 +176,15 @@ def _check_record(d, s):
     assert rec["mode_amplitude"][0] == pytest.approx(0.01, rel=1e-12)
     assert s["metrics"]["mode_amplitude_final"] == pytest.approx(rec["mode_amplitude"][-1])
     assert len(s["metrics"]["mode_amplitude"]) == len(s["metrics"]["mode_amplitude_t"])
+
+
+HOOKS = ("NAME", "DESCRIPTION", "KEYS", "REQUIRED", "RANGES", "validate", "setup", "exact",
+         "analyse", "quality", "check_step", "settled", "ANALYSE_PARTIAL", "summary_fields",
+         "record", "RECORD_FILE")
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_every_case_states_every_hook(name):
+    """The runner reads each hook by name (no getattr defaults): all present."""
+    missing = [h for h in HOOKS if not hasattr(CASES[name], h)]
+    assert not missing, missing
