@@ -33,7 +33,7 @@ STAT_COLUMNS = ["step", "t", "dt", "E_kin", "E_int", "E_pot", "E_tot", "px", "py
 def default_results_root(cwd: Path | None = None) -> Path:
     """The results root when ``--results`` is not given.
 
-    The rule (cli.md): paths on the command line are relative to the current
+    The rule (docs/cli.md): paths on the command line are relative to the current
     directory, as for any command line tool, and so is the results root,
     ``./results``, with one exception: inside the repository (its root or any
     folder below it) it is the repository's ``results/``, where the curated

@@ -1,4 +1,4 @@
-"""Gresho--Chan vortex in the periodic unit box (issue #15; scenes.md).
+"""Gresho--Chan vortex in the periodic unit box (issue #15 and its scene notes).
 
 rho = 1, centre (1/2, 1/2), v_phi = 5r / 2 - 5r / 0 with the breaks at
 r = 0.2 and 0.4, P from radial balance (P(0) = 5), ideal gas (gamma from

@@ -1,4 +1,4 @@
-"""Kelvin--Helmholtz instability, McNally, Lyra & Passy (2012) set-up (issue #15; scenes.md).
+"""Kelvin--Helmholtz instability, McNally, Lyra & Passy (2012) set-up (issue #15).
 
 Periodic unit box, rho 1 outside / 2 inside the band 1/4 < y < 3/4, shear
 U = +-0.5, both smoothed over L = 0.025 (their eq. 1--4), P = 2.5, ideal gas

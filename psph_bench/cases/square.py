@@ -1,4 +1,4 @@
-"""Pressure-equilibrium square (Saitoh & Makino 2013; issue #15, scenes.md).
+"""Pressure-equilibrium square (Saitoh & Makino 2013; issue #15 and its scene notes).
 
 A rho = 4 square of side 1/2 centred in a rho = 1 periodic unit box, P = 2.5
 everywhere, at rest, ideal gas (gamma 5/3 in the preset), energy integrated,

@@ -2,7 +2,7 @@
 
 Gresho & Chan (1990), in the form used by Liska & Wendroff (2003, SIAM J.
 Sci. Comput. 25, 995), Springel (2010, MNRAS 401, 791, section 8.2) and
-scenes.md: uniform density rho0, azimuthal velocity
+issue #15's scene notes: uniform density rho0, azimuthal velocity
 
     v_phi = 5 r          (r < 0.2)
             2 - 5 r      (0.2 <= r < 0.4)

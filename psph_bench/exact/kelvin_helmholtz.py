@@ -1,7 +1,7 @@
 """Kelvin--Helmholtz set-up of McNally, Lyra & Passy (2012, ApJS 201, 18) and its linear growth rate.
 
 Periodic unit box, two smoothed shear layers at y = 1/4 and 3/4 (their
-eq. 1--4, scenes.md): densities rho1 (outside, |y - 1/2| > 1/4) and rho2
+eq. 1--4; issue #15's scene notes): densities rho1 (outside, |y - 1/2| > 1/4) and rho2
 (inside), velocities U1 and U2, smoothing length L, uniform pressure P0,
 seeded with v_y = A sin(2 pi x / lambda).
 

@@ -14,7 +14,7 @@ __all__ = ["SAITOH_MAKINO", "inside", "density"]
 
 SAITOH_MAKINO = {"rho_in": 4.0, "rho_out": 1.0, "P0": 2.5, "side": 0.5,
                  "centre": (0.5, 0.5), "box": (1.0, 1.0), "gamma": 5.0 / 3.0}
-"""The scene's numbers (scenes.md)."""
+"""The scene's numbers (issue #15's scene notes)."""
 
 
 def inside(x, side: float = 0.5, centre=(0.5, 0.5), box=(1.0, 1.0), margin: float = 0.0) -> np.ndarray:

@@ -7,7 +7,7 @@ viscosity nu = U / Re (unit box length), b = -8 pi^2 / Re = -2 (2 pi)^2 nu:
     v =  U e^{b t} sin(2 pi x) cos(2 pi y)
     p = -rho0 U^2 e^{2 b t} (cos 4 pi x + cos 4 pi y) / 4
 
-(scenes.md; Taylor & Green 1937). The field is divergence-free, its
+(issue #15's scene notes; Taylor & Green 1937). The field is divergence-free, its
 nonlinear term is a pure gradient balanced by p, and the viscous term decays
 it at the rate b; the kinetic energy decays as e^{2 b t}, the same rate
 that a weakly-compressible run (c0 = 10 U) should reproduce to O(Ma^2).
