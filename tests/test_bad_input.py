@@ -28,6 +28,7 @@ SWEEP = str(CONFIGS / "sweeps" / "neighbours.yaml")
 GRESHO = str(CONFIGS / "gresho.yaml")
 SQUARE = str(CONFIGS / "square.yaml")
 KH = str(CONFIGS / "kelvin_helmholtz.yaml")
+SEDOV = str(CONFIGS / "sedov.yaml")
 STATES = "left: {rho: 1.0, u: 0.0, p: 1.0}\nright: {rho: 0.125, u: 0.0, p: 0.1}\n"
 RIEMANN = "case: riemann\n" + STATES
 
@@ -102,6 +103,10 @@ CORPUS: list[tuple[str | None, str, int, tuple[str, ...]]] = [
     (None, f"run {KH} --set particles.n=50", 2, ("particles.n", "at least 64")),
     (None, f"run {SETTLING} --set lattice=square", 2, ("--set", "lattice", "does not apply")),
     (None, f"run {GRESHO} --set box=[1,1]", 2, ("--set", "box", "does not apply")),
+    (None, f"run {SEDOV} --set energy=-1", 2, ("--set", "energy", "> 0")),
+    (None, f"run {SEDOV} --set energy=.inf", 2, ("--set", "energy", "> 0")),
+    (None, f"run {GRESHO} --set energy=2", 2, ("--set", "energy", "does not apply")),
+    (None, f"run {SEDOV} --set particles.n=100", 2, ("particles.n", "at least 256")),
     ("case: square\ndimension: 2\nlattice: hexagonal\n", "run {cfg}", 2,
      ("lattice", "square lattices only")),
     # --- already handled before issue 13 (kept so that they stay handled)

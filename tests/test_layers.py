@@ -14,7 +14,7 @@ from tests.conftest import REPO
 PKG = REPO / "psph_bench"
 #: The periodic scenes of issue #15 and their shared module.
 SCENE_CASES = ["cases/scene_box.py", "cases/gresho.py", "cases/square.py",
-               "cases/kelvin_helmholtz.py"]
+               "cases/kelvin_helmholtz.py", "cases/sedov.py"]
 MINE = ["config.py", "runner.py", "cli.py", "io.py", "progress.py", "errors.py",
         "exact/riemann.py", "cases/__init__.py", "cases/shock_tube.py", "cases/settling.py",
         "schemes/__init__.py", *SCENE_CASES]

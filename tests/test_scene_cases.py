@@ -23,7 +23,7 @@ from psph_bench.exact import gresho as exact_gresho
 from psph_bench.exact.kelvin_helmholtz import MCNALLY, profile
 from tests.conftest import CONFIGS
 
-SCENES = ("gresho", "square", "kelvin_helmholtz")
+SCENES = ("gresho", "square", "kelvin_helmholtz")  # sedov: below
 GAMMA = 5.0 / 3.0
 
 
@@ -188,3 +188,44 @@ def test_every_case_states_every_hook(name):
     """The runner reads each hook by name (no getattr defaults): all present."""
     missing = [h for h in HOOKS if not hasattr(CASES[name], h)]
     assert not missing, missing
+
+
+# --- Sedov (item 4)
+
+def test_sedov_setup_deposits_the_energy_at_the_centre():
+    from psph_bench.cases import sedov as sedov_case
+
+    cfg = _cfg("sedov")
+    p = sedov_case.setup(cfg, "mpm")
+    n = p.x.shape[0]
+    assert n == 64 * 64 and np.ptp(p.m) == 0.0 and p.m.sum() == pytest.approx(1.0, rel=1e-14)
+    assert np.all(p.v == 0.0) and np.all(np.abs(p.x) < 0.5)
+    cold = sedov_case.P_COLD / ((GAMMA - 1.0) * 1.0)
+    hot = p.e > 2 * cold
+    # E = sum m (e - e_cold), in the particles within two spacings of the centre.
+    assert np.sum(p.m * (p.e - cold)) == pytest.approx(1.0, rel=1e-12)
+    assert np.all(np.hypot(*p.x[hot].T) < 2.0 / 64) and hot.sum() >= 4
+    # The four particles nearest the (cell-corner) centre get equal shares.
+    r = np.hypot(*p.x.T)
+    near = np.argsort(r)[:4]
+    assert np.ptp(p.e[near]) <= 1e-12 * p.e[near].max()
+    e2 = sedov_case.setup(_cfg("sedov", "energy=2.0"), "mpm").e
+    np.testing.assert_allclose(e2 - cold, 2.0 * (p.e - cold), rtol=1e-12)
+
+
+def test_sedov_refuses_a_blast_that_reaches_the_box():
+    from psph_bench.cases import sedov as sedov_case
+    from psph_bench.errors import Infeasible
+
+    with pytest.raises(Infeasible, match="box edge"):
+        sedov_case.setup(_cfg("sedov", "t_end=0.3"), "mpm")
+
+
+def test_sedov_smoke(cli, tmp_path):
+    res = cli("run", CONFIGS / "sedov.yaml", "--scheme", "mpm", "--results", tmp_path, "--json",
+              "--quiet", "--set", "particles.n=256", "--set", "t_end=0.01")
+    assert res.exit_code == 0, res.output
+    s = json.loads(res.output.strip().splitlines()[-1])
+    assert s["status"] in ("stable", "inaccurate"), s["status_reason"]
+    for k in ("shock_radius", "shock_radius_exact", "peak_rho_ratio", "l1_rho"):
+        assert math.isfinite(s["metrics"][k]), k

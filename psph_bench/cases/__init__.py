@@ -21,7 +21,8 @@ The runner knows no case by name.
 
 from __future__ import annotations
 
-from psph_bench.cases import gresho, kelvin_helmholtz, settling, shock_tube, square
+from psph_bench.cases import gresho, kelvin_helmholtz, sedov, settling, shock_tube, square
 
 #: The registry, by config name (``case: riemann`` is the shock-tube module).
-CASES = {m.NAME: m for m in (shock_tube, settling, gresho, square, kelvin_helmholtz)}
+CASES = {m.NAME: m for m in (shock_tube, settling, gresho, square, kelvin_helmholtz,
+                                     sedov)}

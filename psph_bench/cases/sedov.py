@@ -1,0 +1,140 @@
+"""Sedov--Taylor blast in 2D (issue #15): energy in the central particles of a cold gas.
+
+A cold uniform gas, rho0 = 1 and P0 = 1e-6, fills the periodic box
+[-1/2, 1/2]^2 on a lattice (``lattice``, equal masses); the energy
+``energy`` (default 1) is deposited in the central particles, weighted by a
+Wendland C2 kernel of support two lattice spacings about the origin (as
+ndspmhd and PySPH weight it; every scheme gets the same start), ideal gas
+(gamma 5/3 in the preset), energy integrated, no damping, t = 0.1.
+
+No wave may reach the box by t_end (the periodic images would meet): a run
+whose exact shock radius at t_end plus two spacings reaches the box edge is
+infeasible. Exact: the self-similar solution of
+:mod:`psph_bench.exact.sedov` (r_s = 1.1538 (E t^2/rho0)^(1/4), 0.365 at
+t = 0.1 for E = 1).
+
+Metrics (:func:`psph_bench.analysis.scenes.sedov_metrics`, bins one lattice
+spacing wide): ``shock_radius`` (peak of the binned density),
+``shock_radius_exact``, ``peak_rho_ratio`` (to the exact post-shock 4),
+``l1_rho`` (binned, r < 1.2 r_s); beside them ``shock_radius_error``
+= |r - r_exact| / r_exact.
+
+Quality gate: ``shock_radius_error`` <= 3 % (issue #15's acceptance).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from psph_bench.analysis.order import hexagonal_lattice
+from psph_bench.analysis.scenes import sedov_metrics
+from psph_bench.cases.scene_box import LATTICES, check_2d, lattice_shape
+from psph_bench.errors import Infeasible
+from psph_bench.exact.sedov import solve
+from psph_bench.lattice import square_lattice
+from psph_bench.neighbours import spatial_order
+from psph_bench.solver import Particles
+
+NAME = "sedov"
+DESCRIPTION = "Sedov-Taylor blast in 2D, periodic box [-1/2, 1/2]^2 (shock radius, density peak)"
+KEYS = ("lattice", "energy")
+REQUIRED: dict[str, tuple[str, ...]] = {}
+RANGES = {"lattice": LATTICES, "energy": "> 0; the blast energy E"}
+#: Fewest particles: a 16 x 16 lattice (the deposit spans a few spacings).
+MIN_PARTICLES = 256
+RHO0 = 1.0
+P_COLD = 1.0e-6
+HALF = 0.5
+#: Support of the deposit's weight, in lattice spacings.
+DEPOSIT_SUPPORT = 2.0
+GATE_RADIUS = 0.03
+
+
+def validate(cfg: dict, err) -> None:
+    check_2d(cfg, err, NAME, MIN_PARTICLES)
+
+
+def positions(cfg: dict) -> tuple[np.ndarray, np.ndarray, float]:
+    """Lattice positions in cell order, their lattice indices and the spacing."""
+    n, kind = cfg["particles"]["n"], cfg["lattice"]
+    nx, ny = lattice_shape(n, kind)
+    lo, hi = (-HALF, -HALF), (HALF, HALF)
+    if kind == "square":
+        x = square_lattice(nx, ny, lo, hi)
+    else:
+        x = hexagonal_lattice(nx, ny, (2 * HALF, 2 * HALF)) - HALF
+    dx = 2.0 * HALF / math.sqrt(nx * ny)
+    ids = spatial_order(x, np.asarray(lo), np.asarray(hi), 2.0 * dx)
+    return x[ids], ids, dx
+
+
+def deposit_weights(x: np.ndarray, dx: float) -> np.ndarray:
+    """Wendland C2 weights (1 - q)^4 (1 + 4q), q = r / (2 dx), normalised to sum 1."""
+    q = np.hypot(x[:, 0], x[:, 1]) / (DEPOSIT_SUPPORT * dx)
+    w = np.where(q < 1.0, (1.0 - q) ** 4 * (1.0 + 4.0 * q), 0.0)
+    return w / w.sum()
+
+
+def setup(cfg: dict, scheme: str) -> Particles:
+    x, ids, dx = positions(cfg)
+    n = x.shape[0]
+    sol = exact(cfg)
+    rs = sol.shock_radius(cfg["t_end"])
+    if rs + 2.0 * dx >= HALF:
+        raise Infeasible(f"the exact shock reaches r = {rs:.3g} by t_end = {cfg['t_end']:g}: "
+                         f"within two spacings of the box edge {HALF} (its images would meet)",
+                         t=0.0)
+    m = np.full(n, RHO0 * (2.0 * HALF) ** 2 / n)
+    e = np.full(n, P_COLD / ((cfg["gamma"] - 1.0) * RHO0))
+    w = deposit_weights(x, dx)
+    e += cfg["energy"] * w / m  # sum_i m_i e_i gains exactly E
+    return Particles(
+        x=x, v=np.zeros((n, 2)), m=m, e=e, spacing=np.full(n, dx), dim=2,
+        box_lo=np.full(2, -HALF), box_hi=np.full(2, HALF), periodic=(True, True),
+        walls=False, energy=True, rho0=None, damping_time=0.0, ids=ids.astype(np.int64),
+        info={"lattice": cfg["lattice"], "deposit_particles": int(np.count_nonzero(w))})
+
+
+def exact(cfg: dict):
+    return solve(2, cfg["gamma"], cfg["energy"], RHO0)
+
+
+def analyse(final: dict, initial: dict, cfg: dict, history: dict) -> dict:
+    n = final["x"].shape[0]
+    dx = 2.0 * HALF / math.sqrt(n)
+    out = sedov_metrics(final["x"], final["rho"], final["t"], exact(cfg), dr=dx,
+                        centre=(0.0, 0.0))
+    out["shock_radius_error"] = abs(out["shock_radius"] - out["shock_radius_exact"]) \
+        / out["shock_radius_exact"]
+    out["lattice"] = cfg["lattice"]
+    return out
+
+
+def quality(metrics: dict, cfg: dict, history: dict) -> tuple[bool, str]:
+    err = metrics.get("shock_radius_error")
+    if err is None or not np.isfinite(err):
+        return False, "no shock radius"
+    if err > GATE_RADIUS:
+        return False, (f"shock radius {metrics['shock_radius']:.4g} off the exact "
+                       f"{metrics['shock_radius_exact']:.4g} by {100 * err:.1f} % (> 3 %)")
+    return True, (f"shock radius {metrics['shock_radius']:.4g} (exact "
+                  f"{metrics['shock_radius_exact']:.4g}), peak rho / 4 = "
+                  f"{metrics['peak_rho_ratio']:.3g}")
+
+
+# --- the runner's hooks
+
+ANALYSE_PARTIAL = True
+settled = None
+record = None
+RECORD_FILE = None
+
+
+def check_step(sim, energies: dict, cfg: dict) -> None:
+    """No per-step criterion beyond the driver's (energy, dt, H bound)."""
+
+
+def summary_fields(metrics: dict) -> dict:
+    return {"metrics": metrics or None}
