@@ -17,8 +17,13 @@ psph_bench/analysis/order.py
 psph_bench/analysis/scenes.py
 psph_bench/boundaries.py
 psph_bench/cases/__init__.py
+psph_bench/cases/gresho.py
+psph_bench/cases/kelvin_helmholtz.py
+psph_bench/cases/scene_box.py
+psph_bench/cases/sedov.py
 psph_bench/cases/settling.py
 psph_bench/cases/shock_tube.py
+psph_bench/cases/square.py
 psph_bench/config.py
 psph_bench/density.py
 psph_bench/dissipation.py

@@ -16,7 +16,7 @@ Readers
 
 Conventions of :class:`Snapshot`: ``h`` is the code's own smoothing length
 and ``kernel_gamma`` its ratio to the kernel's support radius, so
-``H = kernel_gamma * h`` is the suite's H (metrics.md uses the largest
+``H = kernel_gamma * h`` is the suite's H (docs/metrics.md uses the largest
 H for the precursor's wall strips and the entropy bands). ``u`` is the
 specific internal energy (SWIFT's and PySPH's ``e``); ``vel`` the velocity.
 """
