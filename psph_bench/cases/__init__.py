@@ -16,6 +16,7 @@ the last state of an unstable or timed-out run too) and
 ``output.statistics_every`` steps and at the last: they become columns of
 the history ``analyse`` reads and of statistics.csv) and ``RECORD_FILE``
 (a file name in the run directory for that series alone, or None).
+A case states only the hooks where it differs from :data:`HOOK_DEFAULTS`.
 The runner knows no case by name.
 """
 
@@ -23,6 +24,27 @@ from __future__ import annotations
 
 from psph_bench.cases import gresho, kelvin_helmholtz, sedov, settling, shock_tube, square
 
+
+def no_step_check(sim, energies: dict, cfg: dict) -> None:
+    """No per-step criterion beyond the driver's (energy, dt, H bound)."""
+
+
+def metrics_only(metrics: dict) -> dict:
+    """The case's part of the run's JSON: its metrics (None if none)."""
+    return {"metrics": metrics or None}
+
+
+#: The runner's hooks a case need not state, and what it gets without them:
+#: the last state of a broken run is still scored, no early stop, no per-step
+#: series, no per-step criterion, the metrics as the case's JSON.
+HOOK_DEFAULTS = {"ANALYSE_PARTIAL": True, "settled": None, "record": None,
+                 "RECORD_FILE": None, "check_step": no_step_check,
+                 "summary_fields": metrics_only}
+
 #: The registry, by config name (``case: riemann`` is the shock-tube module).
 CASES = {m.NAME: m for m in (shock_tube, settling, gresho, square, kelvin_helmholtz,
                                      sedov)}
+for _case in CASES.values():
+    for _hook, _default in HOOK_DEFAULTS.items():
+        if not hasattr(_case, _hook):
+            setattr(_case, _hook, _default)

@@ -91,18 +91,5 @@ def quality(metrics: dict, cfg: dict, history: dict) -> tuple[bool, str]:
     return True, f"l1_vphi = {l1:.4f} (a gas at rest: {rest:.4f})"
 
 
-# --- the runner's hooks
-
-#: An unstable or timed-out run still reports its last state's errors.
-ANALYSE_PARTIAL = True
-settled = None
-record = None
-RECORD_FILE = None
-
-
-def check_step(sim, energies: dict, cfg: dict) -> None:
-    """No per-step criterion beyond the driver's (energy, dt, H bound)."""
-
-
-def summary_fields(metrics: dict) -> dict:
-    return {"metrics": metrics or None}
+# The runner's hooks: cases/__init__.py's defaults (no per-step criterion, the
+# last state of a broken run still scored, no per-step series).

@@ -125,14 +125,3 @@ def quality(metrics: dict, cfg: dict, history: dict) -> tuple[bool, str]:
 
 
 # --- the runner's hooks (record and RECORD_FILE above)
-
-ANALYSE_PARTIAL = True
-settled = None
-
-
-def check_step(sim, energies: dict, cfg: dict) -> None:
-    """No per-step criterion beyond the driver's (energy, dt, H bound)."""
-
-
-def summary_fields(metrics: dict) -> dict:
-    return {"metrics": metrics or None}

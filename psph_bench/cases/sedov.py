@@ -124,17 +124,5 @@ def quality(metrics: dict, cfg: dict, history: dict) -> tuple[bool, str]:
                   f"{metrics['peak_rho_ratio']:.3g}")
 
 
-# --- the runner's hooks
-
-ANALYSE_PARTIAL = True
-settled = None
-record = None
-RECORD_FILE = None
-
-
-def check_step(sim, energies: dict, cfg: dict) -> None:
-    """No per-step criterion beyond the driver's (energy, dt, H bound)."""
-
-
-def summary_fields(metrics: dict) -> dict:
-    return {"metrics": metrics or None}
+# The runner's hooks: cases/__init__.py's defaults (no per-step criterion, the
+# last state of a broken run still scored, no per-step series).

@@ -129,11 +129,8 @@ def quality(metrics: dict, cfg: dict, history: dict) -> tuple[bool, str]:
 
 # --- the runner's hooks (settled, above, stops a run once settled)
 
-#: An unstable or timed-out settling run still reports its order parameter.
-ANALYSE_PARTIAL = True
-#: No per-step case quantity.
-record = None
-RECORD_FILE = None
+#: (An unstable or timed-out settling run still reports its order parameter:
+#: ANALYSE_PARTIAL's default.)
 
 
 def check_step(sim, energies: dict, cfg: dict) -> None:

@@ -159,17 +159,3 @@ def quality(metrics: dict, cfg: dict, history: dict) -> tuple[bool, str]:
 
 #: A broken tube's last state is not scored (the metrics need the whole run).
 ANALYSE_PARTIAL = False
-#: A shock tube runs to t_end (no early stop).
-settled = None
-#: No per-step case quantity.
-record = None
-RECORD_FILE = None
-
-
-def check_step(sim, energies: dict, cfg: dict) -> None:
-    """No per-step criterion beyond the driver's (energy, dt, H bound)."""
-
-
-def summary_fields(metrics: dict) -> dict:
-    """The case's part of the run's JSON: the shock-tube metrics (None if none)."""
-    return {"metrics": metrics or None}
