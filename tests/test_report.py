@@ -518,7 +518,7 @@ def test_time_to_accuracy_interpolates_log_log():
     assert df.loc[2e-3, "that run"] == "not reached"
 
 
-def test_parity_rows_and_pysph_measurements():
+def test_parity_rows_and_pysph_measurements(tmp_path):
     """Every PySPH-set-up row is a valid config; PySPH's same-setting figures land on it."""
     from types import SimpleNamespace
 
@@ -536,7 +536,7 @@ def test_parity_rows_and_pysph_measurements():
     entries = {r.id: SimpleNamespace(summary={
         "case": "riemann", "status": "stable", "metrics": {"l1_rho": 2.5e-3 + i * 1e-4},
         "config": "sod", "scheme": "mpm", "hash": f"h{i}"}) for i, r in enumerate(runs)}
-    g = SimpleNamespace(plan=SimpleNamespace(runs=runs), entries=entries)
+    g = SimpleNamespace(plan=SimpleNamespace(runs=runs), entries=entries, root=tmp_path)
     paper = {"pysph_parity": {
         "cite": "PySPH", "l1_rho": {"sod": {"mpm": 2.38e-3}}, "target": {"sod": {"mpm": 2.4e-3}},
         "measured": {"notes": ["measured note"], "sod": {"mpm": {
@@ -545,12 +545,17 @@ def test_parity_rows_and_pysph_measurements():
             "gaussian": {"dt_default": 2.29e-3, "dt_quarter": 2.39e-3}}}}}}
     ex = parity_pysph.extra_parity(g, paper)
     df = ex.df.set_index("setting")
-    assert df.loc["default", "verdict"] == "missed" and df.loc["default", "PySPH 1.0b2"] == 2.38e-3
-    assert df.loc["default", "PySPH, same setting, dt/4"] == 2.74e-3
-    assert df.loc["default", "PySPH, same setting, dt/10"] == 2.76e-3
-    assert df.loc["default", "PySPH 1.0b2, its dt/40"] == 2.6e-3
+    assert df.loc["default", "verdict"] == "missed"
+    assert df.loc["default", "PySPH 1.0b2 (recorded)"] == 2.38e-3
+    assert df.loc["default", "PySPH, same setting, dt/4 (recorded)"] == 2.74e-3
+    assert df.loc["default", "PySPH, same setting, dt/10 (recorded)"] == 2.76e-3
+    assert df.loc["default", "PySPH 1.0b2, its dt/40 (recorded)"] == 2.6e-3
+    # no make peers runs under this root: the measured columns stay empty, never
+    # filled from the record, and a note says which command fills them
+    assert pd.isna(df.loc["default", "PySPH 1.0b2 (make peers), its dt"])
+    assert any("make peers" in n for n in ex.notes)
     glabel = parity_pysph.PARITY_SETTINGS["gaussian"][0]
-    assert df.loc[glabel, "PySPH, same setting, its dt"] == 2.29e-3
+    assert df.loc[glabel, "PySPH, same setting, its dt (recorded)"] == 2.29e-3
     assert pd.isna(df.loc[glabel, "verdict"])  # a setting row is not judged against the target
     assert "measured note" in ex.notes
 
