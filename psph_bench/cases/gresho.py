@@ -26,7 +26,9 @@ import numpy as np
 from psph_bench.analysis.scenes import gresho_metrics, polar
 from psph_bench.cases.scene_box import (
     BOX,
-    LATTICES,
+    SCENE_KEYS,
+    SCENE_RANGES,
+    SCENE_REQUIRED,
     cell_order,
     check_2d,
     gas_in_unit_box,
@@ -36,10 +38,8 @@ from psph_bench.exact import gresho as exact_gresho
 
 NAME = "gresho"
 DESCRIPTION = "Gresho-Chan vortex, periodic unit box (steady; L1 of v_phi)"
-#: The top-level keys only the scenes read (shared by the periodic scenes).
-KEYS = ("lattice",)
-REQUIRED: dict[str, tuple[str, ...]] = {}
-RANGES = {"lattice": LATTICES}
+# The lattice key and its range: what every periodic scene reads (scene_box).
+KEYS, REQUIRED, RANGES = SCENE_KEYS, SCENE_REQUIRED, SCENE_RANGES
 #: Fewest particles: a 4 x 4 lattice (the core r < 0.2 then holds none; the
 #: metrics are still defined).
 MIN_PARTICLES = 16

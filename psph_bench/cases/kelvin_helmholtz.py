@@ -30,7 +30,9 @@ import numpy as np
 
 from psph_bench.analysis.scenes import kelvin_helmholtz_metrics, mode_amplitude
 from psph_bench.cases.scene_box import (
-    LATTICES,
+    SCENE_KEYS,
+    SCENE_RANGES,
+    SCENE_REQUIRED,
     cell_order,
     check_2d,
     gas_in_unit_box,
@@ -40,9 +42,8 @@ from psph_bench.exact.kelvin_helmholtz import MCNALLY, initial_velocity, linear_
 
 NAME = "kelvin_helmholtz"
 DESCRIPTION = "Kelvin-Helmholtz, McNally et al. 2012 set-up, periodic unit box (growth rate)"
-KEYS = ("lattice",)
-REQUIRED: dict[str, tuple[str, ...]] = {}
-RANGES = {"lattice": LATTICES}
+# The lattice key and its range: what every periodic scene reads (scene_box).
+KEYS, REQUIRED, RANGES = SCENE_KEYS, SCENE_REQUIRED, SCENE_RANGES
 #: Fewest particles: an 8 x 8 lattice (four rows per shear layer pair).
 MIN_PARTICLES = 64
 #: Collocation points of the linear growth-rate solve (2.832 converged; 256: 3 digits).

@@ -19,12 +19,17 @@ from psph_bench.lattice import square_lattice
 from psph_bench.neighbours import spatial_order
 from psph_bench.solver import Particles
 
-__all__ = ["BOX", "LATTICES", "lattice_shape", "unit_box_lattice", "check_2d", "cell_order",
-           "gas_in_unit_box"]
+__all__ = ["BOX", "LATTICES", "SCENE_KEYS", "SCENE_REQUIRED", "SCENE_RANGES", "lattice_shape",
+           "unit_box_lattice", "check_2d", "cell_order", "gas_in_unit_box"]
 
 BOX = (1.0, 1.0)
 #: The lattices a scene may start on (``lattice`` key).
 LATTICES = ("square", "hexagonal")
+#: The top-level keys every periodic scene reads, and their ranges (a case
+#: module's KEYS / REQUIRED / RANGES; cases/__init__.py).
+SCENE_KEYS = ("lattice",)
+SCENE_REQUIRED: dict[str, tuple[str, ...]] = {}
+SCENE_RANGES = {"lattice": LATTICES}
 
 
 def lattice_shape(n: int, kind: str) -> tuple[int, int]:

@@ -30,7 +30,7 @@ import numpy as np
 
 from psph_bench.analysis.order import hexagonal_lattice
 from psph_bench.analysis.scenes import sedov_metrics
-from psph_bench.cases.scene_box import LATTICES, check_2d, lattice_shape
+from psph_bench.cases.scene_box import SCENE_RANGES, check_2d, lattice_shape
 from psph_bench.errors import Infeasible
 from psph_bench.exact.sedov import solve
 from psph_bench.lattice import square_lattice
@@ -41,7 +41,7 @@ NAME = "sedov"
 DESCRIPTION = "Sedov-Taylor blast in 2D, periodic box [-1/2, 1/2]^2 (shock radius, density peak)"
 KEYS = ("lattice", "energy")
 REQUIRED: dict[str, tuple[str, ...]] = {}
-RANGES = {"lattice": LATTICES, "energy": "> 0; the blast energy E"}
+RANGES = {**SCENE_RANGES, "energy": "> 0; the blast energy E"}
 #: Fewest particles: a 16 x 16 lattice (the deposit spans a few spacings).
 MIN_PARTICLES = 256
 RHO0 = 1.0

@@ -26,15 +26,22 @@ import math
 import numpy as np
 
 from psph_bench.analysis.scenes import square_metrics
-from psph_bench.cases.scene_box import BOX, LATTICES, cell_order, check_2d, gas_in_unit_box
+from psph_bench.cases.scene_box import (
+    BOX,
+    SCENE_KEYS,
+    SCENE_RANGES,
+    SCENE_REQUIRED,
+    cell_order,
+    check_2d,
+    gas_in_unit_box,
+)
 from psph_bench.exact.square import SAITOH_MAKINO
 from psph_bench.lattice import two_density_square
 
 NAME = "square"
 DESCRIPTION = "pressure-equilibrium square, periodic unit box (static; v_rms, L1(P), escaped)"
-KEYS = ("lattice",)
-REQUIRED: dict[str, tuple[str, ...]] = {}
-RANGES = {"lattice": LATTICES}
+# The lattice key and its range: what every periodic scene reads (scene_box).
+KEYS, REQUIRED, RANGES = SCENE_KEYS, SCENE_REQUIRED, SCENE_RANGES
 #: Fewest particles: a 4 x 4 outer lattice (12 light + 16 dense).
 MIN_PARTICLES = 28
 RATIO = 2  # spacing ratio: density ratio 4
