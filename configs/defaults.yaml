@@ -3,7 +3,7 @@
 # In configs and JSON `u` is velocity and `e` specific internal energy.
 # A key not listed here is an error (it names the nearest valid key).
 
-case: riemann            # case module that builds the particles: riemann | settling | gresho | square | kelvin_helmholtz | sedov
+case: riemann            # case module that builds the particles: riemann | settling | gresho | square | kelvin_helmholtz | sedov | noh
 dimension: 1             # spatial dimension the case runs in (riemann: 1; settling and the scenes: 2)
 gamma: 1.46              # adiabatic index of the ideal gas (the paper: 1.46 in every test)
 t_end: 0.15              # end time of the run (code units)
@@ -29,9 +29,9 @@ damping_time: 0.06       # velocity damping time tau (0.1 L_y/c0); 0 = no dampin
 shared_start: false      # true: every scheme starts from P-SPH's pre-passed positions
 seed: 1                  # seed of the random start
 
-# --- the periodic 2D scenes (gresho, square, kelvin_helmholtz, sedov: issue #15)
+# --- the 2D scenes (gresho, square, kelvin_helmholtz, sedov, noh: issue #15)
 energy: 1.0              # sedov: blast energy E deposited (kernel-weighted) in the central particles
-lattice: square          # initial lattice of the scenes: square | hexagonal (rows dx/2 apart, stretched to the box); the square case: square only
+lattice: square          # initial lattice of the scenes (noh: cut to its disc): square | hexagonal (rows dx/2 apart, stretched to the box); the square case: square only
 
 time:
   cfl: 0.3               # C_cfl in dt = C_cfl h_dt / c_max (h_dt = H/2)
