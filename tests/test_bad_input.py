@@ -29,6 +29,7 @@ GRESHO = str(CONFIGS / "gresho.yaml")
 SQUARE = str(CONFIGS / "square.yaml")
 KH = str(CONFIGS / "kelvin_helmholtz.yaml")
 SEDOV = str(CONFIGS / "sedov.yaml")
+NOH = str(CONFIGS / "noh.yaml")
 STATES = "left: {rho: 1.0, u: 0.0, p: 1.0}\nright: {rho: 0.125, u: 0.0, p: 0.1}\n"
 RIEMANN = "case: riemann\n" + STATES
 
@@ -107,6 +108,9 @@ CORPUS: list[tuple[str | None, str, int, tuple[str, ...]]] = [
     (None, f"run {SEDOV} --set energy=.inf", 2, ("--set", "energy", "> 0")),
     (None, f"run {GRESHO} --set energy=2", 2, ("--set", "energy", "does not apply")),
     (None, f"run {SEDOV} --set particles.n=100", 2, ("particles.n", "at least 256")),
+    (None, f"run {NOH} --set particles.n=100", 2, ("particles.n", "at least 200")),
+    (None, f"run {NOH} --set energy=2", 2, ("--set", "energy", "does not apply")),
+    (None, f"run {NOH} --set dimension=1", 2, ("dimension", "2D")),
     ("case: square\ndimension: 2\nlattice: hexagonal\n", "run {cfg}", 2,
      ("lattice", "square lattices only")),
     # --- already handled before issue 13 (kept so that they stay handled)

@@ -12,9 +12,9 @@ import pytest
 from tests.conftest import REPO
 
 PKG = REPO / "psph_bench"
-#: The periodic scenes of issue #15 and their shared module.
+#: The 2D scenes of issue #15 and their shared module.
 SCENE_CASES = ["cases/scene_box.py", "cases/gresho.py", "cases/square.py",
-               "cases/kelvin_helmholtz.py", "cases/sedov.py"]
+               "cases/kelvin_helmholtz.py", "cases/sedov.py", "cases/noh.py"]
 
 
 def _imports(path):

@@ -19,6 +19,7 @@ psph_bench/boundaries.py
 psph_bench/cases/__init__.py
 psph_bench/cases/gresho.py
 psph_bench/cases/kelvin_helmholtz.py
+psph_bench/cases/noh.py
 psph_bench/cases/scene_box.py
 psph_bench/cases/sedov.py
 psph_bench/cases/settling.py
