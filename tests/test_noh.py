@@ -176,12 +176,15 @@ def test_a_run_whose_edge_reaches_the_window_is_infeasible():
 
 # --------------------------------------------------------------- tiny runs
 
-#: A coarse disc (dx = 0.075) run to t = 0.3 (r_s = 0.1).
-TINY = ["particles.n=1257", "t_end=0.3", "output.snapshots=2"]
+#: A coarse disc (dx = 0.06, 20 neighbours) run to t = 0.45 (r_s = 0.15).
+TINY = ["particles.n=1963", "t_end=0.45", "neighbours.mpm=20", "neighbours.gsph=20",
+        "output.snapshots=2"]
 
 
 @pytest.mark.parametrize("scheme", list(SCHEMES))
 def test_tiny_run(cli, tmp_path, scheme):
+    """MPM and GSPH finish with a shock near r_s; P-SPH's cold gas turns to negative
+    pressure before the shock forms (docs/scenes.md, Noh), which the run must say."""
     args = ["run", CONFIGS / "noh.yaml", "--scheme", scheme, "--results", tmp_path, "--json",
             "--quiet"]
     for s in TINY:
@@ -189,11 +192,17 @@ def test_tiny_run(cli, tmp_path, scheme):
     res = cli(*args)
     assert res.exit_code == 0, res.output
     s = json.loads(res.output.strip().splitlines()[-1])
-    assert s["status"] in ("stable", "inaccurate"), s["status_reason"]
-    assert s["t_reached"] == pytest.approx(0.3)
-    m = s["metrics"]
-    for k in ("plateau_rho", "centre_min_rho", "l1_rho_preshock", "shock_radius"):
-        assert isinstance(m[k], float) and math.isfinite(m[k]), k
     assert s["momentum_error"] < 1e-10
+    if scheme == "psph":
+        assert s["status"] == "unstable" and "negative" in s["status_reason"], s["status_reason"]
+        assert 0.0 < s["t_reached"] < 0.45
+        return
+    assert s["status"] in ("stable", "inaccurate"), s["status_reason"]
+    assert s["t_reached"] == pytest.approx(0.45)
+    m = s["metrics"]
+    print(m)
+    # (r < r_s/4 = 0.025 holds no particle this coarse: centre_min_rho is null)
+    for k in ("plateau_rho", "l1_rho_preshock", "shock_radius"):
+        assert isinstance(m[k], float) and math.isfinite(m[k]), k
     assert 0.5 * m["shock_radius_exact"] < m["shock_radius"] < 2.0 * m["shock_radius_exact"]
     assert m["plateau_rho"] > 4.0  # compressed well beyond the stream's 4 at the shock

@@ -15,18 +15,21 @@ the origin (odd lattices) starts at rest. The anchor's resolution, PySPH's
 
 Boundary: none. The disc's edge is free and stays free: the gas there moves
 inwards with the stream, away from the vacuum outside, so the edge drifts in
-at the stream speed (at R - t by t) and no particle ever leaves. Nothing
-drives a wave from it: the stream is cold and supersonic, so the only news
-of the edge is the density deficit of its particles' kernels, which reaches
-a support radius inwards and travels at the stream's sound speed (its own
-artificial-viscosity heating; about 1e-3 before). Measured (docs/scenes.md,
-Noh): between R = 1.5 and R = 2.0 the binned density differs by less than
-X % inside r < R - t - EDGE_DEPTH. A periodic box would do the same (its
-images move apart across the box faces: a free edge with a gap, not a shock)
-at 4/pi the particles. The pre-shock window of the metrics, 1.5 r_s < r <
-3 r_s (0.3 to 0.6 at t = 0.6), must lie inside the clean disc: a
-run whose clean radius R - t_end - EDGE_DEPTH falls below 3 r_s is
-infeasible.
+at the stream speed (it is at R - t by t) and no particle ever leaves.
+Nothing drives a wave from it: the stream is cold and supersonic, so the
+only news of the edge is the density deficit of its particles' kernels, a
+support radius deep, spreading at the stream's sound speed (its viscous
+heating takes P from 1e-6 to about 2e-3 by t = 0.6, c ~ 0.04). Measured
+with MPM at dx = 0.04, t = 0.6: discs of R = 1.5 and R = 1.98 (the same
+lattice about the origin) give binned densities that agree to 1e-5 for
+r < 0.65, 1e-3 at 0.73 and 5 % at 0.85 (the edge is at 0.9), and the same
+plateau, centre and shock radius to 14 digits: the edge disturbs about
+0.25 = 1.75 H0 inside its own position (H0 = eta(N_ngb) dx the initial
+support radius). The case takes 2 H0: a run whose clean radius
+R - t_end - 2 H0 falls below the outer radius 3 r_s of the pre-shock window
+is infeasible (0.61 against 0.6 for the preset at 40 neighbours). A periodic
+box would do the same (its images move apart across each face: a free edge
+with a gap, not a boundary shock) with 4/pi the particles.
 
 Metrics (:func:`psph_bench.analysis.scenes.noh_metrics`): ``plateau_rho``
 (mean rho over r_s/4 < r < 3 r_s/4), ``centre_min_rho`` and
@@ -38,7 +41,12 @@ plateau_rho / 16 - 1 and ``shock_radius_error`` = |r - r_s| / r_s.
 
 Quality gate: a plateau (``plateau_rho`` within 15 % of 16; PySPH's MPM
 anchor is 9 % low) and the shock in its place (``shock_radius_error`` <=
-10 %, two bins).
+10 %, two bins). A plateau short of 16 pushes the shock out (the shocked
+disc must hold the mass the stream brought), so the two fail together.
+
+The time step at P ~ 0: c = 1.3e-3, but every scheme's signal speed holds
+the approach speed (c_i + c_j - beta min(v_ij . e_ij, 0)) and pairs across
+the centre close at up to 2, so the first step is 0.0053 at dx = 0.04.
 """
 
 from __future__ import annotations
@@ -67,8 +75,8 @@ NAME = "noh"
 DESCRIPTION = "Noh implosion in 2D, free disc r < 1.5 (plateau, wall heating, shock radius)"
 # The lattice key and its range: what every 2D scene reads (scene_box).
 KEYS, REQUIRED, RANGES = SCENE_KEYS, SCENE_REQUIRED, SCENE_RANGES
-#: Fewest particles: about 0.04 per unit area below the anchor's (dx = 0.2),
-#: enough for a shock at t = 0.6 to span a few spacings.
+#: Fewest particles (dx = 0.19): below it a shock of r_s ~ 0.1 spans no spacing.
+#: (At t = 0.6 so coarse a disc is infeasible anyway: its edge reaches the window.)
 MIN_PARTICLES = 200
 RHO0 = 1.0
 U0 = 1.0
