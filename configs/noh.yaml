@@ -12,6 +12,8 @@ t_end: 0.6
 particles: {n: 4418}
 lattice: square
 schemes: [mpm, gsph, psph]
+# P-SPH: 15, where it runs longest; no neighbour count tried completes the
+# scene (its cold gas turns to negative pressure; docs/scenes.md, Noh).
 neighbours: {mpm: 40, gsph: 40, psph: 15}
 run: {neighbour_skin: 0.1}
 output: {snapshots: 3}

@@ -19,7 +19,7 @@ at the stream speed (it is at R - t by t) and no particle ever leaves.
 Nothing drives a wave from it: the stream is cold and supersonic, so the
 only news of the edge is the density deficit of its particles' kernels, a
 support radius deep, spreading at the stream's sound speed (its viscous
-heating takes P from 1e-6 to about 2e-3 by t = 0.6, c ~ 0.04). Measured
+heating takes P from 1e-6 to 2-4e-3 by t = 0.6, c ~ 0.05). Measured
 with MPM at dx = 0.04, t = 0.6: discs of R = 1.5 and R = 1.98 (the same
 lattice about the origin) give binned densities that agree to 1e-5 for
 r < 0.65, 1e-3 at 0.73 and 5 % at 0.85 (the edge is at 0.9), and the same
