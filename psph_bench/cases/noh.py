@@ -23,9 +23,11 @@ heating takes P from 1e-6 to 2-4e-3 by t = 0.6, c ~ 0.05). Measured
 with MPM at dx = 0.04, t = 0.6: discs of R = 1.5 and R = 1.98 (the same
 lattice about the origin) give binned densities that agree to 1e-5 for
 r < 0.65, 1e-3 at 0.73 and 5 % at 0.85 (the edge is at 0.9), and the same
-plateau, centre and shock radius to 14 digits: the edge disturbs about
-0.25 = 1.75 H0 inside its own position (H0 = eta(N_ngb) dx the initial
-support radius). The case takes 2 H0: a run whose clean radius
+plateau, centre and shock radius to 14 digits (GSPH: the stream's bins to
+1e-5 as well; its shocked disc differs by up to 2e-4, which cannot come
+from the edge across an undisturbed stream: the different numbering's
+round-off). The edge disturbs about 0.25 = 1.75 H0 inside its own position
+(H0 = eta(N_ngb) dx the initial support radius). The case takes 2 H0: a run whose clean radius
 R - t_end - 2 H0 falls below the outer radius 3 r_s of the pre-shock window
 is infeasible (0.61 against 0.6 for the preset at 40 neighbours). A periodic
 box would do the same (its images move apart across each face: a free edge
