@@ -50,6 +50,23 @@ $(PEERS_STAMP):
 	$(PEERS_VENV)/bin/pip install -q pysph==1.0b2 h5py
 	touch $(PEERS_STAMP)
 
+# JAX-SPH 0.1.0 beside them, on the Taylor-Green vortex. It declares
+# Requires-Python <= 3.11 (which excludes 3.11.1 and later) and pins jax
+# 0.4.29, so it gets a Python 3.10 or 3.9 of its own: the first of these
+# that runs (JAXSPH_PY=... to choose); with none, make peers skips JAX-SPH.
+JAXSPH_VENV := .venv-peers-jaxsph
+JAXSPH_STAMP := $(JAXSPH_VENV)/.installed
+JAXSPH_PY ?= $(firstword $(foreach p,python3.10 python3.9 $(wildcard $(HOME)/.pyenv/versions/3.10*/bin/python3.10),$(shell $(p) -c "import sys; print(sys.executable)" 2>/dev/null)))
+
+$(JAXSPH_STAMP):
+	@if [ -z "$(JAXSPH_PY)" ]; then \
+	  echo "[peers] no Python 3.10 or 3.9 found (JAX-SPH 0.1.0 needs one; JAXSPH_PY=...): JAX-SPH skipped"; \
+	else \
+	  $(JAXSPH_PY) -m venv $(JAXSPH_VENV) && \
+	  $(JAXSPH_VENV)/bin/pip install -q jax-sph==0.1.0 && touch $(JAXSPH_STAMP); \
+	fi
+
 .PHONY: peers
-peers: $(STAMP) $(PEERS_STAMP)
-	$(BIN)/python -m psph_bench.peers --python $(PEERS_VENV)/bin/python
+peers: $(STAMP) $(PEERS_STAMP) $(JAXSPH_STAMP)
+	$(BIN)/python -m psph_bench.peers --python $(PEERS_VENV)/bin/python \
+	  --jaxsph-python $(JAXSPH_VENV)/bin/python

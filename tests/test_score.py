@@ -10,6 +10,7 @@ import h5py
 import numpy as np
 import pytest
 
+from psph_bench.config import ConfigError
 from psph_bench.peers import readers
 
 REPO = Path(__file__).resolve().parent.parent
@@ -125,7 +126,7 @@ def test_one_bad_file_scores_none(cli):
 
 
 def test_registry_interface():
-    assert list(readers.READERS) == ["psph", "swift", "pysph-hdf5", "pysph-npz"]
+    assert list(readers.READERS) == ["psph", "swift", "pysph-hdf5", "pysph-npz", "jaxsph"]
     for r in readers.READERS.values():
         assert callable(r.can_read) and callable(r.read)
     assert readers.READERS["psph"].can_read(DATA / "psph_sod_1d.hdf5")
@@ -180,3 +181,34 @@ def test_pysph_hdf5_without_densities(cli, tmp_path):
     with h5py.File(p, "r+") as f:
         del f["particles/fluid/arrays/rho"]
     _bad(cli("score", p, "--case", PYSPH_SOD), "no densities")
+
+
+JAXSPH = DATA / "jaxsph_tgv" / "traj_25.h5"
+
+
+def test_jaxsph_state():
+    """Real JAX-SPH 0.1.0 output (psph_bench/peers/jaxsph_tgv.py --dx 0.1 --t-end 0.05
+    --write-every 5: 26 steps of dt = 0.05/26 on a 10 x 10 lattice): the time comes
+    from the run's config.yaml, (k + 1) dt; the velocities are the vortex's, decayed
+    a little (viscosity 0.01) and not yet far from the exact field."""
+    snap = readers.read(JAXSPH)
+    assert snap.reader == "jaxsph" and snap.dim == 2 and snap.n == 100
+    assert snap.time == pytest.approx(0.05, rel=1e-12)
+    assert snap.box is not None and np.allclose(snap.box[0], 0) and np.allclose(snap.box[1], 1)
+    assert np.allclose(snap.H, 3 * 0.1) and snap.kernel_gamma == 3.0  # quintic, h = dx
+    assert np.allclose(snap.m, 0.01) and np.all(np.abs(snap.rho - 1) < 0.05)
+    x, y = snap.pos[:, 0], snap.pos[:, 1]
+    u0 = -np.cos(2 * np.pi * x) * np.sin(2 * np.pi * y)
+    assert np.mean(np.abs(snap.vel[:, 0] - u0)) < 0.1
+    for other in ("psph", "swift", "pysph-hdf5"):
+        assert not readers.READERS[other].can_read(JAXSPH)
+
+
+def test_jaxsph_state_without_its_config(tmp_path):
+    """A JAX-SPH state moved away from its config.yaml has no time: exit 2, one message."""
+    import shutil
+
+    f = tmp_path / "traj_25.h5"
+    shutil.copy(JAXSPH, f)
+    with pytest.raises(ConfigError, match="config.yaml"):
+        readers.read(f)

@@ -1,7 +1,12 @@
-"""``make peers``: PySPH's own gas-dynamics examples, run, timed and scored.
+"""``make peers``: other SPH codes' own set-ups, run, timed and scored.
 
-    python -m psph_bench.peers [--results DIR] [--python PY] [--only NAME ...]
-                               [--no-throughput] [--fixtures DIR]
+    python -m psph_bench.peers [--results DIR] [--python PY] [--jaxsph-python PY]
+                               [--only NAME ...] [--no-throughput]
+
+The codes (``CODES``): PySPH 1.0b2's gas-dynamics examples (Sod, the blast
+wave) and JAX-SPH 0.1.0's weakly compressible SPH on the suite's
+Taylor--Green vortex (``psph_bench/peers/jaxsph_tgv.py``). A code whose
+interpreter is missing is skipped with a message; the others still run.
 
 Each configuration runs in a directory of its own,
 
@@ -14,7 +19,8 @@ Each configuration runs in a directory of its own,
 
 and a directory whose DONE holds the same spec is not run again, so a
 second ``make peers`` does nothing. ``--python`` is the interpreter that has
-PySPH (``make peers`` installs it into ``.venv-peers``). The throughput pairs
+PySPH (``make peers`` installs it into ``.venv-peers``), ``--jaxsph-python``
+the one with JAX-SPH (``.venv-peers-jaxsph``). The throughput pairs
 (``<results>/peers/throughput/``) alternate a suite run and a PySPH run of
 the same Sod set-up and quote the median of the per-pair ratios.
 """
@@ -22,6 +28,7 @@ the same Sod set-up and quote the median of the per-pair ratios.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import re
 import shutil
@@ -29,6 +36,7 @@ import statistics
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -40,24 +48,30 @@ from psph_bench.peers.score import score_files
 from psph_bench.runner import run_one as suite_run
 
 PEERS_DIR = "peers"
-#: The cases the peer runs are scored against (PySPH's set-ups: gamma 1.4).
+#: The cases the peer runs are scored against (PySPH's set-ups: gamma 1.4;
+#: JAX-SPH's Taylor--Green set-up is the suite's preset).
 CASE_FILES = {"sod": CONFIG_DIR / "peers" / "pysph_sod.yaml",
-              "blast": CONFIG_DIR / "peers" / "pysph_blast.yaml"}
+              "blast": CONFIG_DIR / "peers" / "pysph_blast.yaml",
+              "tg": CONFIG_DIR / "taylor_green.yaml"}
+#: The metric a run's log line quotes, by case.
+HEADLINE = {"sod": "l1_rho", "blast": "l1_rho", "tg": "l1_u"}
 #: PySPH's examples, by case.
 EXAMPLES = {"sod": "pysph.examples.gas_dynamics.sod_shocktube",
             "blast": "pysph.examples.gas_dynamics.blastwave"}
 #: A PySPH output every this many steps would only cost disk: the final one counts.
 PFREQ = 10**7
+#: JAX-SPH's Taylor--Green set-up, run by JAX-SPH's interpreter (not imported here).
+JAXSPH_SCRIPT = Path(__file__).with_name("jaxsph_tgv.py")
 
 
 @dataclass(frozen=True)
 class PeerRun:
-    """One peer configuration: PySPH's example with its scheme and options."""
+    """One peer configuration: a code's own set-up with its scheme and options."""
 
-    case: str                 # sod | blast
-    scheme: str               # the example's --scheme
+    case: str                 # sod | blast | tg
+    scheme: str               # the example's --scheme (JAX-SPH: its solver)
     setting: str              # directory name: the scheme, and what departs from the example
-    dt: float | None          # the fixed time step (None: the example's own)
+    dt: float | None          # the fixed time step (None: the code's own)
     args: tuple[str, ...] = ()
     label: str = ""
     code: str = "pysph"
@@ -69,7 +83,8 @@ class PeerRun:
 
 #: The runs of ``make peers``: PySPH's MPM and GSPH as they ship (Sod's fixed
 #: dt = 1e-4), MPM at the parity table's refined steps, and the blast wave's
-#: GSPH as the example ships it.
+#: GSPH as the example ships it; JAX-SPH's standard and transport-velocity
+#: SPH on the Taylor--Green vortex at 50^2 (its README's 2D TGV runs).
 RUNS = (
     PeerRun("sod", "mpm", "mpm", 1e-4, label="MPM as it ships (dt = 1e-4)"),
     PeerRun("sod", "mpm", "mpm_dt2.5e-5", 2.5e-5, ("--timestep", "2.5e-5"),
@@ -79,6 +94,10 @@ RUNS = (
     # PySPH 1.0b2's blastwave example offers adke, gsph, psph, tsph and
     # magma2: no MPM (its GasDScheme is commented out there).
     PeerRun("blast", "gsph", "gsph", 1e-6, label="GSPH as it ships (dt = 1e-6)"),
+    PeerRun("tg", "SPH", "sph", None, ("--solver", "SPH", "--tvf", "0", "--dx", "0.02"),
+            label="standard SPH, 50^2 (Adami et al. 2012)", code="jaxsph"),
+    PeerRun("tg", "SPH", "tvf", None, ("--solver", "SPH", "--tvf", "1", "--dx", "0.02"),
+            label="transport-velocity SPH, 50^2 (Adami et al. 2013)", code="jaxsph"),
 )
 
 
@@ -89,13 +108,19 @@ class Env:
     extra: dict = field(default_factory=dict)
 
 
-def _pysph_version(python: str) -> str:
-    out = subprocess.run([python, "-c", "import pysph; print(pysph.__version__)"],
+def _version(python: str, module: str, what: str, venv: str) -> str:
+    out = subprocess.run([python, "-c", f"import {module}; print({module}.__version__)"],
                          capture_output=True, text=True)
     if out.returncode != 0:
-        raise SystemExit(f"error: {python} has no PySPH ({out.stderr.strip().splitlines()[-1:]}); "
-                         "`make peers` installs it into .venv-peers")
+        raise LookupError(f"{python} has no {what} ({out.stderr.strip().splitlines()[-1:]}); "
+                          f"`make peers` installs it into {venv}")
     return out.stdout.strip()
+
+
+# --- PySPH: its gas-dynamics examples, output <name>_<iteration>.hdf5 -------
+
+def _pysph_version(python: str) -> str:
+    return _version(python, "pysph", "PySPH", ".venv-peers")
 
 
 def _final_output(out_dir: Path) -> Path:
@@ -107,7 +132,7 @@ def _final_output(out_dir: Path) -> Path:
     return max(files, key=lambda p: int(re.search(r"_(\d+)$", p.stem).group(1)))
 
 
-def _pysph_wall(out_dir: Path) -> float | None:
+def _pysph_wall(out_dir: Path, log: str = "") -> float | None:
     """PySPH's own solver wall time: its .info ``cpu_time``, else its log's 'Run took'."""
     for info in out_dir.glob("*.info"):
         try:
@@ -116,8 +141,8 @@ def _pysph_wall(out_dir: Path) -> float | None:
             t = None
         if t:
             return float(t)
-    for log in out_dir.glob("*.log"):
-        m = re.findall(r"Run took:\s*([0-9.eE+-]+)\s*secs", log.read_text(errors="replace"))
+    for log_file in out_dir.glob("*.log"):
+        m = re.findall(r"Run took:\s*([0-9.eE+-]+)\s*secs", log_file.read_text(errors="replace"))
         if m:
             return float(m[-1])
     return None
@@ -139,13 +164,78 @@ def _steps_and_n(final: Path) -> tuple[int, int]:
     return count, snap.n
 
 
-def _command(run: PeerRun, env: Env, out_dir: Path) -> list[str]:
+def _pysph_command(run: PeerRun, env: Env, out_dir: Path) -> list[str]:
     return [env.python, "-m", EXAMPLES[run.case], "--scheme", run.scheme, "-d", str(out_dir),
             "--pfreq", str(PFREQ), *run.args]
 
 
+def _pysph_spec(run: PeerRun, env: Env) -> dict:
+    return {"pysph_version": env.version, "example": EXAMPLES[run.case]}
+
+
+# --- JAX-SPH: jaxsph_tgv.py, output <dir>/traj_<k>.h5 and config.yaml ------
+
+def _jaxsph_version(python: str) -> str:
+    return _version(python, "jax_sph", "JAX-SPH", ".venv-peers-jaxsph")
+
+
+def _jaxsph_final(out_dir: Path) -> Path:
+    """JAX-SPH's last state file (``<run dir>/traj_<k>.h5``, the largest k)."""
+    files = [p for p in out_dir.glob("*/traj_*.h5") if re.fullmatch(r"traj_\d+", p.stem)]
+    if not files:
+        raise RuntimeError(f"JAX-SPH wrote no state in {out_dir}")
+    return max(files, key=lambda p: int(p.stem.split("_")[1]))
+
+
+def _jaxsph_wall(out_dir: Path, log: str = "") -> float | None:
+    """JAX-SPH's own loop time ('time: X s', printed after its compiled loop)."""
+    m = re.findall(r"^time:\s*([0-9.eE+-]+)\s*s\s*$", log, flags=re.MULTILINE)
+    return float(m[-1]) if m else None
+
+
+def _jaxsph_steps_and_n(final: Path) -> tuple[int, int]:
+    # traj_<k> holds the state after k + 1 steps (readers.JaxSPHReader).
+    return int(final.stem.split("_")[1]) + 1, read(final).n
+
+
+def _jaxsph_command(run: PeerRun, env: Env, out_dir: Path) -> list[str]:
+    return [env.python, str(JAXSPH_SCRIPT), str(out_dir), *run.args]
+
+
+def _jaxsph_spec(run: PeerRun, env: Env) -> dict:
+    return {"jaxsph_version": env.version, "script": str(JAXSPH_SCRIPT.relative_to(REPO_ROOT)),
+            "script_sha256": hashlib.sha256(JAXSPH_SCRIPT.read_bytes()).hexdigest()}
+
+
+@dataclass(frozen=True)
+class PeerCode:
+    """What the driver needs of one code: how to find it, run it and read its output."""
+
+    name: str                 # its directory under <results>/peers/
+    label: str
+    venv: str                 # where `make peers` installs it
+    version: Callable[[str], str]                      # interpreter -> version (LookupError)
+    command: Callable[[PeerRun, Env, Path], list[str]]
+    spec: Callable[[PeerRun, Env], dict]               # what makes a cached run current
+    final_output: Callable[[Path], Path]
+    wall: Callable[[Path, str], float | None]          # its own solver time (out dir, log)
+    steps_and_n: Callable[[Path], tuple[int, int]]
+
+
+CODES = {c.name: c for c in (
+    PeerCode("pysph", "PySPH", ".venv-peers", _pysph_version, _pysph_command, _pysph_spec,
+             _final_output, _pysph_wall, _steps_and_n),
+    PeerCode("jaxsph", "JAX-SPH", ".venv-peers-jaxsph", _jaxsph_version, _jaxsph_command,
+             _jaxsph_spec, _jaxsph_final, _jaxsph_wall, _jaxsph_steps_and_n),
+)}
+
+
+def _command(run: PeerRun, env: Env, out_dir: Path) -> list[str]:
+    return CODES[run.code].command(run, env, out_dir)
+
+
 def _spec(run: PeerRun, env: Env) -> dict:
-    spec = {**asdict(run), "pysph_version": env.version, "example": EXAMPLES[run.case],
+    spec = {**asdict(run), **CODES[run.code].spec(run, env),
             "case_file": str(CASE_FILES[run.case].relative_to(REPO_ROOT))}
     return json.loads(json.dumps(spec))  # as DONE reads it back (tuples are lists)
 
@@ -153,6 +243,7 @@ def _spec(run: PeerRun, env: Env) -> dict:
 def run_one(run: PeerRun, env: Env, root: Path, log=print) -> dict:
     """Run one peer configuration (or return its score.json if done with the same spec)."""
 
+    code = CODES[run.code]
     rd = root / PEERS_DIR / run.code / run.case / run.setting
     spec = _spec(run, env)
     done = rd / "DONE"
@@ -172,26 +263,29 @@ def run_one(run: PeerRun, env: Env, root: Path, log=print) -> dict:
     proc = subprocess.run(cmd, cwd=rd, capture_output=True, text=True)
     total_s = time.perf_counter() - t0
     io.atomic_write_text(rd / "log.txt", f"$ {' '.join(cmd)}\n{proc.stdout}\n{proc.stderr}")
+    shown = [("python" if k == 0 else a) for k, a in enumerate(cmd)]
     record = {"code": run.code, "version": env.version, "case": run.case, "scheme": run.scheme,
               "setting": run.setting, "label": run.label, "dt": run.dt,
-              "command": " ".join(["python", *cmd[1:]]).replace(str(rd) + "/", ""),
+              "command": " ".join(shown).replace(str(rd) + "/", "")
+                                        .replace(str(REPO_ROOT) + "/", ""),
               "total_s": total_s, "returncode": proc.returncode}
     if proc.returncode != 0:
         tail = (proc.stderr or proc.stdout).strip().splitlines()[-3:]
         record.update(status="failed", reason=" | ".join(tail))
-        log(f"[peers] {run.name}: PySPH failed ({record['reason']})")
+        log(f"[peers] {run.name}: {code.label} failed ({record['reason']})")
     else:
-        final = _final_output(out_dir)
-        steps, n = _steps_and_n(final)
-        wall = _pysph_wall(out_dir)
+        final = code.final_output(out_dir)
+        steps, n = code.steps_and_n(final)
+        wall = code.wall(out_dir, proc.stdout + "\n" + proc.stderr)
         (score,) = score_files([final], CASE_FILES[run.case])
         _relative_paths(score, rd)
         record.update(status="done", final_output=str(final.relative_to(rd)), steps=steps,
                       n_particles=n, wall_s=wall,
                       updates_per_s=(steps * n / wall) if wall else None,
                       time=score["time"], metrics=score["metrics"], score=score)
-        log(f"[peers] {run.name}: L1(rho) {score['metrics']['l1_rho']:.4g}, {steps} steps x "
-            f"{n} particles in {wall:.3g} s")
+        key = HEADLINE[run.case]
+        log(f"[peers] {run.name}: {key} {score['metrics'][key]:.4g}, {steps} steps x "
+            f"{n} particles in {wall or float('nan'):.3g} s")
     io.atomic_write_text(rd / "score.json", json.dumps(record, indent=1))
     io.atomic_write_text(rd / "DONE", json.dumps({"spec": spec}) + "\n")
     return record
@@ -318,34 +412,52 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--results", type=Path, default=REPO_ROOT / "results")
     ap.add_argument("--python", default=str(REPO_ROOT / ".venv-peers" / "bin" / "python"),
                     help="the interpreter with PySPH installed")
+    ap.add_argument("--jaxsph-python",
+                    default=str(REPO_ROOT / ".venv-peers-jaxsph" / "bin" / "python"),
+                    help="the interpreter with JAX-SPH installed")
     ap.add_argument("--only", action="append", default=[],
-                    help="run only these (case/setting, e.g. sod/mpm, or throughput); repeatable")
+                    help="run only these (case/setting, e.g. sod/mpm, tg/sph, or throughput); "
+                         "repeatable")
     ap.add_argument("--no-throughput", action="store_true", help="skip the paired timing")
     ap.add_argument("--pairs", type=int, default=PAIRS, help="throughput pairs (default 3)")
     args = ap.parse_args(argv)
-    # Absolute, not resolved: a venv's python is a symlink that must stay one.
-    env = Env(python=str(Path(args.python).absolute()))
-    env.version = _pysph_version(env.python)
-    t0 = time.perf_counter()
-    runs = [r for r in RUNS if not args.only or f"{r.case}/{r.setting}" in args.only]
     known = {f"{r.case}/{r.setting}" for r in RUNS} | {"throughput"}
     for name in args.only:
         if name not in known:
             ap.error(f"--only {name}: not a peer run (known: {', '.join(sorted(known))})")
-    recs = [run_one(r, env, args.results) for r in runs]
-    if not args.no_throughput and (not args.only or args.only == ["throughput"]):
-        run_throughput(env, args.results, pairs=args.pairs)
-    print(f"[peers] PySPH {env.version}: {len(recs)} runs in {time.perf_counter() - t0:.1f} s")
+    # Absolute, not resolved: a venv's python is a symlink that must stay one.
+    pythons = {"pysph": args.python, "jaxsph": args.jaxsph_python}
+    envs: dict[str, Env] = {}
+    for name, code in CODES.items():
+        env = Env(python=str(Path(pythons[name]).absolute()))
+        try:
+            env.version = code.version(env.python)
+        except (LookupError, OSError) as exc:
+            print(f"[peers] skipping {code.label}: {exc}")
+            continue
+        envs[name] = env
+    t0 = time.perf_counter()
+    runs = [r for r in RUNS if r.code in envs
+            and (not args.only or f"{r.case}/{r.setting}" in args.only)]
+    recs = [run_one(r, envs[r.code], args.results) for r in runs]
+    if ("pysph" in envs and not args.no_throughput
+            and (not args.only or args.only == ["throughput"])):
+        run_throughput(envs["pysph"], args.results, pairs=args.pairs)
+    versions = ", ".join(f"{CODES[k].label} {e.version}" for k, e in envs.items()) or "no code"
+    print(f"[peers] {versions}: {len(recs)} runs in {time.perf_counter() - t0:.1f} s")
     for r in recs:
         m = r.get("metrics") or {}
+        key = HEADLINE[r["case"]]
         ups = r.get("updates_per_s")
-        print(f"  {r['case']:6s} {r['setting']:14s} {r['status']:6s} L1(rho) "
-              f"{m.get('l1_rho', float('nan')):.4g}  wall {r.get('wall_s') or float('nan'):.3g} s"
+        print(f"  {r['code']:6s} {r['case']:5s} {r['setting']:14s} {r['status']:6s} {key} "
+              f"{m.get(key, float('nan')):.4g}  wall {r.get('wall_s') or float('nan'):.3g} s"
               f"  {ups or float('nan'):.3g} updates/s")
     tp = throughput(args.results)
     if tp:
         print(f"  throughput suite / PySPH (median of {len(tp['pairs'])} pairs): "
               f"{tp['median_ratio']:.3g}")
+    if not envs:
+        return 1
     return 0 if all(r["status"] == "done" for r in recs) else 1
 
 

@@ -13,6 +13,8 @@ Readers
 ``pysph-npz``    PySPH's npz dumps (version 2, as ``pysph.solver.utils.load``
                  reads them; the npz holds pickled dicts of numpy arrays, so
                  only score npz files you trust)
+``jaxsph``       JAX-SPH 0.1.0's ``traj_<k>.h5`` states, with the run's
+                 ``config.yaml`` beside them for the time and the kernel
 
 Conventions of :class:`Snapshot`: ``h`` is the code's own smoothing length
 and ``kernel_gamma`` its ratio to the kernel's support radius, so
@@ -23,6 +25,7 @@ specific internal energy (SWIFT's and PySPH's ``e``); ``vel`` the velocity.
 
 from __future__ import annotations
 
+import re
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -331,6 +334,68 @@ class PySPHNpzReader:
         return _pysph_snapshot(path, arrays, solver_data, self.name, name)
 
 
+#: JAX-SPH 0.1.0's kernels: (support in units of h, h in units of dx), as its
+#: solver builds them (jax_sph/solver.py: the Wendland kernels at h = 1.3 dx).
+JAXSPH_KERNELS = {"CSK": (2.0, 1.0), "QSK": (3.0, 1.0), "WC2K": (2.0, 1.3),
+                  "WC4K": (2.0, 1.3), "WC6K": (2.0, 1.3), "GK": (3.0, 1.0), "SGK": (3.0, 1.0)}
+#: The fields every JAX-SPH state file holds (jax_sph/case_setup.py's state).
+JAXSPH_FIELDS = {"r", "u", "rho", "p", "mass", "tag"}
+
+
+class JaxSPHReader:
+    """JAX-SPH's state files: one dataset per field at the file's root.
+
+    A state file holds no time: JAX-SPH 0.1.0's loop writes ``traj_<k>.h5``
+    after k + 1 steps of the fixed ``solver.dt`` its ``config.yaml`` (written
+    beside the files) states, so t = (k + 1) dt. Only fluid particles (tag
+    0) are read; the pressure is JAX-SPH's equation-of-state pressure (Tait,
+    relative to its background), so no internal energy is derived from it.
+    """
+
+    name = "jaxsph"
+
+    def can_read(self, path: Path) -> bool:
+        if not _is_hdf5(path):
+            return False
+        import h5py
+
+        with h5py.File(path, "r") as f:
+            return JAXSPH_FIELDS <= set(f.keys()) and "Header" not in f
+
+    def read(self, path: Path) -> Snapshot:
+        import h5py
+        import yaml
+
+        m = re.fullmatch(r"traj_(\d+)\.h5", path.name)
+        cfg_file = path.parent / "config.yaml"
+        if m is None or not cfg_file.exists():
+            raise ConfigError(str(path), None, "a JAX-SPH state, but its time is unknown: "
+                              "the reader needs the name traj_<step>.h5 and the run's "
+                              "config.yaml beside it")
+        cfg = yaml.safe_load(cfg_file.read_text())
+        dim = int(cfg["case"]["dim"])
+        dt, dx = float(cfg["solver"]["dt"]), float(cfg["case"]["dx"])
+        kernel = str(cfg["kernel"]["name"])
+        if kernel not in JAXSPH_KERNELS:
+            raise ConfigError(str(path), None, f"JAX-SPH kernel {kernel!r} unknown to the "
+                              f"reader (known: {', '.join(JAXSPH_KERNELS)})")
+        support, h_dx = JAXSPH_KERNELS[kernel]
+        with h5py.File(path, "r") as f:
+            fluid = np.asarray(f["tag"][()]) == 0
+            arr = {k: np.asarray(f[k][()], dtype=float)[fluid] for k in ("r", "u", "rho", "p",
+                                                                          "mass")}
+        n = int(fluid.sum())
+        h = np.full(n, h_dx * dx)
+        bounds = np.asarray(cfg["case"].get("bounds") or [], dtype=float)
+        box = (bounds[:dim, 0], bounds[:dim, 1]) if bounds.shape[:1] and bounds.ndim == 2 else None
+        return Snapshot(time=(int(m.group(1)) + 1) * dt, dim=dim, pos=arr["r"][:, :dim],
+                        vel=arr["u"][:, :dim], rho=arr["rho"], p=arr["p"], u=None,
+                        m=arr["mass"], h=h, kernel_gamma=support, H=support * h, box=box,
+                        code=f"JAX-SPH ({cfg['solver']['name']}, tvf {cfg['solver']['tvf']})",
+                        notes=[f"time (k + 1) dt from {cfg_file.name} (JAX-SPH 0.1.0 writes "
+                               "traj_<k> after k + 1 steps)"])
+
+
 def _decode(obj):
     """Keys written by Python 2 come back as bytes (pysph.solver.output does the same)."""
     if isinstance(obj, dict):
@@ -340,7 +405,8 @@ def _decode(obj):
 
 #: Every reader, tried in this order (the suite's before SWIFT's: both are SWIFT layout).
 READERS: dict[str, Reader] = {r.name: r for r in (SuiteReader(), SwiftReader(),
-                                                   PySPHHDF5Reader(), PySPHNpzReader())}
+                                                   PySPHHDF5Reader(), PySPHNpzReader(),
+                                                   JaxSPHReader())}
 
 
 def read(path: str | Path) -> Snapshot:
@@ -376,4 +442,4 @@ def read(path: str | Path) -> Snapshot:
             return snap
     raise ConfigError(str(p), None, "no reader knows this file's layout (readers: "
                       f"{', '.join(READERS)}: the suite's snapshots, SWIFT snapshots, "
-                      "PySPH hdf5/npz output)")
+                      "PySPH hdf5/npz output, JAX-SPH states)")
