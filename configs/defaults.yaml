@@ -31,7 +31,14 @@ seed: 1                  # seed of the random start
 
 # --- the periodic 2D scenes (gresho, square, kelvin_helmholtz, sedov: issue #15)
 energy: 1.0              # sedov: blast energy E deposited (kernel-weighted) in the central particles
-lattice: square          # initial lattice of the scenes: square | hexagonal (rows dx/2 apart, stretched to the box); the square case: square only
+lattice: square          # initial particles of the scenes: square | hexagonal (rows dx/2 apart, stretched to the box) | glass (below); the square case: square | glass
+glass:                   # lattice: glass: n random particles settled by the settling case, cached in <results>/glass/ (cases/glass.py)
+  scheme: mpm            # scheme that settles the glass: mpm | gsph (the same glass for every scheme of a scene)
+  neighbours: 40.0       # its target N_ngb (the scene presets' mpm and gsph count)
+  seed: 1                # seed of the random start
+  damping_time: 0.1      # velocity damping tau, c0 = 1 (near critical for the box's longest sound mode, k = 2 pi)
+  t_max: 3.0             # longest settling time (box sound-crossing times)
+  settle_ke_ratio: 2.0e-5  # stop once the kinetic energy is down to this x its peak (64^2: density scatter ~1e-3 there)
 
 time:
   cfl: 0.3               # C_cfl in dt = C_cfl h_dt / c_max (h_dt = H/2)

@@ -149,6 +149,10 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
     infeasible, timeout) are summaries too; anything else propagates (a bug).
     """
     run_dir, run_cfg = run_dir_for(cfg, scheme, root)
+    # What a scene's glass start needs (cases/glass.py): the results root, where
+    # glasses are cached, and the defaults it settles with, so that one glass
+    # serves every variant of a scene. Private keys: no part of the run's hash.
+    cfg = {**cfg, "_glass": {"root": str(root), "base": config_mod.defaults()}}
     if not force:
         done = load_summary(run_dir)
         if done is not None:

@@ -4,8 +4,8 @@ rho = 1, centre (1/2, 1/2), v_phi = 5r / 2 - 5r / 0 with the breaks at
 r = 0.2 and 0.4, P from radial balance (P(0) = 5), ideal gas (gamma from
 the configuration: 5/3 in the preset), energy integrated, no damping. The
 flow is steady, so the exact answer at t_end is the initial field
-(:mod:`psph_bench.exact.gresho`). Equal masses on a lattice of the unit box
-(``lattice``); e_i = P(r_i) / ((gamma - 1) rho), so the particles start in
+(:mod:`psph_bench.exact.gresho`). Equal masses on a lattice or a glass of the
+unit box (``lattice``); e_i = P(r_i) / ((gamma - 1) rho), so the particles start in
 the exact pressure balance wherever the summed density is 1.
 
 Metrics (:func:`psph_bench.analysis.scenes.gresho_metrics`): ``l1_vphi``,
@@ -32,7 +32,8 @@ from psph_bench.cases.scene_box import (
     cell_order,
     check_2d,
     gas_in_unit_box,
-    unit_box_lattice,
+    start_info,
+    unit_box_start,
 )
 from psph_bench.exact import gresho as exact_gresho
 
@@ -53,7 +54,7 @@ def validate(cfg: dict, err) -> None:
 
 def positions(cfg: dict) -> tuple[np.ndarray, np.ndarray]:
     """The lattice in cell order and each site's lattice index."""
-    x = unit_box_lattice(cfg["particles"]["n"], cfg["lattice"])
+    x = unit_box_start(cfg)
     ids = cell_order(x, 1.0 / np.sqrt(x.shape[0]))
     return x[ids], ids
 
@@ -78,7 +79,7 @@ def analyse(final: dict, initial: dict, cfg: dict, history: dict) -> dict:
     out["l1_vphi_rest"] = float(np.mean(exact_gresho.v_phi(r)))
     out["l1_vphi_initial"] = gresho_metrics(initial["x"], initial["v"], centre=CENTRE,
                                             box=BOX)["l1_vphi"]
-    out["lattice"] = cfg["lattice"]
+    out.update(start_info(cfg))
     return out
 
 

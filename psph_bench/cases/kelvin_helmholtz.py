@@ -5,7 +5,7 @@ U = +-0.5, both smoothed over L = 0.025 (their eq. 1--4), P = 2.5, ideal gas
 (gamma 5/3 in the preset), seeded with v_y = 0.01 sin(4 pi x), energy
 integrated, no damping (:mod:`psph_bench.exact.kelvin_helmholtz`).
 
-Particles sit on a lattice of the unit box (``lattice``), each with the
+Particles sit on a lattice or a glass of the unit box (``lattice``), each with the
 mass rho(y_i) V of its site (V = 1/n; PySPH's McNally example does the
 same): one lattice for the smooth profile, where equal masses would need a
 y-stretched one. e_i = P0 / ((gamma - 1) rho(y_i)).
@@ -36,7 +36,8 @@ from psph_bench.cases.scene_box import (
     cell_order,
     check_2d,
     gas_in_unit_box,
-    unit_box_lattice,
+    start_info,
+    unit_box_start,
 )
 from psph_bench.exact.kelvin_helmholtz import MCNALLY, initial_velocity, linear_growth_rate, profile
 
@@ -63,7 +64,7 @@ def validate(cfg: dict, err) -> None:
 
 
 def positions(cfg: dict) -> tuple[np.ndarray, np.ndarray]:
-    x = unit_box_lattice(cfg["particles"]["n"], cfg["lattice"])
+    x = unit_box_start(cfg)
     ids = cell_order(x, 1.0 / np.sqrt(x.shape[0]))
     return x[ids], ids
 
@@ -111,7 +112,7 @@ def analyse(final: dict, initial: dict, cfg: dict, history: dict) -> dict:
                 "mode_amplitude_final": float(M[-1]) if len(M) else float("nan"),
                 "mode_amplitude_t": [float(v) for v in t[keep]],
                 "mode_amplitude": [float(v) for v in M[keep]],
-                "lattice": cfg["lattice"]})
+                **start_info(cfg)})
     return out
 
 

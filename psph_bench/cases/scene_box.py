@@ -3,9 +3,11 @@
 Gresho, Kelvin--Helmholtz and the pressure-equilibrium square (issue #15)
 all run in the periodic unit box with an integrated ideal-gas energy and no
 damping; their particles start on a lattice (``lattice: square`` by default,
-or ``hexagonal``: rows dx/2 apart, stretched to fit the box). ``particles.n``
-is the total: the nearest lattice that fits is used and the run's JSON
-reports the count (``n_particles``).
+or ``hexagonal``: rows dx/2 apart, stretched to fit the box) or on a glass
+(``lattice: glass``: n particles settled by the suite's settling case,
+cached by its parameters; :mod:`psph_bench.cases.glass`). ``particles.n``
+is the total: the nearest lattice that fits is used (a glass has exactly n)
+and the run's JSON reports the count (``n_particles``).
 """
 
 from __future__ import annotations
@@ -15,21 +17,26 @@ import math
 import numpy as np
 
 from psph_bench.analysis.order import hexagonal_lattice
+from psph_bench.cases import glass
 from psph_bench.lattice import square_lattice
 from psph_bench.neighbours import spatial_order
 from psph_bench.solver import Particles
 
 __all__ = ["BOX", "LATTICES", "SCENE_KEYS", "SCENE_REQUIRED", "SCENE_RANGES", "lattice_shape",
-           "unit_box_lattice", "check_2d", "cell_order", "gas_in_unit_box"]
+           "unit_box_lattice", "unit_box_start", "start_info", "check_2d", "cell_order",
+           "gas_in_unit_box"]
 
 BOX = (1.0, 1.0)
-#: The lattices a scene may start on (``lattice`` key).
-LATTICES = ("square", "hexagonal")
+#: The starts a scene may take (``lattice`` key): two lattices and the glass.
+LATTICES = ("square", "hexagonal", "glass")
 #: The top-level keys every periodic scene reads, and their ranges (a case
 #: module's KEYS / REQUIRED / RANGES; cases/__init__.py).
-SCENE_KEYS = ("lattice",)
+SCENE_KEYS = ("lattice", "glass")
 SCENE_REQUIRED: dict[str, tuple[str, ...]] = {}
-SCENE_RANGES = {"lattice": LATTICES}
+SCENE_RANGES = {"lattice": LATTICES, "glass.scheme": glass.GLASS_SCHEMES,
+                "glass.neighbours": "> 1", "glass.seed": ">= 0",
+                "glass.damping_time": "> 0", "glass.t_max": "> 0",
+                "glass.settle_ke_ratio": "(0, 1]"}
 
 
 def lattice_shape(n: int, kind: str) -> tuple[int, int]:
@@ -52,6 +59,28 @@ def unit_box_lattice(n: int, kind: str) -> np.ndarray:
     if kind == "square":
         return square_lattice(nx, ny)
     return hexagonal_lattice(nx, ny, BOX)
+
+
+#: How each ``lattice`` value fills the unit box with about ``n`` sites.
+STARTS = {"square": lambda cfg, n: unit_box_lattice(n, "square"),
+          "hexagonal": lambda cfg, n: unit_box_lattice(n, "hexagonal"),
+          "glass": lambda cfg, n: glass.unit_glass(cfg, n)[0]}
+
+
+def unit_box_start(cfg: dict, n: int | None = None) -> np.ndarray:
+    """The scene's start in the unit box, shape (n_used, 2): the lattice of
+    ``cfg["lattice"]`` nearest ``n`` sites (default ``particles.n``), or the
+    glass of exactly ``n`` particles (made once, then read from its cache)."""
+    return STARTS[cfg["lattice"]](cfg, cfg["particles"]["n"] if n is None else n)
+
+
+def start_info(cfg: dict, n: int | None = None) -> dict:
+    """The start's part of a scene's metrics: ``lattice`` and, on a glass,
+    ``glass`` (its cache key, file, density scatter, order parameter, cost)."""
+    out: dict = {"lattice": cfg["lattice"]}
+    if cfg["lattice"] == "glass":
+        out["glass"] = glass.describe(cfg, cfg["particles"]["n"] if n is None else n)
+    return out
 
 
 def check_2d(cfg: dict, err, name: str, min_particles: int) -> None:

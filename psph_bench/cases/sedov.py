@@ -1,7 +1,8 @@
 """Sedov--Taylor blast in 2D (issue #15): energy in the central particles of a cold gas.
 
 A cold uniform gas, rho0 = 1 and P0 = 1e-6, fills the periodic box
-[-1/2, 1/2]^2 on a lattice (``lattice``, equal masses); the energy
+[-1/2, 1/2]^2 on a lattice or a glass (``lattice``, the unit box's shifted by
+-1/2; equal masses); the energy
 ``energy`` (default 1) is deposited in the central particles, weighted by a
 Wendland C2 kernel of support two lattice spacings about the origin (as
 ndspmhd and PySPH weight it; every scheme gets the same start), ideal gas
@@ -28,18 +29,22 @@ import math
 
 import numpy as np
 
-from psph_bench.analysis.order import hexagonal_lattice
 from psph_bench.analysis.scenes import sedov_metrics
-from psph_bench.cases.scene_box import SCENE_RANGES, check_2d, lattice_shape
+from psph_bench.cases.scene_box import (
+    SCENE_KEYS,
+    SCENE_RANGES,
+    check_2d,
+    start_info,
+    unit_box_start,
+)
 from psph_bench.errors import Infeasible
 from psph_bench.exact.sedov import solve
-from psph_bench.lattice import square_lattice
 from psph_bench.neighbours import spatial_order
 from psph_bench.solver import Particles
 
 NAME = "sedov"
 DESCRIPTION = "Sedov-Taylor blast in 2D, periodic box [-1/2, 1/2]^2 (shock radius, density peak)"
-KEYS = ("lattice", "energy")
+KEYS = (*SCENE_KEYS, "energy")
 REQUIRED: dict[str, tuple[str, ...]] = {}
 RANGES = {**SCENE_RANGES, "energy": "> 0; the blast energy E"}
 #: Fewest particles: a 16 x 16 lattice (the deposit spans a few spacings).
@@ -57,15 +62,12 @@ def validate(cfg: dict, err) -> None:
 
 
 def positions(cfg: dict) -> tuple[np.ndarray, np.ndarray, float]:
-    """Lattice positions in cell order, their lattice indices and the spacing."""
-    n, kind = cfg["particles"]["n"], cfg["lattice"]
-    nx, ny = lattice_shape(n, kind)
+    """Positions in cell order, their lattice (or glass) indices and the spacing."""
+    # The unit box's start shifted by -1/2 (bit for bit the lattices' own
+    # [-1/2, 1/2)^2 sites: the box side is 1 either way).
+    x = unit_box_start(cfg) - HALF
     lo, hi = (-HALF, -HALF), (HALF, HALF)
-    if kind == "square":
-        x = square_lattice(nx, ny, lo, hi)
-    else:
-        x = hexagonal_lattice(nx, ny, (2 * HALF, 2 * HALF)) - HALF
-    dx = 2.0 * HALF / math.sqrt(nx * ny)
+    dx = 2.0 * HALF / math.sqrt(x.shape[0])
     ids = spatial_order(x, np.asarray(lo), np.asarray(hi), 2.0 * dx)
     return x[ids], ids, dx
 
@@ -108,7 +110,7 @@ def analyse(final: dict, initial: dict, cfg: dict, history: dict) -> dict:
                         centre=(0.0, 0.0))
     out["shock_radius_error"] = abs(out["shock_radius"] - out["shock_radius_exact"]) \
         / out["shock_radius_exact"]
-    out["lattice"] = cfg["lattice"]
+    out.update(start_info(cfg))
     return out
 
 

@@ -9,7 +9,13 @@ n = (7/4) n_out^2 for an n_out x n_out outer lattice (n_out even, so both
 lattices meet the square's faces); 1792 is 32^2 outside. Each particle
 gets e = P0 / ((gamma - 1) rho) with rho its lattice's exact density (a
 sharp jump: the blip SPH makes at the contact is what the scene measures).
-Only ``lattice: square`` is available here.
+``lattice: glass`` builds the same layout from one unit glass of
+n_g = round(n / 1.75) particles (:mod:`psph_bench.cases.glass`): all of it
+scaled by 1/2 into the square (number density 4 n_g) and the part of it
+outside the square (n_g); the count used (about n) is in the JSON. The two
+glasses are relaxed apart, so the contact is no more settled than the
+lattices' is. ``lattice: hexagonal`` is refused (two stretched hexagonal
+lattices do not meet the square's faces).
 
 Metrics (:func:`psph_bench.analysis.scenes.square_metrics`): ``v_rms``,
 ``l1_p`` (mean |P_i - 2.5|), ``escaped`` (dense particles more than one
@@ -34,6 +40,8 @@ from psph_bench.cases.scene_box import (
     cell_order,
     check_2d,
     gas_in_unit_box,
+    start_info,
+    unit_box_start,
 )
 from psph_bench.exact.square import SAITOH_MAKINO
 from psph_bench.lattice import two_density_square
@@ -51,9 +59,9 @@ GATE_V_RMS = 0.1
 
 def validate(cfg: dict, err) -> None:
     check_2d(cfg, err, NAME, MIN_PARTICLES)
-    if cfg["lattice"] != "square":
-        raise err("lattice", "the square case starts on two square lattices only "
-                  f"(lattice: square), got {cfg['lattice']!r}")
+    if cfg["lattice"] not in STARTS:
+        raise err("lattice", "the square case starts on two square lattices or one glass "
+                  f"(lattice: {' | '.join(STARTS)}), got {cfg['lattice']!r}")
 
 
 def outer_side(n: int) -> int:
@@ -61,23 +69,57 @@ def outer_side(n: int) -> int:
     return max(4, 2 * int(round(math.sqrt(n / 1.75) / 2.0)))
 
 
-def positions(cfg: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Positions in cell order, their dense flags and layout indices."""
+def glass_count(n: int) -> int:
+    """The unit glass's n_g, whose layout, about (7/4) n_g particles, is nearest ``n``."""
+    return max(16, int(round(n / 1.75)))
+
+
+def two_lattices(cfg: dict) -> tuple[np.ndarray, np.ndarray, float]:
+    """The two square lattices: positions, dense flags, the light medium's number density."""
     n_out = outer_side(cfg["particles"]["n"])
     x, dense = two_density_square(n_out, RATIO, SAITOH_MAKINO["side"], SAITOH_MAKINO["centre"])
-    ids = cell_order(x, 1.0 / n_out)
-    return x[ids], dense[ids], ids
+    return x, dense, float(n_out**2)
+
+
+def glass_layout(cfg: dict) -> tuple[np.ndarray, np.ndarray, float]:
+    """One unit glass scaled into the square and its part outside (module docstring)."""
+    n_g = glass_count(cfg["particles"]["n"])
+    g = unit_box_start(cfg, n_g)
+    c, side = np.asarray(SAITOH_MAKINO["centre"]), SAITOH_MAKINO["side"]
+    outer = g[np.any(np.abs(g - c) > 0.5 * side, axis=1)]
+    inner = c - 0.5 * side + side * g  # a periodic glass tiles the square seamlessly
+    x = np.vstack([outer, inner])
+    dense = np.concatenate([np.zeros(len(outer), bool), np.ones(len(inner), bool)])
+    return x, dense, float(n_g)
+
+
+#: The layouts by ``lattice`` value: positions, dense flags, light number density.
+STARTS = {"square": two_lattices, "glass": glass_layout}
+
+
+def layout(cfg: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Positions in cell order, their dense flags, layout indices and the light
+    medium's number density."""
+    x, dense, n_light = STARTS[cfg["lattice"]](cfg)
+    ids = cell_order(x, 1.0 / np.sqrt(n_light))
+    return x[ids], dense[ids], ids, n_light
+
+
+def positions(cfg: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Positions in cell order, their dense flags and layout indices."""
+    return layout(cfg)[:3]
 
 
 def setup(cfg: dict, scheme: str):
-    x, dense, ids = positions(cfg)
+    x, dense, ids, n_light = layout(cfg)
     n = x.shape[0]
     sm = SAITOH_MAKINO
     rho = np.where(dense, sm["rho_in"], sm["rho_out"])
-    m = sm["rho_out"] / outer_side(cfg["particles"]["n"]) ** 2
+    # Equal masses: the light medium's density over its number density.
+    m = sm["rho_out"] / n_light
     e = sm["P0"] / ((cfg["gamma"] - 1.0) * rho)
     return gas_in_unit_box(x, np.zeros((n, 2)), np.full(n, m), e, rho, ids,
-                           {"lattice": "square", "n_dense": int(dense.sum())})
+                           {"lattice": cfg["lattice"], "n_dense": int(dense.sum())})
 
 
 def exact(cfg: dict):
@@ -90,7 +132,7 @@ def analyse(final: dict, initial: dict, cfg: dict, history: dict) -> dict:
     out = square_metrics(final["x"], final["v"], final["P"], dense, P0=sm["P0"],
                          side=sm["side"], centre=sm["centre"], box=BOX)
     out["n_dense"] = int(dense.sum())
-    out["lattice"] = "square"
+    out.update(start_info(cfg, glass_count(cfg["particles"]["n"])))
     return out
 
 
