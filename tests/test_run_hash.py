@@ -17,6 +17,7 @@ psph_bench/analysis/order.py
 psph_bench/analysis/scenes.py
 psph_bench/boundaries.py
 psph_bench/cases/__init__.py
+psph_bench/cases/glass.py
 psph_bench/cases/gresho.py
 psph_bench/cases/kelvin_helmholtz.py
 psph_bench/cases/scene_box.py
