@@ -9,7 +9,7 @@ dimension: 2
 gamma: 1.6666666666666667
 t_end: 1.5
 particles: {n: 2304}
-lattice: square
+lattice: square           # square | hexagonal | glass (a cached settled glass: docs/scenes.md)
 schemes: [mpm, gsph, psph]
 neighbours: {mpm: 40, gsph: 40, psph: 15}
 run: {neighbour_skin: 0.1}

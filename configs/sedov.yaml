@@ -8,7 +8,7 @@ gamma: 1.6666666666666667
 t_end: 0.1
 energy: 1.0
 particles: {n: 4096}
-lattice: square
+lattice: square           # square | hexagonal | glass (a cached settled glass: docs/scenes.md)
 schemes: [mpm, gsph, psph]
 neighbours: {mpm: 40, gsph: 40, psph: 15}
 run: {neighbour_skin: 0.1}

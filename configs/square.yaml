@@ -8,7 +8,7 @@ dimension: 2
 gamma: 1.6666666666666667
 t_end: 3.0
 particles: {n: 1792}
-lattice: square
+lattice: square           # square | glass (one glass scaled into the square and its complement: docs/scenes.md)
 schemes: [mpm, gsph, psph]
 neighbours: {mpm: 40, gsph: 40, psph: 15}
 run: {neighbour_skin: 0.1}
