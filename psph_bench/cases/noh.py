@@ -60,7 +60,6 @@ import numpy as np
 from psph_bench.analysis.order import hexagonal_lattice
 from psph_bench.analysis.scenes import noh_metrics
 from psph_bench.cases.scene_box import (
-    SCENE_KEYS,
     SCENE_RANGES,
     SCENE_REQUIRED,
     check_2d,
@@ -75,8 +74,11 @@ from psph_bench.solver import Particles
 
 NAME = "noh"
 DESCRIPTION = "Noh implosion in 2D, free disc r < 1.5 (plateau, wall heating, shock radius)"
-# The lattice key and its range: what every 2D scene reads (scene_box).
-KEYS, REQUIRED, RANGES = SCENE_KEYS, SCENE_REQUIRED, SCENE_RANGES
+# The lattice key (scene_box's, its shared range tightened in validate); not
+# the glass section: the unit-box glass does not fit a disc.
+KEYS, REQUIRED, RANGES = ("lattice",), SCENE_REQUIRED, {"lattice": SCENE_RANGES["lattice"]}
+#: The starts this case builds (``lattice``): the lattices cut to the disc.
+STARTS = ("square", "hexagonal")
 #: Fewest particles (dx = 0.19): below it a shock of r_s ~ 0.1 spans no spacing.
 #: (At t = 0.6 so coarse a disc is infeasible anyway: its edge reaches the window.)
 MIN_PARTICLES = 200
@@ -97,6 +99,9 @@ GATE_RADIUS = 0.10
 
 def validate(cfg: dict, err) -> None:
     check_2d(cfg, err, NAME, MIN_PARTICLES)
+    if cfg["lattice"] not in STARTS:
+        raise err("lattice", f"the noh case starts on a lattice cut to its disc (lattice: "
+                  f"{' | '.join(STARTS)}), got {cfg['lattice']!r}")
 
 
 def positions(cfg: dict) -> tuple[np.ndarray, np.ndarray, float]:
