@@ -106,7 +106,7 @@ stability:
   settle_ke_ratio: 1.0e-3  # settling quality gate: final KE <= this x peak KE
 
 run:
-  max_wall_s: 900.0      # wall-clock guard per run (status timeout beyond it)
+  max_wall_s: 900.0      # wall-clock guard per run, numba compile time not counted (status timeout beyond it)
   threads: 0             # numba threads; 0 = auto (1 below run.parallel_min particles, else all)
   parallel_min: 20000    # auto threading: below this many particles a step is too short to split
   neighbour_skin: 0.5    # Verlet skin: lists built at (1+skin) x search radius, kept while valid (open or periodic boxes; 0 = rebuild each step)

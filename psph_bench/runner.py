@@ -272,20 +272,30 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
             c_init = compile_acc[0]
             t_loop = _time.perf_counter()
             max_wall = float(cfg["run"]["max_wall_s"])
+            # The guard counts run time, not compile time: a cold cache (a
+            # new source hash compiles every kernel, minutes on a loaded
+            # machine) must not turn a healthy run into a timeout.
+            pre = (t_loop - wall0) - c_init
+
+            def run_clock() -> float:
+                return _time.perf_counter() - compile_acc[0]
+
             try:
                 settled = case.settled
                 sim.run(t_end, outputs, on_output, on_step,
-                        max_wall_s=max(max_wall - (t_loop - wall0), 0.0),
+                        max_wall_s=max(max_wall - pre, 0.0),
                         max_steps=int(cfg["time"]["max_steps"]),
-                        stop=(lambda s: settled(history, cfg)) if settled else None)
+                        stop=(lambda s: settled(history, cfg)) if settled else None,
+                        clock=run_clock)
             except Timeout as out:
                 if not out.reason.startswith("wall-clock guard"):
                     raise
                 # The guard counts from the run's start; say so with the
                 # configured value (the solver sees only what setup left).
                 raise Timeout(f"wall-clock guard run.max_wall_s = {max_wall:g} s hit after "
-                              f"{sim.step_count} steps ({t_loop - wall0:.3g} s of it before "
-                              "the first step)", t=out.t, **out.numbers) from None
+                              f"{sim.step_count} steps ({pre:.3g} s of it before the first "
+                              f"step; compile time, {compile_acc[0]:.3g} s, not counted)",
+                              t=out.t, **out.numbers) from None
             finally:
                 loop_s = _time.perf_counter() - t_loop - (compile_acc[0] - c_init)
             _record_last(sim)

@@ -476,13 +476,17 @@ class Simulation:
         return neighbours.count_inside(self.nl, self.He, self.n)
 
     def run(self, t_end: float, outputs: list[float], on_output, on_step=None,
-            max_wall_s: float = np.inf, max_steps: int = 10**9, stop=None) -> None:
+            max_wall_s: float = np.inf, max_steps: int = 10**9, stop=None,
+            clock=None) -> None:
         """Integrate to ``t_end``, calling ``on_output(sim)`` at each output time.
 
         ``stop(sim)`` returning True ends the run early (a settled state); the
-        last state is then output too.
+        last state is then output too. ``max_wall_s`` is measured by ``clock``
+        (default ``time.perf_counter``; the runner passes one that stops
+        while numba compiles).
         """
-        wall0 = _time.perf_counter()
+        clock = clock or _time.perf_counter
+        wall0 = clock()
         pending = [t for t in outputs if t > 0]
         on_output(self)
         while self.t < t_end * (1 - 1e-14):
@@ -495,7 +499,7 @@ class Simulation:
                 on_output(self)
             if stop is not None and stop(self):
                 return
-            if _time.perf_counter() - wall0 > max_wall_s:
+            if clock() - wall0 > max_wall_s:
                 raise Timeout(f"wall-clock guard run.max_wall_s = {max_wall_s:g} s hit "
                               f"after {self.step_count} steps", t=self.t)
             if self.step_count >= max_steps:
