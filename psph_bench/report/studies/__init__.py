@@ -20,6 +20,8 @@ from psph_bench.report.studies import (
     figure1_potential,
     neighbours_fine,
     parity_pysph,
+    scene_neighbours,
+    scene_tradeoff,
     shock_errors,
     stability,
     sweep_listings,
@@ -46,6 +48,8 @@ STUDIES: list[Study] = [
     tradeoff.STUDY,  # speed-accuracy trade-off (--full)
     throughput.STUDY,  # make bench's throughput and scene cost
     stability.STUDY,  # stability maps (--full)
+    scene_neighbours.STUDY,  # stable neighbour ranges on Gresho and the square (--full)
+    scene_tradeoff.STUDY,  # speed-accuracy fronts on Gresho and Sedov (--full)
     sweep_listings.STUDY,  # extra_sweep_<name>
 ]
 
