@@ -31,6 +31,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from matplotlib.ticker import FuncFormatter
 
 from psph_bench import sweeps
 from psph_bench.cases import square as square_case
@@ -165,7 +166,9 @@ def extra_ranges(frames: dict[str, pd.DataFrame], paper: dict) -> Extra:
                     f"{p_lo}–{p_hi}" if p_lo is not None else "—",
                 "covers the paper's": covers,
             })
-            verdicts.append(f"{scene.title}, {label(scheme)}: stable {_range_text(lo, hi)}"
+            verdicts.append(f"{scene.title}, {label(scheme)}: "
+                            + (f"stable {_range_text(lo, hi)}" if lo is not None
+                               else "no stable count")
                             + (f" (best {fmt_num(best)})" if best is not None else "")
                             + (f"; the paper's range at rest is {p_lo}–{p_hi}"
                                if p_lo is not None else ""))
@@ -225,7 +228,10 @@ def fig_scene_neighbours(frames: dict[str, pd.DataFrame], paper: dict) -> Figure
                 top.scatter(rows["neighbours"], np.full(len(rows), y),
                             c=[STATUS_COLOURS[status_of(s)] for s in rows["status"]], s=46,
                             edgecolors="#333333", linewidths=0.6, zorder=4)
-                ran = rows[np.isfinite(rows[scene.metric].astype(float))]
+                # Only runs that reached t_end: a broken run's last state is scored
+                # too, but its number says nothing about the count.
+                ran = rows[np.isfinite(rows[scene.metric].astype(float))
+                           & rows["status"].isin(("stable", "inaccurate"))]
                 ok = ran["status"] == "stable"
                 bottom.plot(ran["neighbours"], ran[scene.metric], color=colour(scheme), lw=1.2,
                             label=label(scheme))
@@ -244,7 +250,7 @@ def fig_scene_neighbours(frames: dict[str, pd.DataFrame], paper: dict) -> Figure
                 rest = df["l1_vphi_rest"].astype(float)
                 if np.isfinite(rest).any():
                     bottom.axhline(float(np.nanmean(rest)), color="k", ls=":", lw=1.0,
-                                   label="gate: a gas at rest's L1(v_φ)")
+                                   label="gate: a gas at rest's L1(v_φ) (mean of the runs')")
             elif scene.name == "square":
                 bottom.axhline(square_case.GATE_V_RMS, color="k", ls=":", lw=1.0,
                                label=f"gate: v_rms = {square_case.GATE_V_RMS:g}")
@@ -252,9 +258,15 @@ def fig_scene_neighbours(frames: dict[str, pd.DataFrame], paper: dict) -> Figure
             bottom.set_ylabel(f"{scene.metric_label} at t_end")
             bottom.set_title(f"{scene.title}: {scene.metric_label} (hollow: failed the gate)")
             bottom.legend(fontsize=8)
+            counts = sorted(set(df["neighbours"].dropna()))
             for ax in (top, bottom):
                 ax.set_xscale("log")
                 ax.set_xlabel("target neighbour count N_ngb")
+                # The swept counts (and the paper's edges) as plain ticks, not decades.
+                ax.set_xticks(sorted(set(counts) | {375}), minor=False)
+                ax.set_xticks([], minor=True)
+                ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _p: f"{v:g}"))
+                ax.tick_params(axis="x", labelsize=7.5)
             bottom.set_xlim(top.get_xlim())
         present = [s for s in STATUS_ORDER
                    if s in {status_of(x) for df in frames.values() for x in df["status"]}]

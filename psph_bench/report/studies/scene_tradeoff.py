@@ -186,6 +186,15 @@ def extra_pareto(df: pd.DataFrame) -> Extra:
 LINESTYLES = ("-", "--", "-.", ":")
 
 
+def missing_text(lost: pd.DataFrame) -> str:
+    """The runs a panel cannot place, per scheme: "P-SPH 24²@15, 32²@15 (unstable)"."""
+    parts = []
+    for scheme, g in lost.groupby("scheme", sort=False):
+        runs = ", ".join(f"{r.resolution}@{r.neighbours:g}" for r in g.itertuples())
+        parts.append(f"{label(scheme)} {runs} ({'/'.join(sorted(set(g['status'])))})")
+    return "no error, not shown: " + "; ".join(parts)
+
+
 def fig_scene_tradeoff(df: pd.DataFrame) -> Figure:
     """Error against loop wall time, log-log, one panel per scene and error.
 
@@ -224,6 +233,9 @@ def fig_scene_tradeoff(df: pd.DataFrame) -> Figure:
                                                 textcoords="offset points",
                                                 xytext=LABEL_OFFSETS[0], fontsize=7,
                                                 color=colour(scheme)))
+            # Say which runs have no point here (they stopped before t_end, or never
+            # started): a front without them must not read as if they were slower.
+            lost = df[(df["scene"] == f.scene) & ~df["status"].isin(FINISHED)]
             front = sub[pareto_set(sub, f.metric)].sort_values("wall_s")
             if len(front):
                 ax.step(front["wall_s"], front[f.metric], where="post", color="k", lw=1.0,
@@ -235,7 +247,9 @@ def fig_scene_tradeoff(df: pd.DataFrame) -> Figure:
             ax.autoscale_view()
             if len(sub):
                 _plain_log_ticks(ax)
-            ax.set_xlabel("solver loop wall time (s)")
+            # Under the axis, where no point can hide it.
+            ax.set_xlabel("solver loop wall time (s)"
+                          + (f"\n{missing_text(lost)}" if len(lost) else ""))
             ax.set_ylabel(f.axis)
             ax.set_title(f.title)
             _declutter(fig, tags)
