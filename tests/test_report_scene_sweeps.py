@@ -157,3 +157,12 @@ def test_scene_studies_render_from_frozen_sweeps(scene_tree):
     for fig in ("fig_scene_neighbours.png", "fig_scene_tradeoff.png"):
         assert (root / "figures" / fig).read_bytes().startswith(b"\x89PNG")
         assert fig in md
+
+
+def test_front_panels_name_the_runs_they_cannot_place():
+    lost = pd.DataFrame({"scheme": ["psph", "psph", "gsph"], "resolution": ["24²", "32²", "16²"],
+                         "neighbours": [15.0, 15.0, 20.0],
+                         "status": ["unstable", "infeasible", "unstable"]})
+    text = scene_tradeoff.missing_text(lost)
+    assert text == ("no error, not shown: P-SPH 24²@15, 32²@15 (infeasible/unstable); "
+                    "GSPH 16²@20 (unstable)")
