@@ -258,12 +258,12 @@ def fig_scene_neighbours(frames: dict[str, pd.DataFrame], paper: dict) -> Figure
             bottom.set_ylabel(f"{scene.metric_label} at t_end")
             bottom.set_title(f"{scene.title}: {scene.metric_label} (hollow: failed the gate)")
             bottom.legend(fontsize=8)
-            counts = sorted(set(df["neighbours"].dropna()))
+            counts = _thin(sorted(set(df["neighbours"].dropna()) | {375.0}))
             for ax in (top, bottom):
                 ax.set_xscale("log")
                 ax.set_xlabel("target neighbour count N_ngb")
                 # The swept counts (and the paper's edges) as plain ticks, not decades.
-                ax.set_xticks(sorted(set(counts) | {375}), minor=False)
+                ax.set_xticks(counts, minor=False)
                 ax.set_xticks([], minor=True)
                 ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _p: f"{v:g}"))
                 ax.tick_params(axis="x", labelsize=7.5)
@@ -281,6 +281,17 @@ def fig_scene_neighbours(frames: dict[str, pd.DataFrame], paper: dict) -> Figure
         fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 5),
                    fontsize=8.5)
     return fig
+
+
+def _thin(ticks: list[float], ratio: float = 1.25) -> list[float]:
+    """Ticks at least ``ratio`` apart (P-SPH's dense counts would print over each other)."""
+    out: list[float] = []
+    for t in ticks:
+        if not out or t >= ratio * out[-1] or t == ticks[-1]:
+            if out and t == ticks[-1] and t < ratio * out[-1]:
+                out.pop()
+            out.append(t)
+    return out
 
 
 def build(b: Build) -> None:
