@@ -2,7 +2,10 @@
 
 A riemann run: density and velocity against the exact solution, one panel per
 run (Figure 3's layout). A settling run: its start and its settled state
-(Figure 2's layout). Several runs of one problem go side by side, each titled
+(Figure 2's layout). A scene run (``figures.SCENE_FIGURES``): Gresho's v_phi(r),
+rho(r) and P(r) against the exact profile; Sedov's rho(r) against the
+self-similar solution; the square's and Kelvin-Helmholtz's density maps, the
+latter with the mode amplitude of every run against linear theory. Several runs of one problem go side by side, each titled
 by what sets it apart (scheme, and every configuration key that differs), so the
 runs of a resolution or CFL sweep compare at a glance. Runs of different
 problems (another gamma, t_end or initial state) are refused, not overlaid.
@@ -30,7 +33,9 @@ from psph_bench.config import ConfigError
 #: Keys that decide which problem a riemann run solves: runs drawn together
 #: must agree on them (the exact solution is drawn once).
 PROBLEM_KEYS = {"riemann": ("gamma", "t_end", "domain", "x0", "left", "right"),
-                "settling": ("box",)}
+                "settling": ("box",), "gresho": ("gamma", "t_end"),
+                "square": ("gamma", "t_end"), "kelvin_helmholtz": ("gamma", "t_end"),
+                "sedov": ("gamma", "t_end", "energy")}
 #: Keys never shown as a difference between runs (bookkeeping, not physics).
 QUIET = ("schemes", "run.", "output.")
 
@@ -112,6 +117,8 @@ def figure(runs: list[Run]):
     if case in PROBLEM_KEYS:  # refused before any snapshot is read
         _check_same_problem(runs, PROBLEM_KEYS[case])
     diffs = _differences(runs) if len(runs) > 1 else [""] * len(runs)
+    if case in figures.SCENE_FIGURES:
+        return _scene_figure(runs, diffs, case)
     panels: list[dict] = []
     for r, sub in zip(runs, diffs, strict=True):
         s = r.summary
@@ -154,3 +161,19 @@ def figure(runs: list[Run]):
             "domain": tuple(cfg["domain"]), "window": riemann.window(cfg),
             "gamma": cfg["gamma"], "name": name}
     return figures.fig_shock(panels, info, name)
+
+
+def _scene_figure(runs: list[Run], diffs: list[str], case: str):
+    """A scene's drawing (``figures.SCENE_FIGURES``), one panel per run."""
+    from psph_bench import figures
+    from psph_bench.report.panels import scene_panel
+
+    panels = []
+    for r, sub in zip(runs, diffs, strict=True):
+        n = r.summary.get("n_particles")
+        side = int(round(n ** 0.5)) if n else None
+        res = f"{side}²" if side and side * side == n else f"N = {n}"
+        panels.append(scene_panel(r.summary, r.path, r.cfg, figures.label(r.scheme),
+                                  ", ".join(filter(None, [res, sub.replace(chr(10), ' ')]))))
+    name = runs[0].summary.get("config", case)
+    return figures.SCENE_FIGURES[case](panels, figures.scene_info(runs[0].cfg), name)

@@ -608,11 +608,11 @@ def test_dissipation_study_runs_and_verdicts():
     assert "not stable at 0.1 (inaccurate" in psph_note
     # The verdicts against the design's values, one per scheme and parameter.
     verdict = {n.split(":")[0]: n for n in ex.notes if n.startswith(("MPM,", "P-SPH,"))}
-    assert verdict["MPM, mpm.alpha_u"] == ("MPM, mpm.alpha_u: the default 0.1 leaves schemes.md's "
+    assert verdict["MPM, mpm.alpha_u"] == ("MPM, mpm.alpha_u: the default 0.1 leaves docs/schemes.md's "
                                            "1: it changes L1 ρ by -66.7% on sod against "
-                                           "schemes.md's 1.")
+                                           "docs/schemes.md's 1.")
     assert verdict["MPM, mpm.dissipation_kernel"].endswith(
-        "is schemes.md's, but hbar changes L1 ρ by -10.0% on sod, past the 5% bar on both "
+        "is docs/schemes.md's, but hbar changes L1 ρ by -10.0% on sod, past the 5% bar on both "
         "tubes: the default should move.")
     # P-SPH: 0.1 is inaccurate and cannot count; 0.3 (2.0 against 3.0) clears the bar.
     assert "but 0.3 changes L1 ρ by -33.3% on sod" in verdict["P-SPH, psph.alpha_u"]
@@ -620,7 +620,7 @@ def test_dissipation_study_runs_and_verdicts():
     near.loc[near["value"] == "hbar", "L1 ρ"] = 0.97  # a 3 % gain: under the bar
     kern = near[(near["parameter"] == "mpm.dissipation_kernel")]
     assert dissipation.study_verdict(kern, "MPM", "mpm.dissipation_kernel").endswith(
-        "keeps schemes.md's value: no other value stable on both tubes lowers L1 ρ by more "
+        "keeps docs/schemes.md's value: no other value stable on both tubes lowers L1 ρ by more "
         "than 5% on both (the best, hbar: -3.0% on sod).")
 
 

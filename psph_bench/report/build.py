@@ -66,7 +66,7 @@ def render(g: Gathered) -> tuple[dict[str, bytes], list[str]]:
     out["REPORT.md"] = report_markdown(g, tables, b.extras, b.figures, b.notes).encode()
     # Every used run's summary, so committed cells trace to run and code version.
     for e in g.entries.values():
-        if e.summary is not None:
+        if e.summary is not None and not e.committed:  # a committed copy stays as it is
             out[summary_relpath(e.summary)] = portable_summary(e.run_dir, g.root)
     for sw in g.sweeps.values():
         if sw.committed:

@@ -187,17 +187,21 @@ def report_markdown(
             L += [f"Figure: `figures/{t.figure}` (above).", ""]
         L += [f"Files: `tables/{t.name}.md`, `tables/{t.name}.csv`, `tables/{t.name}.tex`.", ""]
     shown = {t.figure for t in tables.values() if t.figure}
+    with_extra = {x.figure for x in extras if x.figure and x.figure in figures}
     L += ["## Figures", ""]
     for name, caption in figures.items():
         if name in shown:
             L += [f"* `figures/{name}` (with its table above): {caption}"]
+        elif name in with_extra:
+            L += [f"* `figures/{name}` (with its table below): {caption}"]
     L.append("")
     for name, caption in figures.items():
-        if name not in shown:
+        if name not in shown and name not in with_extra:
             L += [f"### {name}", "", caption, "", f"![{name}](figures/{name})", ""]
     L += ["## Beyond the paper", ""]
     for x in extras:
-        L.append(extra_markdown(x, "###"))
+        L.append(extra_markdown(x, "###", figures.get(x.figure) if x.figure in with_extra
+                                else None))
         L.append(f"File: `tables/extra_{x.name}.md`, `tables/extra_{x.name}.csv`.\n")
     L += ["## Findings: where the measurement disagrees with the paper", ""]
     L += [f"* {f}" for f in findings(tables)] + [""]
@@ -207,7 +211,7 @@ def report_markdown(
         markdown_table(["item", "the paper", "this suite"], departures(g, tables), ["l", "l", "l"]),
         "",
     ]
-    L += ["## Metric definitions (metrics.md)", ""]
+    L += ["## Metric definitions (docs/metrics.md)", ""]
     L += [f"* **{k}**: {v}" for k, v in METRIC_NOTES] + [""]
     at = L.index("## Verdicts at a glance")
     L[at:at] = contents(L) + [""]

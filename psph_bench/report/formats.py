@@ -176,12 +176,18 @@ def table_file_markdown(t: Table) -> str:
     return "\n".join(parts) + "\n"
 
 
-def extra_markdown(x: Extra, level: str = "#") -> str:
-    """An extra table in markdown: its title at heading ``level``, the table, its notes."""
+def extra_markdown(x: Extra, level: str = "#", figure_caption: str | None = None) -> str:
+    """An extra table in markdown: its title at heading ``level``, its intro, the
+    table, its figure (where ``figure_caption`` is given), its notes."""
     header = list(x.df.columns)
     align = ["r" if pd.api.types.is_numeric_dtype(x.df[c]) else "l" for c in header]
     body = [[extra_fmt(v) for v in row] for row in x.df.itertuples(index=False)]
-    parts = [f"{level} {x.title}\n", markdown_table(header, body, align or None)]
+    parts = [f"{level} {x.title}\n"]
+    if x.intro:
+        parts.append(f"{x.intro}\n")
+    parts.append(markdown_table(header, body, align or None))
+    if x.figure and figure_caption is not None:
+        parts.append(f"![{x.figure}](figures/{x.figure})\n\n*{figure_caption}*")
     if x.notes:
         parts.append("")
         parts += [f"* {n}" for n in x.notes]

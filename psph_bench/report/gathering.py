@@ -34,6 +34,9 @@ class Entry:
     run_cfg: dict
     run_dir: Path
     summary: dict | None
+    #: The summary is the copy a full build committed under ``summaries/`` (a
+    #: default build's full-only run whose directory is not here): read, not rewritten.
+    committed: bool = False
 
     @property
     def status(self) -> str | None:
@@ -226,10 +229,16 @@ def gather(plan: Plan, root: Path, full: bool) -> Gathered:
                 str(spec.path()), "neighbours", f"no target neighbour count for '{spec.scheme}'"
             )
         run_dir, run_cfg = run_dir_for(cfg, spec.scheme, root)
-        entries[spec.id] = Entry(spec, cfg, run_cfg, run_dir, load_done(run_dir))
+        summary, committed = load_done(run_dir), False
+        if summary is None and spec.full_only and not full:
+            summary = load_committed_run(root, cfg, spec.scheme, run_dir.name)
+            committed = summary is not None
+        entries[spec.id] = Entry(spec, cfg, run_cfg, run_dir, summary, committed)
     missing: list[str] = []
     to_do: list[Entry] = []
     for e in entries.values():
+        if e.spec.full_only and not full:
+            continue  # the full build's: shown where done, never missing here
         if e.spec.fallback_for is None:
             if e.summary is None:
                 to_do.append(e)
@@ -251,6 +260,19 @@ def gather(plan: Plan, root: Path, full: bool) -> Gathered:
         else:
             sweeps[spec.role] = data
     return Gathered(plan, root, full, entries, sweeps, missing, to_do, sweeps_to_do)
+
+
+def load_committed_run(root: Path, cfg: dict, scheme: str, run_hash: str) -> dict | None:
+    """The summary a full build committed for this run (``summaries/<config>/<scheme>/<hash>.json``).
+
+    The hash keys the configuration and the source hash together, so a copy
+    found here is the run this code would make; None when there is none.
+    """
+    path = root / "summaries" / str(cfg["_name"]) / scheme / f"{run_hash}.json"
+    try:
+        return json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
 
 
 def load_committed(spec: SweepSpec, root: Path) -> SweepData | None:

@@ -43,6 +43,10 @@ class Extra:
     title: str
     df: pd.DataFrame
     notes: list[str] = field(default_factory=list)
+    #: A figure (file name under figures/) shown right after the table, not among the others.
+    figure: str | None = None
+    #: A paragraph printed between the title and the table (what is measured).
+    intro: str = ""
 
 
 def scheme_label(scheme: str) -> str:

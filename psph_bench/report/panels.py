@@ -1,11 +1,16 @@
-"""The numbers the settling and shock-tube figures draw, read from the picked
-runs' snapshots (``io.read_snapshot``)."""
+"""The numbers the settling, shock-tube and scene figures draw, read from the
+picked runs' snapshots (``io.read_snapshot``) and recorded series."""
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
+import numpy as np
+import pandas as pd
+
 from psph_bench import io
+from psph_bench.cases import CASES
 from psph_bench.cases import shock_tube as riemann_case
 from psph_bench.report.gathering import Gathered, Pick, Source, pick, schemes_in
 from psph_bench.report.model import fmt_num, scheme_label
@@ -104,3 +109,33 @@ def shock_panels(g: Gathered, role: str) -> tuple[list[dict], dict]:
             d["used_status"] = p.used.status
         panels.append(d)
     return panels, info
+
+
+def scene_panel(summary: dict, run_dir, cfg: dict, title: str, subtitle: str = "",
+                snapshots: bool = True) -> dict:
+    """What a scene figure draws of one run: its last snapshot's particles (x, v,
+    rho, P in the box's first two axes), its metrics, and its recorded series
+    (the case's ``RECORD_FILE`` where the run directory has it, else the
+    series its summary keeps). ``snapshots`` False: the summary alone (a
+    committed copy, whose run directory is not here)."""
+    run_dir = Path(run_dir)
+    metrics = summary.get("metrics") or {}
+    d: dict[str, Any] = {"scheme": summary.get("scheme"), "title": title, "subtitle": subtitle,
+                         "status": summary.get("status"),
+                         "reason": summary.get("status_reason", ""), "metrics": metrics,
+                         "n": summary.get("n_particles")}
+    names = summary.get("snapshots") or []
+    p = run_dir / names[-1] if names and snapshots else None
+    if p is not None and p.exists():
+        snap = io.read_snapshot(p)
+        d.update(x=np.asarray(snap["x"])[:, :2], v=np.asarray(snap["v"])[:, :2],
+                 rho=np.asarray(snap["rho"]), P=snap.get("P"), time=float(snap["time"]))
+    rec = getattr(CASES.get(cfg["case"]), "RECORD_FILE", None)
+    csv = run_dir / rec if rec and snapshots else None
+    if csv is not None and csv.exists():
+        df = pd.read_csv(csv)
+        d["series"] = {k: df[k].to_numpy(float) for k in df.columns}
+    elif "mode_amplitude_t" in metrics:
+        d["series"] = {"t": np.asarray(metrics["mode_amplitude_t"], float),
+                       "mode_amplitude": np.asarray(metrics["mode_amplitude"], float)}
+    return d

@@ -33,8 +33,13 @@ class RunSpec:
     fallback_for : ``id`` of the planned run this one stands in for; it is
         needed (and run) only when that run, and every stand-in listed before
         this one, has no result.
-    side : for a run of a side study (PySPH parity, the dissipation studies),
-        the study's description of it; None for a run of the paper's suite.
+    side : for a run of a side study (PySPH parity, the dissipation studies,
+        the scenes), the study's description of it; None for a run of the
+        paper's suite.
+    full_only : run only by the full build (``--full``); a default build reads
+        it where it is done, or from the copy of its summary a full build
+        committed under ``summaries/`` (the same hash: the same code), and
+        otherwise lists it as not run without calling it missing.
     """
 
     role: str
@@ -43,7 +48,8 @@ class RunSpec:
     overrides: tuple[str, ...] = ()
     label: str = ""
     fallback_for: str | None = None
-    side: Any = None  # a side study's run (ParityRun, StudyRun); None: the paper's suite
+    side: Any = None  # a side study's run (ParityRun, StudyRun, SceneRun); None: the paper's suite
+    full_only: bool = False
 
     @property
     def id(self) -> str:

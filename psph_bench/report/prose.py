@@ -68,7 +68,7 @@ MISSION_DEPARTURES = [
         "p = (γ−1)ρ is called Tait's equation",
         "ideal gas p = (γ−1)ρu with an energy equation (the shock tubes need it)",
     ),
-    ("eq. 12", "mixes dimensions (1/R² beside 1/R)", "dimensionless form in q = r/H (schemes.md)"),
+    ("eq. 12", "mixes dimensions (1/R² beside 1/R)", "dimensionless form in q = r/H (docs/schemes.md)"),
     (
         "eq. 13",
         "sign as printed makes the short-range force attractive",
@@ -151,6 +151,6 @@ SUITE_DEPARTURES = [
     (
         "W_cd of velocity",
         "the paper does not say how a width is measured",
-        "fitted Gaussian widths (metrics.md); velocity W_cd is the FWHM of the blip",
+        "fitted Gaussian widths (docs/metrics.md); velocity W_cd is the FWHM of the blip",
     ),
 ]

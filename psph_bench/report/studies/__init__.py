@@ -20,6 +20,7 @@ from psph_bench.report.studies import (
     figure1_potential,
     neighbours_fine,
     parity_pysph,
+    scenes,
     shock_errors,
     stability,
     sweep_listings,
@@ -42,6 +43,10 @@ STUDIES: list[Study] = [
     tables5_6_blast.STUDY,  # Tables 5-6, Figure 4
     table1_neighbours.STUDY,  # Table 1 and its sweep's figure
     neighbours_fine.STUDY,  # the fine neighbour sweep (--full)
+    scenes.study("gresho"),  # extra_scene_gresho, its ladder (--full), the scene figures
+    scenes.study("square"),  # extra_scene_square
+    scenes.study("kelvin_helmholtz"),  # extra_scene_kelvin_helmholtz
+    scenes.study("sedov"),  # extra_scene_sedov
     cost.STUDY,  # extra_cost
     tradeoff.STUDY,  # speed-accuracy trade-off (--full)
     throughput.STUDY,  # make bench's throughput and scene cost

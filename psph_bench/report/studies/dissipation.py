@@ -112,21 +112,21 @@ def study_verdict(grp: pd.DataFrame, scheme: str, key: str) -> str:
     head = f"{scheme}, {key}: the default {default}"
     if default != design:
         d = gains.get(default)
-        why = (f"changes L1 ρ by {said(d)} against schemes.md's {design}" if d else
+        why = (f"changes L1 ρ by {said(d)} against docs/schemes.md's {design}" if d else
                "has no stable comparison on both tubes")
         ok = default in clears
-        return (f"{head} leaves schemes.md's {design}: it {why}"
+        return (f"{head} leaves docs/schemes.md's {design}: it {why}"
                 + ("" if ok else f", short of the {STUDY_DEPART:.0%} bar on both tubes") + ".")
     if clears:
         v, d = max(clears.items(), key=lambda kv: min(kv[1].values()))
-        return (f"{head} is schemes.md's, but {v} changes L1 ρ by {said(d)}, past the "
+        return (f"{head} is docs/schemes.md's, but {v} changes L1 ρ by {said(d)}, past the "
                 f"{STUDY_DEPART:.0%} bar on both tubes: the default should move.")
     best = {v: d for v, d in gains.items() if d}
     tail = ""
     if best:
         v, d = max(best.items(), key=lambda kv: min(kv[1].values()))
         tail = f" (the best, {v}: {said(d)})"
-    return (f"{head} keeps schemes.md's value: no other value stable on both tubes lowers "
+    return (f"{head} keeps docs/schemes.md's value: no other value stable on both tubes lowers "
             f"L1 ρ by more than {STUDY_DEPART:.0%} on both{tail}.")
 
 def extra_dissipation(g: Gathered) -> Extra | None:
@@ -166,7 +166,7 @@ def extra_dissipation(g: Gathered) -> Extra | None:
             for st in PARAMETERS)
         + ". Every metric here is an error (lower is better). mpm.dissipation_kernel: the "
         "kernel gradient of the viscosity and conductivity terms, mean = ½(F_i(H_i)/Ω_i + "
-        "F_j(H_j)/Ω_j) (schemes.md, Phantom), hbar = F(r, (H_i + H_j)/2) without Ω (PySPH).",
+        "F_j(H_j)/Ω_j) (docs/schemes.md, Phantom), hbar = F(r, (H_i + H_j)/2) without Ω (PySPH).",
     ]
     for (case, scheme, key), grp in df.groupby(["case", "scheme", "parameter"], sort=False):
         best: dict[str, list[str]] = {}

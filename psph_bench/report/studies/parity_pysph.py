@@ -164,7 +164,7 @@ def extra_parity(g: Gathered, paper: dict) -> Extra | None:
          "in this tree.",
          "Rows at γ = 1.46 are the paper-suite runs of Tables 3-6 (no PySPH figure exists).",
          "The switch rows are MPM with mpm.switch = morris_monaghan or cullen_dehnen (α "
-         "between 0.1 and 1); the default keeps α = 1 (schemes.md).",
+         "between 0.1 and 1); the default keeps α = 1 (docs/schemes.md).",
          *(ref.get("measured", {}).get("notes", []) if ref else [])],
     )
 

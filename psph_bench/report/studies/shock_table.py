@@ -54,13 +54,13 @@ def shock_table(g: Gathered, paper: dict, name: str, role: str) -> Table:
     t.settings = run_settings(g, role)
     t.notes = [
         f"Widths in the case's length unit, fitted over the particles of each wave's interval "
-        f"inside the evaluation window (metrics.md): W = 2.563 σ of the Gaussian that, convolved "
+        f"inside the evaluation window (docs/metrics.md): W = 2.563 σ of the Gaussian that, convolved "
         f"with the exact {what}, fits the particles."
     ]
     if fld == "u":
         t.notes.append(
             "The exact velocity is flat across the contact, so the velocity W_cd is "
-            "the full width at half maximum of the velocity blip there (metrics.md)."
+            "the full width at half maximum of the velocity blip there (docs/metrics.md)."
         )
     return t
 

@@ -167,7 +167,7 @@ def table1(g: Gathered, paper: dict) -> Table:
     t.notes = [
         "The range is the contiguous run of `stable` counts around the best count "
         "(lowest final ς); `stable` means ran to t_end, not unstable, settled "
-        "(final KE ≤ 1e-3 of its peak) and ordered (ς final < ς initial); metrics.md.",
+        "(final KE ≤ 1e-3 of its peak) and ordered (ς final < ς initial); docs/metrics.md.",
         "The ranking row compares range widths (max − min count).",
     ]
     return t

@@ -115,7 +115,7 @@ def settling_rows_table2(g: Gathered, paper: dict) -> Table:
         "does not state the unit of its values.",
         "The floor is the lowest ς any lattice of the same N reaches in the periodic box: no "
         "perfect hexagonal lattice of N sites fits the 5:3 box, so 0 is out of reach; the "
-        "row-aligned hexagonal floor is the stretched lattice metrics.md describes.",
+        "row-aligned hexagonal floor is the stretched lattice docs/metrics.md describes.",
     ]
     return t
 

@@ -1,0 +1,467 @@
+"""The 2D scene battery (issue #15): one study per scene, each made from one entry of SCENES.
+
+A scene is data (:class:`Scene`): its preset, the particle counts of the
+default and the full build, the metrics it reads from its runs' summaries
+(each with how it is judged), PySPH 1.0b2's anchors (quoted from
+docs/scenes.md's record of runs made outside the project, never run here)
+and, optionally, a convergence ladder. :func:`study` turns an entry into a
+:class:`~psph_bench.report.study.Study`: every scheme's default and its main
+variants (:data:`VARIANTS`) at each count, one table of the metrics beside
+the anchors with a verdict per metric, one figure (the scene's drawing in
+``figures.SCENE_FIGURES``, the schemes' defaults at the highest count run)
+and, for a ladder, its table, fitted slopes and figure.
+
+A new scene (Noh, Taylor-Green) joins with one ``Scene`` entry below, one
+line in ``report.studies.STUDIES`` and its drawing in
+``figures.SCENE_FIGURES``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from psph_bench import config as config_mod
+from psph_bench import figures as figs
+from psph_bench.report.gathering import Entry, Gathered, summary_relpath
+from psph_bench.report.model import Extra, extra_fmt, scheme_label
+from psph_bench.report.panels import scene_panel
+from psph_bench.report.plan import NO_RESULT, RunSpec
+from psph_bench.report.study import Build, Study
+
+
+@dataclass(frozen=True)
+class Variant:
+    """A scheme's setting the scenes run: ``key`` names it in anchors and run roles."""
+
+    key: str
+    scheme: str
+    label: str
+    overrides: tuple[str, ...] = ()
+
+
+#: Each scheme's default and its main variants (configs/defaults.yaml's keys):
+#: MPM's fixed alpha and its two switches (alpha between mpm.alpha_min and
+#: mpm.alpha), GSPH's two per-pair Riemann solvers, P-SPH's default.
+VARIANTS = (
+    Variant("mpm", "mpm", "MPM, default (fixed α)"),
+    Variant("mpm_mm", "mpm", "MPM, Morris–Monaghan switch", ("mpm.switch=morris_monaghan",)),
+    Variant("mpm_cd", "mpm", "MPM, Cullen–Dehnen switch", ("mpm.switch=cullen_dehnen",)),
+    Variant("gsph", "gsph", "GSPH, default (exact Riemann solver)"),
+    Variant("gsph_hllc", "gsph", "GSPH, HLLC Riemann solver", ("gsph.riemann=hllc",)),
+    Variant("psph", "psph", "P-SPH, default"),
+)
+VARIANT = {v.key: v for v in VARIANTS}
+#: The variant drawn for each scheme in a scene's figure.
+DEFAULTS = ("mpm", "gsph", "psph")
+
+
+@dataclass(frozen=True)
+class Metric:
+    """One number of a scene run's ``metrics`` and how a verdict reads it.
+
+    ``judge``: ``smaller`` (an error: lower is more accurate) or ``closer``
+    (nearer ``exact`` is more accurate: a metrics key holding the exact value,
+    or a number).
+    """
+
+    key: str
+    label: str
+    judge: str = "smaller"
+    exact: str | float | None = None
+
+
+@dataclass(frozen=True)
+class Anchor:
+    """A PySPH 1.0b2 value quoted from docs/scenes.md (measured outside the
+    project), compared with the suite's ``variants`` at ``n`` particles."""
+
+    setting: str                # PySPH's scheme and setting, as measured
+    variants: tuple[str, ...]   # the suite's variants it is compared with
+    n: int                      # particles of PySPH's run
+    values: dict[str, float]    # metric key -> value (in the suite metric's units)
+    quoted: str = ""            # how docs/scenes.md states it, where it differs
+
+
+@dataclass(frozen=True)
+class Scene:
+    """One scene of the battery: everything its study needs, as data."""
+
+    name: str                   # the study's name and extra table's (extra_scene_<name>)
+    title: str
+    config: str                 # the preset under configs/
+    measured: str               # one short paragraph: what is measured, against what
+    metrics: tuple[Metric, ...]
+    default_n: int              # particles.n of the default build
+    full_n: tuple[int, ...]     # further counts of the full build (the anchors')
+    anchors: tuple[Anchor, ...] = ()
+    #: Counts of the convergence ladder (the full build's), the metric it fits
+    #: and PySPH's quoted ladder per setting (setting -> {n: value}).
+    ladder: tuple[int, ...] = ()
+    ladder_metric: str = ""
+    ladder_anchors: dict[str, dict[int, float]] = field(default_factory=dict)
+
+
+GRESHO_L1 = "l1_vphi"
+
+SCENES: dict[str, Scene] = {s.name: s for s in (
+    Scene(
+        "gresho", "Gresho–Chan vortex", "gresho.yaml",
+        "A steady vortex in pressure balance, run to t = 1 on a square lattice: the error is "
+        "L1 of v_φ against the initial (exact) profile over all particles and inside r < 0.4, "
+        "and the largest radial speed (0 exactly).",
+        (Metric("l1_vphi", "L1 v_φ"), Metric("l1_vphi_core", "L1 v_φ (r < 0.4)"),
+         Metric("max_vr", "max |v_r|")),
+        default_n=1024, full_n=(4096,),
+        anchors=(
+            Anchor("PySPH MPM (α ≥ 1)", ("mpm",), 1024, {"l1_vphi": 0.167}),
+            Anchor("PySPH MPM (α ≥ 1)", ("mpm",), 4096, {"l1_vphi": 0.118}),
+            Anchor("PySPH MPM (α ≥ 1)", ("mpm",), 16384, {"l1_vphi": 0.074}),
+            Anchor("PySPH MPM (α ≥ 0.1)", ("mpm_mm", "mpm_cd"), 4096, {"l1_vphi": 0.049}),
+            Anchor("PySPH GSPH", ("gsph", "gsph_hllc"), 1024, {"l1_vphi": 0.144}),
+            Anchor("PySPH GSPH", ("gsph", "gsph_hllc"), 4096, {"l1_vphi": 0.077}),
+        ),
+        ladder=(1024, 4096, 16384), ladder_metric=GRESHO_L1,
+        ladder_anchors={"PySPH MPM (α ≥ 1)": {1024: 0.167, 4096: 0.118, 16384: 0.074},
+                        "PySPH GSPH": {1024: 0.144, 4096: 0.077}},
+    ),
+    Scene(
+        "square", "Pressure-equilibrium square", "square.yaml",
+        "A ρ = 4 square in ρ = 1 at one pressure, at rest, to t = 3: nothing should move. The "
+        "errors are the rms speed, L1 of P − 2.5 and the dense particles found outside the "
+        "square.",
+        (Metric("v_rms", "v_rms"), Metric("l1_p", "L1 (P − 2.5)"),
+         Metric("escaped", "escaped")),
+        default_n=448, full_n=(7168,),
+        anchors=(
+            Anchor("PySPH MPM (its hydrostatic_box: α floors 0)", ("mpm", "mpm_mm", "mpm_cd"),
+                   7168, {"v_rms": 0.022, "l1_p": 0.037, "escaped": 48}),
+            Anchor("PySPH GSPH", ("gsph", "gsph_hllc"), 7168,
+                   {"v_rms": 0.016, "l1_p": 0.052, "escaped": 0}),
+        ),
+    ),
+    Scene(
+        "kelvin_helmholtz", "Kelvin–Helmholtz (McNally et al. 2012)", "kelvin_helmholtz.yaml",
+        "McNally et al.'s smoothed shear layers seeded with one mode, to t = 1.5: the growth "
+        "rate is the slope of ln M (their mode amplitude) over the linear phase, against the "
+        "linear theory of the set-up (2.83); nearer it is more accurate.",
+        (Metric("growth_rate", "growth rate", "closer", "growth_rate_linear"),
+         Metric("growth_rate_ratio", "rate / linear theory", "closer", 1.0)),
+        default_n=1024, full_n=(10000,),
+        anchors=(
+            Anchor("PySPH MPM (α ≥ 1)", ("mpm",), 10000, {"growth_rate": 0.40}),
+            Anchor("PySPH MPM (α ≥ 0.1)", ("mpm_mm", "mpm_cd"), 10000, {"growth_rate": 2.08}),
+        ),
+    ),
+    Scene(
+        "sedov", "Sedov–Taylor blast (2D)", "sedov.yaml",
+        "Energy 1 deposited in the centre of a cold gas, to t = 0.1, against the self-similar "
+        "solution (r_s = 0.365, post-shock ρ = 4): the radius of the peak of the azimuthally "
+        "binned density, the peak over 4 and the binned L1 of ρ inside 1.2 r_s.",
+        (Metric("shock_radius", "shock radius", "closer", "shock_radius_exact"),
+         Metric("peak_rho_ratio", "peak ρ / 4", "closer", 1.0),
+         Metric("l1_rho", "binned L1 ρ")),
+        default_n=1024, full_n=(10816,),
+        anchors=(
+            Anchor("PySPH MPM (α ≥ 1; its ndspmhd start)", ("mpm",), 10816,
+                   {"shock_radius": 0.355, "peak_rho_ratio": 2.85 / 4.0, "l1_rho": 0.26},
+                   "peak 2.85 at r = 0.355, L1 0.26"),
+        ),
+    ),
+)}
+
+
+@dataclass(frozen=True)
+class SceneRun:
+    """A run of a scene study: the scene, the variant and the particle count asked for."""
+
+    scene: str
+    variant: str
+    n: int
+
+
+def _preset_n(sc: Scene) -> int:
+    return int(config_mod.load(config_mod.CONFIG_DIR / sc.config)["particles"]["n"])
+
+
+def scene_runs(sc: Scene) -> list[RunSpec]:
+    """Every variant at the default count, then at the full build's counts (ladder included).
+
+    The run at the preset's own count carries no ``particles.n`` override, so
+    its command is the plain ``psph run configs/<scene>.yaml``.
+    """
+    preset = _preset_n(sc)
+    counts = [sc.default_n] + [n for n in dict.fromkeys((*sc.full_n, *sc.ladder))
+                               if n != sc.default_n]
+    out = []
+    for n in counts:
+        sets = () if n == preset else (f"particles.n={n}",)
+        for v in VARIANTS:
+            out.append(RunSpec(f"scene_{sc.name}_{v.key}_{n}", sc.config, v.scheme,
+                               sets + v.overrides, label=v.label,
+                               side=SceneRun(sc.name, v.key, n),
+                               full_only=n != sc.default_n))
+    return out
+
+
+def _metrics(e: Entry) -> dict:
+    return (e.summary or {}).get("metrics") or {}
+
+
+def _value(v) -> float | None:
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return None
+    return f if math.isfinite(f) else None
+
+
+def exact_of(m: Metric, metrics: dict) -> float | None:
+    """The exact value a ``closer`` metric is judged against (None: none known)."""
+    if isinstance(m.exact, str):
+        return _value(metrics.get(m.exact))
+    return None if m.exact is None else float(m.exact)
+
+
+def judge(m: Metric, value: float | None, anchor: float, exact: float | None) -> str:
+    """One metric's verdict against an anchor: ``met`` (at least as accurate),
+    ``missed``, or ``no value``; "as accurate" is measured by ``m.judge``."""
+    if value is None:
+        return "no value"
+    if m.judge == "smaller":
+        return "met" if value <= anchor else "missed"
+    if exact is None:
+        return "no value"
+    return "met" if abs(value - exact) <= abs(anchor - exact) else "missed"
+
+
+def verdict_text(m: Metric, value: float | None, anchor: float, exact: float | None,
+                 setting: str) -> str:
+    """``L1 v_φ 0.105 ≤ 0.118 (PySPH MPM (α ≥ 1)): met`` and its like, in words."""
+    word = judge(m, value, anchor, exact)
+    if word == "no value":
+        return f"{m.label}: no value to compare with {setting}'s {extra_fmt(anchor)}"
+    if m.judge == "smaller":
+        rel = "≤" if word == "met" else ">"
+        return (f"{m.label} {extra_fmt(value)} {rel} {extra_fmt(anchor)} ({setting}): "
+                f"{'as accurate or more' if word == 'met' else 'less accurate'}")
+    rel = "≤" if word == "met" else ">"
+    return (f"{m.label} {extra_fmt(value)} is {extra_fmt(abs(value - exact))} from the exact "
+            f"{extra_fmt(exact)}, {rel} {setting}'s {extra_fmt(abs(anchor - exact))} "
+            f"({extra_fmt(anchor)}): {'as accurate or more' if word == 'met' else 'less accurate'}")
+
+
+def _lattice(n: int) -> str:
+    s = int(round(math.sqrt(n)))
+    return f"{s}²" if s * s == n else str(n)
+
+
+def anchors_for(sc: Scene, variant: str, n: int | None) -> list[Anchor]:
+    """The anchors that judge ``variant`` at the run's particle count ``n``."""
+    return [a for a in sc.anchors if variant in a.variants and a.n == n]
+
+
+def scene_rows(sc: Scene, g: Gathered) -> tuple[list[dict], list[str]]:
+    """The table's records (one per planned run, anchors beside) and the verdict lines."""
+    recs, lines = [], []
+    for spec in g.plan.runs:
+        side = spec.side
+        if not isinstance(side, SceneRun) or side.scene != sc.name:
+            continue
+        e = g.entries[spec.id]
+        s = e.summary
+        if s is None and spec.full_only and not g.full:
+            continue  # the full build's run, not made: the notes name its counts
+        m = _metrics(e)
+        n_used = (s or {}).get("n_particles") or side.n
+        status = (s or {}).get("status") or ("not run (full build)" if spec.full_only
+                                             and not g.full else "missing")
+        rec = {"setting": spec.label, "N": n_used, "status": status}
+        for mt in sc.metrics:
+            rec[mt.label] = _value(m.get(mt.key)) if s and s["status"] not in NO_RESULT else None
+        rec["wall s"] = (s or {}).get("wall_s")
+        here = anchors_for(sc, side.variant, n_used if s else side.n)
+        quoted, said = [], []
+        for a in here:
+            quoted.append(f"{a.setting}: " + (a.quoted or ", ".join(
+                f"{mt.label} {extra_fmt(a.values[mt.key])}" for mt in sc.metrics
+                if mt.key in a.values)))
+            for mt in sc.metrics:
+                if mt.key in a.values and s is not None:
+                    said.append(verdict_text(mt, rec[mt.label], a.values[mt.key],
+                                             exact_of(mt, m), a.setting))
+        if not here:
+            elsewhere = sorted({_lattice(a.n) for a in sc.anchors if side.variant in a.variants})
+            why = (f"anchor at {', '.join(elsewhere)} only" if elsewhere else
+                   "no PySPH anchor for this setting")
+            rec["PySPH anchor (quoted)"] = None
+            rec["verdict"] = f"not compared ({why})"
+        else:
+            rec["PySPH anchor (quoted)"] = "; ".join(quoted)
+            rec["verdict"] = "; ".join(said) if said else "not run"
+        if s is not None and s["status"] in NO_RESULT:
+            rec["verdict"] = f"{s['status']}: {s.get('status_reason', '')}"
+        rec["summary"] = summary_relpath(s) if s else None
+        recs.append(rec)
+        if here and said and s is not None:
+            lines.append(f"{spec.label} at {_lattice(n_used)}: " + "; ".join(said) + ".")
+    return recs, lines
+
+
+def psph_line(sc: Scene, g: Gathered) -> str:
+    """P-SPH's classification in this scene, from its runs (PySPH has no P-SPH anchor)."""
+    parts = []
+    for spec in g.plan.runs:
+        side = spec.side
+        if isinstance(side, SceneRun) and side.scene == sc.name and side.variant == "psph":
+            s = g.entries[spec.id].summary
+            if s is None:
+                continue
+            why = s.get("status_reason") or ""
+            ngb = s.get("neighbours_target")
+            parts.append(f"{_lattice(s.get('n_particles') or side.n)}, N_ngb "
+                         f"{extra_fmt(ngb)}: **{s['status']}**" + (f" ({why})" if why else ""))
+    if not parts:
+        return "P-SPH: not run in this build."
+    return "P-SPH (no PySPH anchor exists for it): " + "; ".join(parts) + "."
+
+
+def fit_slope(ns, values) -> float | None:
+    """Least-squares slope of ln L1 against ln sqrt(N) (the linear resolution);
+    None with fewer than two positive values."""
+    pts = [(math.log(math.sqrt(n)), math.log(v)) for n, v in zip(ns, values, strict=True)
+           if v is not None and v > 0]
+    if len(pts) < 2:
+        return None
+    x, y = np.array(pts).T
+    return float(np.polyfit(x, y, 1)[0])
+
+
+def ladder_table(sc: Scene, g: Gathered) -> tuple[pd.DataFrame, dict]:
+    """Per variant (and PySPH's quoted ladders), the ladder metric at each count
+    and the fitted slope; with the points for the figure."""
+    by: dict[str, dict[int, float | None]] = {}
+    schemes: dict[str, str] = {}
+    for spec in g.plan.runs:
+        side = spec.side
+        if not isinstance(side, SceneRun) or side.scene != sc.name or side.n not in sc.ladder:
+            continue
+        s = g.entries[spec.id].summary
+        v = None
+        if s is not None and s["status"] not in NO_RESULT:
+            v = _value((s.get("metrics") or {}).get(sc.ladder_metric))
+        by.setdefault(spec.label, {})[side.n] = v
+        schemes[spec.label] = spec.scheme
+    recs, points = [], {}
+    for label, vals in by.items():
+        ns = [n for n in sc.ladder if vals.get(n) is not None]
+        recs.append({"setting": label, "source": "suite runs",
+                     **{_lattice(n): vals.get(n) for n in sc.ladder},
+                     "slope": fit_slope(ns, [vals[n] for n in ns])})
+        points[label] = (schemes[label], {n: vals[n] for n in ns})
+    for label, vals in sc.ladder_anchors.items():
+        ns = sorted(vals)
+        recs.append({"setting": label, "source": "PySPH 1.0b2, quoted (docs/scenes.md)",
+                     **{_lattice(n): vals.get(n) for n in sc.ladder},
+                     "slope": fit_slope(ns, [vals[n] for n in ns])})
+        points[label] = ("pysph", dict(vals))
+    return pd.DataFrame.from_records(recs), points
+
+
+def _figure_source(sc: Scene, g: Gathered, variant: str) -> tuple[RunSpec, Entry] | None:
+    """The run of ``variant`` drawn in the figure: the highest count with a summary."""
+    best = None
+    for spec in g.plan.runs:
+        side = spec.side
+        if (isinstance(side, SceneRun) and side.scene == sc.name and side.variant == variant
+                and g.entries[spec.id].summary is not None
+                and (best is None or side.n > best[0].side.n)):
+            best = (spec, g.entries[spec.id])
+    return best
+
+
+def scene_figure(sc: Scene, g: Gathered):
+    """The scene's figure: each scheme's default, at the highest count that ran."""
+    panels, cfg = [], None
+    for key in DEFAULTS:
+        got = _figure_source(sc, g, key)
+        if got is None:
+            continue
+        spec, e = got
+        cfg = cfg or e.cfg
+        panels.append(scene_panel(e.summary, e.run_dir, e.cfg, scheme_label(spec.scheme),
+                                  _lattice(e.summary.get("n_particles") or spec.side.n),
+                                  snapshots=not e.committed))
+    if not panels:
+        return None
+    case = cfg["case"]
+    return figs.SCENE_FIGURES[case](panels, figs.scene_info(cfg), sc.title)
+
+
+def build_scene(sc: Scene, b: Build) -> None:
+    g = b.g
+    if not any(isinstance(s.side, SceneRun) and s.side.scene == sc.name for s in g.plan.runs):
+        return
+    recs, lines = scene_rows(sc, g)
+    if not recs:
+        return
+    fig_name = f"scene_{sc.name}.png"
+    fig = scene_figure(sc, g)
+    if fig is not None:
+        b.figure(fig_name, fig, f"{sc.title}: each scheme's default at the highest particle "
+                 "count this build ran (particles as points; exact answer as the black line).")
+    full_counts = ", ".join(_lattice(n) for n in dict.fromkeys((*sc.full_n, *sc.ladder))
+                            if n != sc.default_n)
+    met = sum(ln.count(": as accurate or more") for ln in lines)
+    missed = sum(ln.count(": less accurate") for ln in lines)
+    verdict = (f"Against PySPH's quoted anchors: {met} metric(s) as accurate or more, {missed} "
+               "less accurate, judged only where the run's particle count is the anchor's."
+               if met + missed else
+               "No run of this build is at an anchor's particle count: no verdict against "
+               f"PySPH (the full build runs {full_counts}).")
+    notes = [f"**Verdict.** {verdict}",
+             *lines,
+             psph_line(sc, g),
+             f"Default build: {_lattice(sc.default_n)} ({sc.default_n} particles); the full build "
+             f"(`make report-full`) adds {full_counts}. The PySPH anchors are quoted from "
+             "docs/scenes.md (PySPH 1.0b2 runs made outside this project, one thread), not suite "
+             "runs; a verdict is given only at the anchor's particle count. `wall s` is the "
+             "solver loop of the run (compile excluded).",
+             "Settings: MPM's switches vary α between mpm.alpha_min and mpm.alpha "
+             f"({_alpha_range()}); GSPH's solvers are gsph.riemann = exact | hllc; P-SPH at its "
+             "preset neighbour count (the preset's `neighbours`)."]
+    b.extra(Extra(f"scene_{sc.name}", f"Scene: {sc.title}", pd.DataFrame.from_records(recs),
+                  notes, figure=fig_name if fig is not None else None, intro=sc.measured))
+    if sc.ladder:
+        build_ladder(sc, b)
+
+
+def _alpha_range() -> str:
+    d = config_mod.defaults()["mpm"]
+    return f"{d['alpha_min']:g}–{d['alpha']:g}; the default fixes α = {d['alpha']:g}"
+
+
+def build_ladder(sc: Scene, b: Build) -> None:
+    df, points = ladder_table(sc, b.g)
+    have = [lab for lab, (sch, pts) in points.items() if sch != "pysph" and len(pts) >= 2]
+    name = f"scene_{sc.name}_ladder.png"
+    label = next(m.label for m in sc.metrics if m.key == sc.ladder_metric)
+    fig = figs.fig_ladder(points, sc.ladder, f"{sc.title}: convergence of {label}", label)
+    b.figure(name, fig, f"{sc.title}: {label} against the linear resolution √N, "
+             "suite runs (filled) and PySPH 1.0b2's quoted values (open), log-log.")
+    counts = ", ".join(_lattice(n) for n in sc.ladder)
+    notes = [f"The convergence ladder ({counts}), the full build's: slope = least-squares "
+             f"d ln ({label}) / d ln √N over the counts with a value (PySPH's quoted "
+             "ladders fitted the same way)."
+             + ("" if have else " No suite setting has two counts in this build: no slope.")]
+    b.extra(Extra(f"scene_{sc.name}_ladder", f"Scene: {sc.title}, convergence ladder", df,
+                  notes, figure=name))
+
+
+def study(name: str) -> Study:
+    """The study of ``SCENES[name]``: its runs and how it renders."""
+    sc = SCENES[name]
+    return Study(f"scene_{name}", lambda b: build_scene(sc, b), runs=tuple(scene_runs(sc)))

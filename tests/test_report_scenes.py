@@ -1,0 +1,243 @@
+"""The scene studies (issue #15): a study from a tiny frozen tree of scene runs,
+missing runs listed with their commands, the full build's runs kept out of the
+default build, the verdicts and the ladder's slope on made-up numbers, and the
+scene drawings of ``psph plot``.
+
+The tree is synthetic: summaries the test writes where the runner would put
+them (no solver runs), so every number below is the test's own.
+"""
+
+from __future__ import annotations
+
+import io as io_
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from psph_bench import config as config_mod
+from psph_bench import figures, io
+from psph_bench.report import Plan, build, gather, render
+from psph_bench.report.studies import scenes
+from psph_bench.runner import run_dir_for
+
+PNG = b"\x89PNG\r\n\x1a\n"
+GRESHO = scenes.SCENES["gresho"]
+KH = scenes.SCENES["kelvin_helmholtz"]
+
+
+def _runs(*names: str) -> tuple:
+    return tuple(r for n in names for r in scenes.scene_runs(scenes.SCENES[n]))
+
+
+def _write(spec, root: Path, metrics: dict, status: str = "stable", reason: str = "") -> Path:
+    """A finished run with a made-up summary, where the runner would put it."""
+    cfg = config_mod.load(spec.path(), list(spec.overrides))
+    run_dir, _ = run_dir_for(cfg, spec.scheme, root)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    s = {"case": cfg["case"], "config": cfg["_name"], "scheme": spec.scheme, "status": status,
+         "status_reason": reason, "run_dir": str(run_dir),
+         "n_particles": cfg["particles"]["n"], "neighbours_target": 40.0, "steps": 10,
+         "t_end": cfg["t_end"], "wall_s": 1.5, "compile_s": 0.0,
+         "code_version": io.code_version(), "hash": run_dir.name, "snapshots": [],
+         "metrics": metrics}
+    (run_dir / "summary.json").write_text(json.dumps(s))
+    (run_dir / "DONE").write_text(json.dumps({"status": status}))
+    return run_dir
+
+
+#: Made-up L1(v_phi) per variant: c N^(-0.3), so the ladder's slope against sqrt(N) is -0.6.
+L1_C = {"mpm": 2.2, "mpm_mm": 1.0, "mpm_cd": 1.1, "gsph": 1.0, "gsph_hllc": 1.6, "psph": 3.0}
+
+
+def _gresho_metrics(variant: str, n: int) -> dict:
+    v = L1_C[variant] * n ** -0.3
+    return {"l1_vphi": v, "l1_vphi_core": 1.5 * v, "max_vr": 0.01}
+
+
+def _tree(root: Path, full: bool) -> Plan:
+    plan = Plan(_runs("gresho", "kelvin_helmholtz"))
+    for spec in plan.runs:
+        if spec.full_only and not full:
+            continue
+        side = spec.side
+        if side.scene == "gresho":
+            if side.variant == "psph":
+                _write(spec, root, {}, "infeasible", "synthetic: lattice pair inside the core")
+            else:
+                _write(spec, root, _gresho_metrics(side.variant, side.n))
+        else:
+            rate = {"mpm": 0.5, "mpm_mm": 2.5, "mpm_cd": 3.7}.get(side.variant, 2.0)
+            t = np.linspace(0, 1.5, 30)
+            _write(spec, root, {"growth_rate": rate, "growth_rate_linear": 2.832,
+                                "growth_rate_ratio": rate / 2.832, "fit_window": [0.2, 1.0],
+                                "mode_amplitude_t": t.tolist(),
+                                "mode_amplitude": (1e-3 * np.exp(rate * t)).tolist()},
+                   "stable" if rate > 1.4 else "inaccurate", "synthetic")
+    return plan
+
+
+def test_missing_scene_runs_are_listed_with_their_commands(tmp_path):
+    plan = Plan(_runs("gresho"))
+    g = gather(plan, tmp_path, full=False)
+    n_variants = len(scenes.VARIANTS)
+    assert len(g.missing) == n_variants  # the default build's: 32^2, every variant
+    assert any(m.startswith("psph run configs/gresho.yaml --scheme mpm --set "
+                            "mpm.switch=morris_monaghan") for m in g.missing)
+    assert any("--scheme gsph --set gsph.riemann=hllc" in m for m in g.missing)
+    assert not any("particles.n" in m for m in g.missing)  # the preset's own count
+    g = gather(plan, tmp_path, full=True)  # the full build adds 64^2 and 128^2
+    assert len(g.missing) == 3 * n_variants
+    assert sum("--set particles.n=16384" in m for m in g.missing) == n_variants
+
+
+def test_scene_study_renders_from_a_tiny_tree(tmp_path):
+    root = tmp_path / "results"
+    plan = _tree(root, full=False)
+    g = gather(plan, root, full=False)
+    assert g.missing == []  # the full build's runs are not missing from a default build
+    files, _ = render(g)
+    rows = pd.read_csv(io_.BytesIO(files["tables/extra_scene_gresho.csv"]))
+    assert set(rows["N"]) == {1024}  # no row for a run the build did not make
+    mpm = rows[rows["setting"] == scenes.VARIANT["mpm"].label].iloc[0]
+    assert mpm["L1 v_φ"] == pytest.approx(_gresho_metrics("mpm", 1024)["l1_vphi"])
+    # 2.2 * 1024^-0.3 = 0.275 > PySPH's 0.167 at 32^2: judged, and missed
+    assert "0.167" in mpm["PySPH anchor (quoted)"] and "less accurate" in mpm["verdict"]
+    gsph = rows[rows["setting"] == scenes.VARIANT["gsph"].label].iloc[0]
+    assert "as accurate or more" in gsph["verdict"]  # 1.0 * 1024^-0.3 = 0.125 <= 0.144
+    mm = rows[rows["setting"] == scenes.VARIANT["mpm_mm"].label].iloc[0]
+    assert mm["verdict"].startswith("not compared (anchor at 64² only")
+    psph = rows[rows["setting"] == scenes.VARIANT["psph"].label].iloc[0]
+    assert psph["status"] == "infeasible" and "inside the core" in psph["verdict"]
+    text = files["REPORT.md"].decode()
+    assert "### Scene: Gresho–Chan vortex" in text and "![scene_gresho.png]" in text
+    assert "P-SPH (no PySPH anchor exists for it): 32², N_ngb 40: **infeasible**" in text
+    assert "(`make report-full`) adds 64², 128²" in text
+    # the section reads: the paragraph, the table, the figure, then the verdict
+    sec = text[text.index("### Scene: Gresho–Chan vortex\n"):]
+    assert sec.index(GRESHO.measured) < sec.index("| setting") < sec.index(
+        "![scene_gresho.png]") < sec.index("**Verdict.**")
+    assert files["figures/scene_gresho.png"].startswith(PNG)
+    assert files["figures/scene_kelvin_helmholtz.png"].startswith(PNG)
+
+
+def test_full_build_ladder_slope_and_kh_verdicts(tmp_path):
+    root = tmp_path / "results"
+    plan = _tree(root, full=True)
+    g = gather(plan, root, full=True)
+    assert g.missing == []
+    files, _ = render(g)
+    lad = pd.read_csv(io_.BytesIO(files["tables/extra_scene_gresho_ladder.csv"]))
+    suite = lad[lad["source"] == "suite runs"].set_index("setting")
+    assert suite.loc[scenes.VARIANT["mpm"].label, "slope"] == pytest.approx(-0.6)
+    assert math.isnan(suite.loc[scenes.VARIANT["psph"].label, "slope"])  # infeasible: no value
+    pysph = lad[lad["source"] != "suite runs"].set_index("setting")
+    assert pysph.loc["PySPH MPM (α ≥ 1)", "slope"] == pytest.approx(
+        np.polyfit(np.log([32, 64, 128]), np.log([0.167, 0.118, 0.074]), 1)[0])
+    assert files["figures/scene_gresho_ladder.png"].startswith(PNG)
+    kh = pd.read_csv(io_.BytesIO(files["tables/extra_scene_kelvin_helmholtz.csv"]))
+    at = kh[kh["N"] == 10000].set_index("setting")
+    # MPM's switches against PySPH's 2.08 (linear 2.832): 2.5 is nearer, 3.7 overshoots more
+    assert "as accurate or more" in at.loc[scenes.VARIANT["mpm_mm"].label, "verdict"]
+    assert "less accurate" in at.loc[scenes.VARIANT["mpm_cd"].label, "verdict"]
+    assert "as accurate or more" in at.loc[scenes.VARIANT["mpm"].label, "verdict"]  # 0.5 vs 0.4
+
+
+def test_default_build_reads_a_committed_full_run_and_keeps_it(tmp_path):
+    """A full-only run whose directory is gone is read from the summary copy a
+    full build committed (same hash: the same code), and not rewritten."""
+    root = tmp_path / "results"
+    plan = _tree(root, full=True)
+    g = gather(plan, root, full=True)
+    files, _ = render(g)
+    build.write_outputs(root, files)
+    spec = next(r for r in plan.runs if r.full_only and r.side.variant == "mpm"
+                and r.side.n == 4096 and r.side.scene == "gresho")
+    run_dir = g.entries[spec.id].run_dir
+    (run_dir / "DONE").unlink()
+    (run_dir / "summary.json").unlink()
+    g = gather(plan, root, full=False)
+    e = g.entries[spec.id]
+    assert e.committed and e.summary["hash"] == run_dir.name and g.missing == []
+    files, _ = render(g)
+    assert not any(run_dir.name in k for k in files if k.startswith("summaries/"))
+    rows = pd.read_csv(io_.BytesIO(files["tables/extra_scene_gresho.csv"]))
+    assert 4096 in set(rows["N"])  # shown in the default build, judged against 0.118
+
+
+@pytest.mark.parametrize("value,anchor,exact,want", [
+    (0.10, 0.118, None, "met"), (0.118, 0.118, None, "met"), (0.2, 0.118, None, "missed"),
+    (None, 0.118, None, "no value")])
+def test_judge_smaller(value, anchor, exact, want):
+    assert scenes.judge(scenes.Metric("l1", "L1"), value, anchor, exact) == want
+
+
+@pytest.mark.parametrize("value,want", [(2.5, "met"), (3.58, "met"), (3.7, "missed"),
+                                        (1.9, "missed"), (None, "no value")])
+def test_judge_closer_to_the_exact_value(value, want):
+    """Nearer the linear rate 2.83 than PySPH's 2.08 is at least as accurate; an
+    overshoot counts as far as an undershoot."""
+    m = scenes.Metric("growth_rate", "rate", "closer", "growth_rate_linear")
+    exact = scenes.exact_of(m, {"growth_rate_linear": 2.83})
+    assert scenes.judge(m, value, 2.08, exact) == want
+    assert scenes.judge(m, 2.5, 2.08, None) == "no value"  # no exact value: no verdict
+    assert scenes.exact_of(scenes.Metric("r", "r", "closer", 1.0), {}) == 1.0
+
+
+def test_fit_slope():
+    assert scenes.fit_slope([1024, 4096], [0.2, 0.1]) == pytest.approx(-1.0)
+    assert scenes.fit_slope([1024, 4096, 16384], [0.1, None, 0.025]) == pytest.approx(-1.0)
+    assert scenes.fit_slope([1024], [0.1]) is None
+
+
+def test_every_scene_entry_is_consistent():
+    """Every anchor names known variants and metrics; every run resolves."""
+    for sc in scenes.SCENES.values():
+        keys = {m.key for m in sc.metrics}
+        for a in sc.anchors:
+            assert set(a.variants) <= set(scenes.VARIANT) and set(a.values) <= keys
+            assert a.n in (sc.default_n, *sc.full_n, *sc.ladder)
+        runs = scenes.scene_runs(sc)
+        assert len({r.id for r in runs}) == len(runs)
+        for r in runs:
+            cfg = config_mod.load(r.path(), list(r.overrides))
+            assert cfg["case"] in figures.SCENE_FIGURES
+            assert r.full_only == (r.side.n != sc.default_n)
+
+
+def _panel(scheme: str, x, v, rho, P=None, **kw) -> dict:
+    return {"scheme": scheme, "title": scheme.upper(), "subtitle": "", "status": "stable",
+            "reason": "", "metrics": kw.pop("metrics", {}), "n": len(x), "x": x, "v": v,
+            "rho": rho, "P": P, "time": 0.1, **kw}
+
+
+@pytest.mark.parametrize("case", sorted(figures.SCENE_FIGURES))
+def test_scene_drawings(case):
+    """Each scene drawing renders real-looking panels and an empty one (no snapshot)."""
+    cfg = config_mod.load(config_mod.CONFIG_DIR / f"{case}.yaml")
+    rng = np.random.default_rng(1)
+    x = rng.random((200, 2)) - (0.5 if case == "sedov" else 0.0)
+    panels = [_panel("mpm", x, rng.normal(size=(200, 2)), 1 + rng.random(200),
+                     5 + rng.random(200),
+                     series={"t": np.linspace(0, 1, 10), "mode_amplitude": np.exp(np.arange(10.))},
+                     metrics={"growth_rate_linear": 2.8, "fit_window": [0.2, 0.8],
+                              "growth_rate": 2.0}),
+              {"scheme": "psph", "title": "P-SPH", "status": "infeasible",
+               "reason": "synthetic", "metrics": {}}]
+    fig = figures.SCENE_FIGURES[case](panels, figures.scene_info(cfg), case)
+    assert fig.axes and figures.png_bytes(fig).startswith(PNG)
+
+
+def test_psph_plot_draws_a_scene_run(tmp_path, cli):
+    """psph plot on a scene run directory: the run's own snapshot, its scene drawing."""
+    spec = next(r for r in scenes.scene_runs(GRESHO) if r.side.variant == "mpm")
+    cfg = config_mod.load(spec.path(), list(spec.overrides))
+    run_dir = _write(spec, tmp_path, _gresho_metrics("mpm", 1024))
+    (run_dir / "config.resolved.yaml").write_text(json.dumps(config_mod.for_scheme(cfg, "mpm")))
+    out = tmp_path / "g.png"
+    res = cli("plot", run_dir, "--out", out)
+    assert res.exit_code == 0, res.output
+    assert out.read_bytes().startswith(PNG)
