@@ -199,7 +199,10 @@ def plot(runs: list[Path] = typer.Argument(..., metavar="RUN_DIR...",
          out: Path = typer.Option(Path("psph_plot.png"), "--out", metavar="FILE",
                                   help="figure file (.png, .pdf, .svg)")) -> None:
     """Draw finished runs: a riemann run against its exact solution, a settling
-    run's start and settled state; several runs of one problem side by side."""
+    run's start and settled state, a scene run against its exact answer (Gresho
+    v_phi(r), rho(r), P(r); Sedov rho(r); density maps of the square and of
+    Kelvin-Helmholtz, with its mode amplitude against linear theory); several
+    runs of one problem side by side."""
     from psph_bench import plot as plot_mod
 
     for p in runs:

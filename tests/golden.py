@@ -20,12 +20,21 @@ The run directories are keyed by the source hash the summaries were made with
 the fixture; a change to how a configuration resolves or hashes does (the
 report then finds no run) and calls for a new fixture.
 
+The scene studies' runs (issue #15) joined the fixture later and apart
+(:func:`add_runs`): the summaries of the scene runs done under a results root,
+re-keyed to the fixture's source hash. The runs no such root had (the full
+build's high-resolution scene runs, never made so far) are named in
+``golden.json``'s ``absent``: the report renders them as missing rows, and the
+test accepts exactly those as missing.
+
 Regenerate after a deliberate change to the report's output, and review the
 diff of ``tests/data/golden``::
 
     .venv/bin/python -m tests.golden              # re-record the expected files
     .venv/bin/python -m tests.golden --inputs     # ... and re-freeze the inputs
                                                   # from results/ (after make report-full)
+    .venv/bin/python -m tests.golden --add-runs ROOT  # ... after adding the scene
+                                                  # runs done under results root ROOT
 """
 
 from __future__ import annotations
@@ -118,7 +127,10 @@ def render_tree(root: Path, source_hash: str, full: bool) -> dict[str, bytes]:
             warnings.catch_warnings():
         warnings.simplefilter("ignore")
         g = gather(default_plan(), root, full)
-        assert not g.missing, "the golden fixture lacks runs:\n" + "\n".join(g.missing)
+        absent = set(json.loads((root / "golden.json").read_text()).get("absent", []))
+        lacking = [e.describe() for e in g.runs_to_do if e.spec.id not in absent]
+        lacking += [s.command() for s in g.sweeps_to_do]
+        assert not lacking, "the golden fixture lacks runs:\n" + "\n".join(lacking)
         files, _ = render(g)
     return {k: v for k, v in files.items() if compared(k)}
 
@@ -184,11 +196,70 @@ def freeze_inputs(results: Path) -> None:
         add(results / "tables" / "scene_cost.csv", "tables/scene_cost.csv")
 
 
+def _write_inputs(tmp: Path) -> None:
+    """inputs.tar.xz from the unpacked tree ``tmp`` (golden.json first, then sorted)."""
+    meta = tmp / "golden.json"
+    files = [meta] + sorted(p for p in tmp.rglob("*") if p.is_file() and p != meta)
+    with tarfile.open(INPUTS, "w:xz") as tar:
+        for p in files:
+            info = tar.gettarinfo(str(p), p.relative_to(tmp).as_posix())
+            info.mtime, info.uid, info.gid, info.uname, info.gname = 0, 0, 0, "", ""
+            with open(p, "rb") as fh:
+                tar.addfile(info, fh)
+
+
+def add_runs(results: Path) -> list[str]:
+    """Add the scene studies' runs done under ``results`` to the frozen inputs.
+
+    Each summary is copied re-keyed to the fixture's source hash (its run
+    directory, hash and source_hash: the directory the report looks for when it
+    renders as the fixture's code), its numbers unchanged; the runs not done
+    there are listed in golden.json's ``absent``. Returns those ids.
+    """
+    import tempfile
+
+    from psph_bench import config as config_mod
+    from psph_bench import io
+    from psph_bench.report import default_plan
+    from psph_bench.report.gathering import summary_relpath
+    from psph_bench.report.studies.scenes import SceneRun
+    from psph_bench.runner import run_dir_for
+
+    with tempfile.TemporaryDirectory() as t:
+        tmp = Path(t)
+        with tarfile.open(INPUTS) as tar:
+            tar.extractall(tmp, filter="data")
+        meta = json.loads((tmp / "golden.json").read_text())
+        absent = []
+        for spec in default_plan().runs:
+            if not isinstance(spec.side, SceneRun):
+                continue
+            cfg = config_mod.load(spec.path(), list(spec.overrides))
+            src, _ = run_dir_for(cfg, spec.scheme, results)
+            with patched(meta["source_hash"]):
+                dst, _ = run_dir_for(cfg, spec.scheme, Path("."))
+            if not (src / "DONE").exists():
+                absent.append(spec.id)
+                continue
+            s = json.loads((src / "summary.json").read_text())
+            s.update(run_dir=dst.as_posix(), hash=dst.name, source_hash=meta["source_hash"])
+            out = tmp / summary_relpath(s)
+            out.parent.mkdir(parents=True, exist_ok=True)
+            out.write_text(json.dumps(s, indent=1))
+        meta["absent"] = absent
+        (tmp / "golden.json").write_text(json.dumps(meta))
+        _write_inputs(tmp)
+    return absent
+
+
 if __name__ == "__main__":  # pragma: no cover
     import tempfile
 
     if "--inputs" in sys.argv:
         freeze_inputs(REPO / "results")
+    if "--add-runs" in sys.argv:
+        left = add_runs(Path(sys.argv[sys.argv.index("--add-runs") + 1]))
+        print(f"scene runs added; {len(left)} absent (golden.json)")
     with tempfile.TemporaryDirectory() as t:
         record(Path(t))
     print(f"recorded {GOLDEN}")
