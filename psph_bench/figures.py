@@ -507,7 +507,7 @@ def fig_gresho(panels: list[dict], info: dict, title: str,
         handles = [Line2D([], [], color=EXACT_COLOUR, lw=1.2, label="exact (steady) profile")]
         handles += [Line2D([], [], ls="none", marker=".", ms=8, color=colour(s),
                            label=f"{label(s)} particles")
-                    for s in dict.fromkeys(p["scheme"] for p in panels)]
+                    for s in dict.fromkeys(p["scheme"] for p in panels if p.get("x") is not None)]
         fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8.5)
         fig.get_layout_engine().set(rect=(0, 0.05, 1, 0.95))
         fig.suptitle(f"{title} at t = {info['t']:g}")
@@ -550,9 +550,9 @@ def fig_sedov(panels: list[dict], info: dict, title: str) -> Figure:
                           label=f"exact shock radius {rs:.3f}")]
         handles += [Line2D([], [], ls="none", marker=".", ms=8, color=colour(s),
                            label=f"{label(s)} particles")
-                    for s in dict.fromkeys(p["scheme"] for p in panels)]
+                    for s in dict.fromkeys(p["scheme"] for p in panels if p.get("x") is not None)]
         fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8.5)
-        fig.get_layout_engine().set(rect=(0, 0.08, 1, 0.95))
+        fig.get_layout_engine().set(rect=(0, 0.08, 1, 0.9))
         fig.suptitle(f"{title} at t = {t:g} (γ = {info['gamma']:.4g})")
     return fig
 
