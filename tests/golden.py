@@ -219,7 +219,6 @@ def add_runs(results: Path) -> list[str]:
     import tempfile
 
     from psph_bench import config as config_mod
-    from psph_bench import io
     from psph_bench.report import default_plan
     from psph_bench.report.gathering import summary_relpath
     from psph_bench.report.studies.scenes import SceneRun

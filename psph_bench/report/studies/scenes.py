@@ -103,6 +103,7 @@ class Scene:
     ladder: tuple[int, ...] = ()
     ladder_metric: str = ""
     ladder_anchors: dict[str, dict[int, float]] = field(default_factory=dict)
+    counts_note: str = ""       # how a count maps to the lattice, where not n = side²
 
 
 GRESHO_L1 = "l1_vphi"
@@ -136,6 +137,8 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
         (Metric("v_rms", "v_rms"), Metric("l1_p", "L1 (P − 2.5)"),
          Metric("escaped", "escaped")),
         default_n=448, full_n=(7168,),
+        counts_note="Equal masses on two lattices: N = (7/4) n_out², so N = 448 is 16² outside "
+                    "and 7168 is 64² outside (the anchors').",
         anchors=(
             Anchor("PySPH MPM (its hydrostatic_box: α floors 0)", ("mpm", "mpm_mm", "mpm_cd"),
                    7168, {"v_rms": 0.022, "l1_p": 0.037, "escaped": 48}),
@@ -256,7 +259,7 @@ def verdict_text(m: Metric, value: float | None, anchor: float, exact: float | N
 
 def _lattice(n: int) -> str:
     s = int(round(math.sqrt(n)))
-    return f"{s}²" if s * s == n else str(n)
+    return f"{s}²" if s * s == n else f"N = {n}"
 
 
 def anchors_for(sc: Scene, variant: str, n: int | None) -> list[Anchor]:
@@ -425,11 +428,12 @@ def build_scene(sc: Scene, b: Build) -> None:
     notes = [f"**Verdict.** {verdict}",
              *lines,
              psph_line(sc, g),
-             f"Default build: {_lattice(sc.default_n)} ({sc.default_n} particles); the full build "
+             f"Default build: {_lattice(sc.default_n)}; the full build "
              f"(`make report-full`) adds {full_counts}. The PySPH anchors are quoted from "
              "docs/scenes.md (PySPH 1.0b2 runs made outside this project, one thread), not suite "
              "runs; a verdict is given only at the anchor's particle count. `wall s` is the "
-             "solver loop of the run (compile excluded).",
+             "solver loop of the run (compile excluded)." + (f" {sc.counts_note}"
+                                                             if sc.counts_note else ""),
              "Settings: MPM's switches vary α between mpm.alpha_min and mpm.alpha "
              f"({_alpha_range()}); GSPH's solvers are gsph.riemann = exact | hllc; P-SPH at its "
              "preset neighbour count (the preset's `neighbours`)."]
