@@ -438,9 +438,12 @@ def _scene_axes(rows: int, n: int, width: float = 3.6, height: float = 2.7, extr
     return fig, axes
 
 
-def _panel_head(p: dict, line: str = "") -> str:
+def _panel_head(p: dict, line: str = "", t_end: float | None = None) -> str:
     parts = [p["title"] + (f", {p['subtitle']}" if p.get("subtitle") else "")]
     st = p.get("status")
+    t = p.get("time")
+    if t_end is not None and t is not None and abs(t - t_end) > 1e-9 * max(t_end, 1.0):
+        st = f"{st}, last snapshot at t = {t:.3g}"  # a run that stopped early
     if st and st != "stable":
         parts.append(st)
     if line:
@@ -481,7 +484,7 @@ def fig_gresho(panels: list[dict], info: dict, title: str,
         for j, p in enumerate(panels):
             m = p.get("metrics") or {}
             l1 = m.get("l1_vphi")
-            head = _panel_head(p, f"L1 v_φ = {l1:.4f}" if l1 is not None else "")
+            head = _panel_head(p, f"L1 v_φ = {l1:.4f}" if l1 is not None else "", info["t"])
             for i, f in enumerate(fields):
                 ax = axes[i, j]
                 if p.get("x") is not None and (f != "P" or p.get("P") is not None):
@@ -541,7 +544,7 @@ def fig_sedov(panels: list[dict], info: dict, title: str) -> Figure:
             ax.axvline(rs, color="#555555", lw=0.8, ls=(0, (2, 2)), zorder=1)
             ax.set_xlim(0.0, 0.5)
             ax.set_ylim(0.0, 1.12 * post)
-            ax.set_title(_panel_head(p, line), fontsize=9)
+            ax.set_title(_panel_head(p, line, t), fontsize=9)
             ax.set_xlabel("r")
             if j == 0:
                 ax.set_ylabel("density ρ")
@@ -557,7 +560,8 @@ def fig_sedov(panels: list[dict], info: dict, title: str) -> Figure:
     return fig
 
 
-def _density_maps(fig, axes, panels: list[dict], box=(1.0, 1.0), lines=None) -> None:
+def _density_maps(fig, axes, panels: list[dict], t_end: float, box=(1.0, 1.0),
+                  lines=None) -> None:
     have = [p["rho"] for p in panels if p.get("x") is not None]
     lo, hi = ((float(np.percentile(np.concatenate(have), 0.5)),
                float(np.percentile(np.concatenate(have), 99.5))) if have else (0.0, 1.0))
@@ -580,7 +584,7 @@ def _density_maps(fig, axes, panels: list[dict], box=(1.0, 1.0), lines=None) -> 
         ax.set_xlabel("x")
         if j == 0:
             ax.set_ylabel("y")
-        ax.set_title(_panel_head(p, lines[j] if lines else ""), fontsize=9)
+        ax.set_title(_panel_head(p, lines[j] if lines else "", t_end), fontsize=9)
     if sc is not None:
         fig.colorbar(sc, ax=list(axes), shrink=0.85, label="density ρ")
 
@@ -595,7 +599,7 @@ def fig_square(panels: list[dict], info: dict, title: str) -> Figure:
             m = p.get("metrics") or {}
             v, esc = m.get("v_rms"), m.get("escaped")
             lines.append(f"v_rms = {v:.3g}, {esc} escaped" if v is not None else "")
-        _density_maps(fig, axes[0], panels, lines=lines)
+        _density_maps(fig, axes[0], panels, info["t"], lines=lines)
         fig.suptitle(f"{title} at t = {info['t']:g}: density")
     return fig
 
@@ -609,7 +613,7 @@ def fig_kelvin_helmholtz(panels: list[dict], info: dict, title: str) -> Figure:
         for p in panels:
             rate = (p.get("metrics") or {}).get("growth_rate")
             lines.append(f"growth rate {rate:.3g}" if rate is not None else "")
-        _density_maps(fig, axes[0, :len(panels)], panels, lines=lines)
+        _density_maps(fig, axes[0, :len(panels)], panels, info["t"], lines=lines)
         ax = axes[0, -1]
         lin = None
         anchor = None
