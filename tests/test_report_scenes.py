@@ -116,6 +116,9 @@ def test_scene_study_renders_from_a_tiny_tree(tmp_path):
     assert "### Scene: Gresho–Chan vortex" in text and "![scene_gresho.png]" in text
     assert "P-SPH (no PySPH anchor exists for it): 32², N_ngb 40: **infeasible**" in text
     assert "(`make report-full`) adds 64², 128²" in text
+    glance = text[text.index("## Verdicts at a glance"):text.index("## Paper tables")]
+    assert "* **Scene: Gresho–Chan vortex** — Against PySPH's quoted anchors: 1 metric(s) as " \
+        "accurate or more, 2 less accurate" in glance and "**infeasible**" in glance
     # the section reads: the paragraph, the table, the figure, then the verdict
     sec = text[text.index("### Scene: Gresho–Chan vortex\n"):]
     assert sec.index(GRESHO.measured) < sec.index("| setting") < sec.index(
@@ -206,6 +209,8 @@ def test_every_scene_entry_is_consistent():
             cfg = config_mod.load(r.path(), list(r.overrides))
             assert cfg["case"] in figures.SCENE_FIGURES
             assert r.full_only == (r.side.n != sc.default_n)
+            # the full build's runs get a guard long enough for 128^2 GSPH
+            assert cfg["run"]["max_wall_s"] == (scenes.FULL_WALL_S if r.full_only else 900.0)
 
 
 def _panel(scheme: str, x, v, rho, P=None, **kw) -> dict:

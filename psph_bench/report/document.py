@@ -153,6 +153,9 @@ def report_markdown(
     L += ["## Verdicts at a glance", ""]
     for t in tables.values():
         L.append(f"* **{t.title}** — {t.verdict}")
+    for x in extras:
+        if x.verdict:
+            L.append(f"* **{x.title}** — {x.verdict}")
     L.append("")
     if notes:
         L += ["## Notes on this build", ""] + [f"* {n}" for n in notes] + [""]

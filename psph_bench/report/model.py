@@ -47,6 +47,8 @@ class Extra:
     figure: str | None = None
     #: A paragraph printed between the title and the table (what is measured).
     intro: str = ""
+    #: A one-line verdict, repeated under "Verdicts at a glance".
+    verdict: str = ""
 
 
 def scheme_label(scheme: str) -> str:

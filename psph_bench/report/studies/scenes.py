@@ -190,11 +190,19 @@ def _preset_n(sc: Scene) -> int:
     return int(config_mod.load(config_mod.CONFIG_DIR / sc.config)["particles"]["n"])
 
 
+#: The wall-clock guard (run.max_wall_s) of the full build's scene runs: the
+#: default 900 s would stop GSPH at 128² (about 45 min alone on a quiet core)
+#: as a timeout; four hours leaves a loaded machine room, and a run that still
+#: exceeds it is reported as a timeout.
+FULL_WALL_S = 14400
+
+
 def scene_runs(sc: Scene) -> list[RunSpec]:
     """Every variant at the default count, then at the full build's counts (ladder included).
 
     The run at the preset's own count carries no ``particles.n`` override, so
-    its command is the plain ``psph run configs/<scene>.yaml``.
+    its command is the plain ``psph run configs/<scene>.yaml``; the full
+    build's carry the wall-clock guard FULL_WALL_S.
     """
     preset = _preset_n(sc)
     counts = [sc.default_n] + [n for n in dict.fromkeys((*sc.full_n, *sc.ladder))
@@ -202,6 +210,8 @@ def scene_runs(sc: Scene) -> list[RunSpec]:
     out = []
     for n in counts:
         sets = () if n == preset else (f"particles.n={n}",)
+        if n != sc.default_n:
+            sets += (f"run.max_wall_s={FULL_WALL_S}",)
         for v in VARIANTS:
             out.append(RunSpec(f"scene_{sc.name}_{v.key}_{n}", sc.config, v.scheme,
                                sets + v.overrides, label=v.label,
@@ -438,7 +448,8 @@ def build_scene(sc: Scene, b: Build) -> None:
              f"({_alpha_range()}); GSPH's solvers are gsph.riemann = exact | hllc; P-SPH at its "
              "preset neighbour count (the preset's `neighbours`)."]
     b.extra(Extra(f"scene_{sc.name}", f"Scene: {sc.title}", pd.DataFrame.from_records(recs),
-                  notes, figure=fig_name if fig is not None else None, intro=sc.measured))
+                  notes, figure=fig_name if fig is not None else None, intro=sc.measured,
+                  verdict=f"{verdict} {psph_line(sc, g)}"))
     if sc.ladder:
         build_ladder(sc, b)
 
