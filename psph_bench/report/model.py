@@ -43,6 +43,12 @@ class Extra:
     title: str
     df: pd.DataFrame
     notes: list[str] = field(default_factory=list)
+    #: A figure (file name under figures/) shown right after the table, not among the others.
+    figure: str | None = None
+    #: A paragraph printed between the title and the table (what is measured).
+    intro: str = ""
+    #: A one-line verdict, repeated under "Verdicts at a glance".
+    verdict: str = ""
 
 
 def scheme_label(scheme: str) -> str:
