@@ -9,6 +9,7 @@ from psph_bench.analysis import scenes
 from psph_bench.analysis.order import hexagonal_lattice
 from psph_bench.exact import gresho, noh, taylor_green
 from psph_bench.exact.sedov import solve as sedov
+from psph_bench.kernels import W
 from psph_bench.lattice import square_lattice, two_density_square
 
 # ------------------------------------------------------------------ Gresho
@@ -106,6 +107,53 @@ def test_sedov_scaled_and_shifted_profiles_score_the_expected_errors():
     assert m["shock_radius"] / m["shock_radius_exact"] == pytest.approx(1.03, abs=0.015)
 
 
+def _kernel_smoothed_sedov(s, r, t, dx, n_ngb=40.0):
+    """The exact density at radii ``r`` convolved with the Wendland C4 kernel of
+    the lattice's support radius, H = (n_ngb / pi)^(1/2) dx: what SPH summation
+    of an exact flow would read, up to the adaptive H (a 1D table over r of a
+    2D quadrature of the kernel's disc, interpolated)."""
+    H = math.sqrt(n_ngb / math.pi) * dx
+    q = np.arange(-1.0, 1.0, 1 / 40) + 1 / 80
+    qx, qy = (a.ravel() for a in np.meshgrid(q, q))
+    disc = qx * qx + qy * qy < 1.0
+    qx, qy = qx[disc], qy[disc]
+    w = W(np.hypot(qx, qy), 1.0, 2)
+    w /= w.sum()
+    table = np.arange(0.0, 0.5, dx / 8)
+    smooth = [np.sum(w * s.profile(np.hypot(rt + H * qx, H * qy), t)[0]) for rt in table]
+    return np.interp(r, table, smooth)
+
+
+def test_sedov_gate_passes_the_kernel_smoothed_exact_profile_at_the_preset_resolution():
+    # The exact blast as a 64^2 lattice SPH run would read it (kernel-smoothed)
+    # puts its binned density peak 4.4 % inside r_s: a 3 % gate on the peak
+    # would fail an exact solution. The front (half-height of the outer flank)
+    # stays within 2 %, and the case's gate judges the front.
+    from psph_bench.cases import sedov as sedov_case
+
+    s, n, t = sedov(2, 5 / 3), 64, 0.1
+    x = square_lattice(n, n, (-0.5, -0.5), (0.5, 0.5))
+    rho = _kernel_smoothed_sedov(s, np.hypot(*x.T), t, 1.0 / n)
+    m = scenes.sedov_metrics(x, rho, t, s, dr=1.0 / n)
+    rs = m["shock_radius_exact"]
+    assert m["shock_radius"] / rs - 1.0 == pytest.approx(-0.044, abs=0.005)
+    assert m["shock_radius_front"] / rs - 1.0 == pytest.approx(0.018, abs=0.005)
+    cfg = {"t_end": t, "energy": 1.0, "gamma": 5 / 3, "lattice": "square"}
+    metrics = sedov_case.analyse({"x": x, "rho": rho, "t": t}, {}, cfg, {})
+    assert metrics["shock_radius_error"] > sedov_case.GATE_RADIUS
+    ok, reason = sedov_case.quality(metrics, cfg, {})
+    assert ok, reason
+
+
+def test_sedov_front_follows_a_displaced_blast():
+    s, x, rho = _sedov_particles()
+    r = np.hypot(*x.T)
+    m = scenes.sedov_metrics(x, rho, 0.1, s, dr=1 / 200)
+    assert m["shock_radius_front"] == pytest.approx(m["shock_radius_exact"], rel=0.01)
+    late = scenes.sedov_metrics(x, s.profile(r / 1.03, 0.1)[0], 0.1, s, dr=1 / 200)
+    assert late["shock_radius_front"] / m["shock_radius_front"] == pytest.approx(1.03, abs=0.01)
+
+
 # -------------------------------------------------------- Kelvin--Helmholtz
 
 
@@ -133,6 +181,22 @@ def test_fit_growth_rate_recovers_the_rate_of_the_linear_phase():
     k = scenes.kelvin_helmholtz_metrics(t, M, 2.832, t_min=0.2, growth=5.0)
     assert k["growth_rate_ratio"] == pytest.approx(k["growth_rate"] / 2.832)
     assert math.isnan(scenes.fit_growth_rate(t[:2], M[:2])["rate"])
+
+
+def test_fit_growth_rate_starts_where_a_falling_start_up_ends():
+    # The seeded field is not the eigenmode: M first falls (here until t = 0.45,
+    # past t_min, as a 100^2 run of the McNally set-up does), then grows at
+    # sigma. The fall is not the linear phase; fitted from t_min it would pull
+    # the rate down by a third.
+    t = np.linspace(0, 1.5, 301)
+    sigma = 2.0
+    M = np.where(t < 0.45, 0.01 * np.exp(-t), 0.01 * np.exp(-0.45 + sigma * (t - 0.45)))
+    f = scenes.fit_growth_rate(t, M, t_min=0.2, growth=10.0)
+    assert f["rate"] == pytest.approx(sigma, rel=0.02)
+    assert f["t_start"] == pytest.approx(0.45, abs=0.01)
+    rising = 0.01 * np.exp(sigma * t)  # no fall: the window starts at t_min as before
+    g = scenes.fit_growth_rate(t, rising, t_min=0.2, growth=10.0)
+    assert g["t_start"] == pytest.approx(0.2, abs=0.006) and g["rate"] == pytest.approx(sigma)
 
 
 # ------------------------------------------------------------------ square

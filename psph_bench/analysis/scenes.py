@@ -15,7 +15,9 @@ contract, to be copied into docs/metrics.md:
   (1 + margin) r_s < r_i < r_max; ``shock_radius`` = first radius beyond
   r_s/2 where the binned density falls below the half-jump level.
 * Sedov: ``shock_radius`` = radius of the peak of the binned density
-  (parabola through the peak bin and its neighbours); ``shock_radius_exact``;
+  (parabola through the peak bin and its neighbours); ``shock_radius_front``
+  = where the binned density, outside its peak, falls half-way from the peak
+  to rho0 (the front); ``shock_radius_exact``;
   ``peak_rho_ratio`` = peak binned rho / exact post-shock rho; ``l1_rho`` =
   mean over the non-empty bins with centre < 1.2 r_s of |<rho_i> - <rho_exact(r_i)>|.
 * Kelvin--Helmholtz: ``mode_amplitude`` M (McNally et al. 2012 eq. 6--8);
@@ -216,6 +218,15 @@ def sedov_metrics(x, rho, t: float, solution: SedovSolution, *, dr: float,
     * ``shock_radius`` = radius of the peak of the binned density, refined
       by the vertex of the parabola through the peak bin and its two
       neighbours (clamped to that bin);
+    * ``shock_radius_front`` = the first radius outside the peak bin where
+      the binned density falls below (peak + rho0) / 2, interpolated
+      linearly between bin centres (PySPH's anchor calls it the half-jump).
+      The kernel smooths the jump over about a support radius on both sides
+      of r_s, so the smoothed peak sits inside r_s while the half-height of
+      its outer flank stays near it: on the exact profile smoothed by the
+      kernel (Wendland C4, 40 neighbours) and binned so, the peak lies 4.4 %
+      inside r_s at 64^2 and 3.5 % at 104^2, the front 1.8 % and 0.75 %
+      outside (tests/test_scene_metrics.py);
     * ``shock_radius_exact`` = xi0 (E t^2 / rho0)^(1/(d+2));
     * ``peak_rho_ratio`` = the peak binned density over the exact post-shock
       density rho0 (gamma + 1) / (gamma - 1);
@@ -239,8 +250,10 @@ def sedov_metrics(x, rho, t: float, solution: SedovSolution, *, dr: float,
             r_peak = c[k] + float(np.clip(0.5 * (m[k - 1] - m[k + 1]) / den, -0.5, 0.5)) * dr
     g = solution.gamma
     inside = valid & (c < r_out)
+    front = _falling_crossing(c, m, 0.5 * (m[k] + solution.rho0), c[k] - 0.5 * dr)
     return {
         "shock_radius": float(r_peak),
+        "shock_radius_front": front,
         "shock_radius_exact": float(rs),
         "peak_rho_ratio": float(m[k] / (solution.rho0 * (g + 1.0) / (g - 1.0))),
         "l1_rho": float(np.mean(np.abs(m[inside] - m_ex[inside]))),
@@ -280,10 +293,13 @@ def fit_growth_rate(t, M, *, t_min: float = 0.2, growth: float = 10.0,
     """Exponential growth rate of an amplitude series over its linear phase.
 
     The linear phase is the samples with t >= ``t_min`` (past the start-up
-    transient, when the seeded field projects onto the eigenmode), up to the
-    first sample where M exceeds ``growth`` times M(t_min) (a decade of growth
-    by default: the mode is still small) or ``t_max``. The rate is the
-    least-squares slope of ln M against t there.
+    transient, when the seeded field projects onto the eigenmode) from the
+    smallest M before M's peak on (where the start-up still lets M fall past
+    t_min, as the McNally set-up does at 100^2 until t ~ 0.45, the fall is not
+    growth: the window starts where the mode starts growing), up to the
+    first sample where M exceeds ``growth`` times M at that start (a decade
+    of growth by default: the mode is still small) or ``t_max``. The rate is
+    the least-squares slope of ln M against t there.
 
     Returns
     -------
@@ -298,6 +314,8 @@ def fit_growth_rate(t, M, *, t_min: float = 0.2, growth: float = 10.0,
         sel &= t <= t_max
     idx = np.nonzero(sel)[0]
     if idx.size:
+        peak = int(np.argmax(M[idx]))
+        idx = idx[int(np.argmin(M[idx[: peak + 1]])):]
         stop = np.nonzero(M[idx] > growth * M[idx[0]])[0]
         if stop.size:
             idx = idx[: stop[0] + 1]

@@ -14,8 +14,8 @@ The runner calls :func:`record` every ``output.statistics_every`` steps
 (and at the last): McNally's mode amplitude M(t) goes into statistics.csv
 and mode_amplitude.csv. Metrics
 (:func:`psph_bench.analysis.scenes.kelvin_helmholtz_metrics`):
-``growth_rate`` (slope of ln M over the linear phase: t >= 0.2 until M has
-grown tenfold), ``growth_rate_linear`` (the eigenvalue solve, 2.83 for these
+``growth_rate`` (slope of ln M over the linear phase: from t >= 0.2, or
+later where M is still falling there, until M has grown tenfold), ``growth_rate_linear`` (the eigenvalue solve, 2.83 for these
 numbers), their ratio, and the series (``mode_amplitude_t``,
 ``mode_amplitude``).
 

@@ -16,10 +16,17 @@ t = 0.1 for E = 1).
 Metrics (:func:`psph_bench.analysis.scenes.sedov_metrics`, bins one lattice
 spacing wide): ``shock_radius`` (peak of the binned density),
 ``shock_radius_exact``, ``peak_rho_ratio`` (to the exact post-shock 4),
-``l1_rho`` (binned, r < 1.2 r_s); beside them ``shock_radius_error``
-= |r - r_exact| / r_exact.
+``l1_rho`` (binned, r < 1.2 r_s), ``shock_radius_front`` (the half-height
+of the binned jump's outer flank); beside them ``shock_radius_error``
+= |r - r_exact| / r_exact of the peak and ``shock_radius_front_error`` of
+the front.
 
-Quality gate: ``shock_radius_error`` <= 3 % (issue #15's acceptance).
+Quality gate: ``shock_radius_front_error`` <= 3 % (issue #15's acceptance).
+The front, not the peak: the kernel smooths the jump over a support radius,
+which moves the binned peak of even the exact profile 4.4 % inside r_s at
+64^2 (the front: 1.8 % outside; analysis.scenes.sedov_metrics), so a 3 %
+gate on the peak fails an exact solution at the preset's resolution and
+passes a shock that runs ahead by about as much.
 """
 
 from __future__ import annotations
@@ -106,21 +113,23 @@ def analyse(final: dict, initial: dict, cfg: dict, history: dict) -> dict:
     dx = 2.0 * HALF / math.sqrt(n)
     out = sedov_metrics(final["x"], final["rho"], final["t"], exact(cfg), dr=dx,
                         centre=(0.0, 0.0))
-    out["shock_radius_error"] = abs(out["shock_radius"] - out["shock_radius_exact"]) \
-        / out["shock_radius_exact"]
+    exact_r = out["shock_radius_exact"]
+    out["shock_radius_error"] = abs(out["shock_radius"] - exact_r) / exact_r
+    out["shock_radius_front_error"] = abs(out["shock_radius_front"] - exact_r) / exact_r
     out["lattice"] = cfg["lattice"]
     return out
 
 
 def quality(metrics: dict, cfg: dict, history: dict) -> tuple[bool, str]:
-    err = metrics.get("shock_radius_error")
+    err = metrics.get("shock_radius_front_error")
     if err is None or not np.isfinite(err):
-        return False, "no shock radius"
+        return False, "no shock front (the binned density never falls to half its jump)"
     if err > GATE_RADIUS:
-        return False, (f"shock radius {metrics['shock_radius']:.4g} off the exact "
+        return False, (f"shock front {metrics['shock_radius_front']:.4g} off the exact "
                        f"{metrics['shock_radius_exact']:.4g} by {100 * err:.1f} % (> 3 %)")
-    return True, (f"shock radius {metrics['shock_radius']:.4g} (exact "
-                  f"{metrics['shock_radius_exact']:.4g}), peak rho / 4 = "
+    return True, (f"shock front {metrics['shock_radius_front']:.4g} (exact "
+                  f"{metrics['shock_radius_exact']:.4g}; density peak at "
+                  f"{metrics['shock_radius']:.4g}), peak rho / 4 = "
                   f"{metrics['peak_rho_ratio']:.3g}")
 
 
