@@ -203,6 +203,24 @@ def test_switch_at_uniform_alpha_equals_fixed_alpha():
     assert on.compress.max() > 10.0  # the divergence is evaluated: compression at the jump
 
 
+@pytest.mark.parametrize("switch", ["morris_monaghan", "cullen_dehnen"])
+def test_switch_start_min_starts_alpha_at_the_floor_and_stays_there_at_rest(switch):
+    # A smooth start has no jump to ring: switch_start: min begins at alpha_min,
+    # and at rest (no compression) alpha_i then stays there.
+    cfg = _cfg(1, f"mpm.switch={switch}", "gamma=1.4", "mpm.alpha_min=0.1",
+               "mpm.switch_start=min")
+    sim = Simulation(cfg, SCHEMES["mpm"], _uniform_at_rest(64))
+    assert np.all(sim.params.alpha_i == 0.1)
+    sim.run(0.05, [], lambda s: None)
+    np.testing.assert_allclose(sim.params.alpha_i, 0.1, rtol=0, atol=1e-12)
+    default = Simulation(_cfg(1, f"mpm.switch={switch}", "gamma=1.4"), SCHEMES["mpm"],
+                         _uniform_at_rest(64))
+    assert np.all(default.params.alpha_i == 1.0)  # the default: alpha_max
+    with pytest.raises(ConfigError) as err:
+        config.load(CONFIGS / "sod.yaml", ["mpm.switch_start=zero"])
+    assert err.value.key == "mpm.switch_start"
+
+
 # --- configuration and output -------------------------------------------------------------------
 def test_bad_switch_value_is_refused():
     with pytest.raises(ConfigError) as err:

@@ -187,7 +187,7 @@ def test_fit_growth_rate_starts_where_a_falling_start_up_ends():
     # The seeded field is not the eigenmode: M first falls (here until t = 0.45,
     # past t_min, as a 100^2 run of the McNally set-up does), then grows at
     # sigma. The fall is not the linear phase; fitted from t_min it would pull
-    # the rate down by a third.
+    # the rate down by 15 %.
     t = np.linspace(0, 1.5, 301)
     sigma = 2.0
     M = np.where(t < 0.45, 0.01 * np.exp(-t), 0.01 * np.exp(-0.45 + sigma * (t - 0.45)))

@@ -19,11 +19,16 @@ alpha_max = ``mpm.alpha``, evolved by
 with the SPH divergence div v_i = -1/(Omega_i rho_i) sum_j m_j v_ij . grad_i W_ij(H_i)
 taken in the force loop. The pair term uses alpha_ij = (alpha_i + alpha_j)/2
 (ghosts carry their source's alpha), so it stays symmetric and momentum and
-energy are conserved as with a fixed alpha. alpha_i starts at alpha_max: a
-shock tube starts from a discontinuity, which needs full viscosity from the
-first step (starting at alpha_min, the source would need a few h/c to build
-alpha up, and the initial jump would ring meanwhile); where nothing is
-compressed alpha_i then decays to alpha_min in a few tau. The update is in
+energy are conserved as with a fixed alpha. alpha_i starts at alpha_max
+(``mpm.switch_start: max``, the default): a shock tube starts from a
+discontinuity, which needs full viscosity from the first step (starting at
+alpha_min, the source would need a few h/c to build alpha up, and the
+initial jump would ring meanwhile); where nothing is compressed alpha_i then
+decays to alpha_min in a few tau. A smooth start (Gresho, Kelvin--Helmholtz)
+has no jump to ring, and those few tau of alpha_max damp the very flow being
+measured (Gresho 64^2: L1(v_phi) 0.064 with it, 0.056 without), so
+``switch_start: min`` starts alpha_i at alpha_min instead; PySPH's
+``GasDScheme`` starts its alpha at zero below the floor. The update is in
 :func:`after_drift`. One compiled force loop serves both, the switch being a
 runtime flag like ``energy``: off, the divergence is not evaluated and the
 pair alpha is the scalar ``mpm.alpha`` (the fixed-alpha numbers, bit for
@@ -59,9 +64,12 @@ PAPER = "Price (2012) variational SPH, grad-h, AV + AC (Perea & Cordero eq. 10)"
 KAPPA = 1.0
 SWITCHES = ("none", "morris_monaghan", "cullen_dehnen")
 DISSIPATION_KERNELS = ("mean", "hbar")
+#: Where the switch's alpha_i starts: alpha_max (``mpm.alpha``) or alpha_min.
+SWITCH_STARTS = ("max", "min")
 #: The ``mpm.`` keys this scheme owns: the values they accept (config.py
 #: checks them, and names them in its messages and in ``psph list --keys``).
-CHOICES = {"switch": SWITCHES, "dissipation_kernel": DISSIPATION_KERNELS}
+CHOICES = {"switch": SWITCHES, "dissipation_kernel": DISSIPATION_KERNELS,
+           "switch_start": SWITCH_STARTS}
 #: Ranges (config.py's notation): negative coefficients would turn
 #: dissipation into anti-diffusion.
 RANGES = {"alpha": ">= 0", "beta": ">= 0", "alpha_u": ">= 0", "alpha_min": ">= 0",
@@ -121,8 +129,9 @@ def setup(cfg: dict, sim) -> Params:
         raise Infeasible(f"mpm.switch_decay = {decay:g} must be > 0")
     n = sim.n
     cd = switch == "cullen_dehnen"
+    start = alpha if c["switch_start"] == "max" else alpha_min
     return Params(alpha, beta, alpha_u, switch, alpha_min, decay, hbar,
-                  alpha_i=np.full(n, alpha), div=np.zeros(n),
+                  alpha_i=np.full(n, start), div=np.zeros(n),
                   compress=_UNUSED if cd else np.zeros(n), inv_tau=np.zeros(n),
                   curl=np.zeros(n) if cd and sim.dim > 1 else _UNUSED,
                   div_prev=np.zeros(n) if cd else _UNUSED,
