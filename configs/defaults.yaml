@@ -3,7 +3,7 @@
 # In configs and JSON `u` is velocity and `e` specific internal energy.
 # A key not listed here is an error (it names the nearest valid key).
 
-case: riemann            # case module that builds the particles: riemann | settling | gresho | square | kelvin_helmholtz | sedov
+case: riemann            # case module that builds the particles: riemann | settling | gresho | square | kelvin_helmholtz | sedov | taylor_green
 dimension: 1             # spatial dimension the case runs in (riemann: 1; settling and the scenes: 2)
 gamma: 1.46              # adiabatic index of the ideal gas (the paper: 1.46 in every test)
 t_end: 0.15              # end time of the run (code units)
@@ -29,8 +29,9 @@ damping_time: 0.06       # velocity damping time tau (0.1 L_y/c0); 0 = no dampin
 shared_start: false      # true: every scheme starts from P-SPH's pre-passed positions
 seed: 1                  # seed of the random start
 
-# --- the periodic 2D scenes (gresho, square, kelvin_helmholtz, sedov: issue #15)
+# --- the periodic 2D scenes (gresho, square, kelvin_helmholtz, sedov, taylor_green: issue #15)
 energy: 1.0              # sedov: blast energy E deposited (kernel-weighted) in the central particles
+viscosity: 0.01          # taylor_green: kinematic viscosity nu of the Navier-Stokes term (Re = U L / nu = 100)
 lattice: square          # initial lattice of the scenes: square | hexagonal (rows dx/2 apart, stretched to the box); the square case: square only
 
 time:

@@ -17,6 +17,7 @@ import numpy as np
 from numba import njit, prange
 
 from psph_bench import neighbours
+from psph_bench import viscosity as ns_viscosity
 from psph_bench.boundaries import mirror_positions, mirror_sources
 from psph_bench.density import eta_for_neighbours, solve_density
 from psph_bench.eos import ideal_gas
@@ -88,7 +89,10 @@ class Particles:
 
     Arrays: x, v (N, d); m, e (N,); spacing (N,) the initial (m/rho)^(1/d)
     used to bound H. ``rho0`` is the case's rest density (None for a gas
-    without one); ``energy`` says whether e is integrated.
+    without one); ``energy`` says whether e is integrated; ``viscosity``
+    is the kinematic viscosity nu of a Navier--Stokes term
+    (:mod:`psph_bench.viscosity`), 0 for the inviscid gas of every case
+    that declares none.
     """
 
     x: np.ndarray
@@ -104,6 +108,7 @@ class Particles:
     energy: bool = True
     rho0: float | None = None
     damping_time: float = 0.0
+    viscosity: float = 0.0
     ids: np.ndarray | None = None
     info: dict = field(default_factory=dict)
 
@@ -217,6 +222,7 @@ class Simulation:
         self.eta = eta_for_neighbours(self.n_ngb, self.dim)
         self.energy = particles.energy
         self.tau = particles.damping_time
+        self.nu = float(particles.viscosity)
         self.box_lo = np.asarray(particles.box_lo, dtype=np.float64)
         self.box_hi = np.asarray(particles.box_hi, dtype=np.float64)
         self.periodic = tuple(bool(b) for b in particles.periodic)
@@ -236,6 +242,9 @@ class Simulation:
         self.dt0: float | None = None
         self.phase_s = {"neighbours": 0.0, "density": 0.0, "force": 0.0, "integrate": 0.0}
         self.dt_binding = {"cfl": 0, "force": 0, "scheme": 0, "fixed": 0, "output": 0}
+        if self.nu > 0.0:  # only a viscous case has (and reports) the diffusion limit
+            self.dt_binding["viscous"] = 0
+        self.dt_viscous = np.inf
         self.newton_iters = 0
         # Verlet-skin reuse of the neighbour list: open boxes (with mirror
         # ghosts) and periodic boxes without walls (image shifts follow the
@@ -387,6 +396,8 @@ class Simulation:
         t1 = _time.perf_counter()
         # The force loop also takes the time step's signal speed over its pairs.
         self.dt_scheme = float(self.scheme.forces(self, nl, self.params, a, dedt, vsig))
+        if self.nu > 0.0:  # a case that declares a viscosity: its term after the scheme's
+            self.dt_viscous = ns_viscosity.add(self, nl, a, dedt)
         self.phase_s["force"] += _time.perf_counter() - t1
         if self.tau > 0.0:
             a -= v_hat / self.tau
@@ -410,6 +421,8 @@ class Simulation:
         dt_cfl, dt_force = _dt_limits(self.H, self.vsig, self.a, float(tc["cfl"]),
                                       float(tc["force"]))
         limits = {"cfl": dt_cfl, "force": dt_force, "scheme": self.dt_scheme}
+        if self.nu > 0.0:
+            limits["viscous"] = self.dt_viscous
         which = min(limits, key=limits.get)
         dt = limits[which]
         fixed = float(tc["dt"])

@@ -24,6 +24,7 @@ psph_bench/cases/sedov.py
 psph_bench/cases/settling.py
 psph_bench/cases/shock_tube.py
 psph_bench/cases/square.py
+psph_bench/cases/taylor_green.py
 psph_bench/config.py
 psph_bench/density.py
 psph_bench/dissipation.py
@@ -50,6 +51,7 @@ psph_bench/schemes/gsph.py
 psph_bench/schemes/mpm.py
 psph_bench/schemes/psph.py
 psph_bench/solver.py
+psph_bench/viscosity.py
 configs/defaults.yaml
 """.split()
 

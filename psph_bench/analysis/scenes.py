@@ -24,8 +24,9 @@ contract, to be copied into docs/metrics.md:
 * Square: ``v_rms`` = sqrt(mean_i |v_i|^2); ``l1_p`` = mean_i |P_i - P0|;
   ``escaped`` = particles that started in the square found outside the
   square grown by one mean dense spacing.
-* Taylor--Green: ``decay_rate_error`` = |b_fit - b| / |b| with b_fit half the
-  fitted slope of ln E_kin(t); ``l1_u`` = mean_i |v_i - v_exact(x_i, t)| / (U e^{bt});
+* Taylor--Green: ``decay_rate_error`` = |b_fit - b| / |b| with b_fit the
+  fitted slope of ln A(t), A the projection of v on the vortex's mode (half
+  the slope of ln E_kin(t) where no amplitude series is given); ``l1_u`` = mean_i |v_i - v_exact(x_i, t)| / (U e^{bt});
   ``max_density_error`` = max_i |rho_i / rho0 - 1|.
 """
 
@@ -53,6 +54,8 @@ __all__ = [
     "kelvin_helmholtz_metrics",
     "square_metrics",
     "fit_decay_rate",
+    "taylor_green_amplitude",
+    "fit_amplitude_rate",
     "taylor_green_metrics",
 ]
 
@@ -361,12 +364,41 @@ def fit_decay_rate(t, E_kin, *, t_min: float = 0.0) -> float:
     return float(0.5 * np.polyfit(t[sel], np.log(E[sel]), 1)[0])
 
 
+def taylor_green_amplitude(x, v, m) -> float:
+    """The vortex's velocity amplitude A: the mass-weighted projection of v on its mode.
+
+    A = sum_i m_i v_i . phi(x_i) / sum_i m_i |phi(x_i)|^2 with the mode
+    phi = (-cos 2 pi x sin 2 pi y, sin 2 pi x cos 2 pi y), so the exact field
+    gives A = U e^{bt}; velocity noise in other modes (which E_kin counts)
+    does not enter.
+    """
+    x = np.asarray(x, dtype=float)
+    v = np.asarray(v, dtype=float)
+    m = np.asarray(m, dtype=float)
+    phi = _tg.velocity(x, 0.0, 1.0, 1.0)
+    return float(np.sum(m * np.sum(v * phi, axis=1)) / np.sum(m * np.sum(phi * phi, axis=1)))
+
+
+def fit_amplitude_rate(t, A, *, t_min: float = 0.0) -> float:
+    """Decay rate of an amplitude, d ln A / dt, least squares over t >= t_min (A > 0)."""
+    t = np.asarray(t, dtype=float)
+    A = np.asarray(A, dtype=float)
+    sel = (t >= t_min) & np.isfinite(A) & (A > 0.0)
+    if sel.sum() < 2:
+        return float("nan")
+    return float(np.polyfit(t[sel], np.log(A[sel]), 1)[0])
+
+
 def taylor_green_metrics(x, v, rho, t: float, history_t, history_E_kin, *, U: float = 1.0,
-                         Re: float = 100.0, rho0: float = 1.0, t_min: float = 0.0) -> dict:
+                         Re: float = 100.0, rho0: float = 1.0, t_min: float = 0.0,
+                         history_amplitude=None) -> dict:
     """Taylor--Green vortex metrics at time ``t``; b = -8 pi^2 / Re.
 
-    * ``decay_rate`` = :func:`fit_decay_rate` of the kinetic-energy history
-      (E_kin ~ e^{2bt}); ``decay_rate_error`` = |b_fit - b| / |b|;
+    * ``decay_rate`` = :func:`fit_amplitude_rate` of the amplitude history
+      (:func:`taylor_green_amplitude`, A ~ e^{bt}) when it is given, else
+      :func:`fit_decay_rate` of the kinetic-energy history (E_kin ~ e^{2bt});
+      ``decay_rate_error`` = |b_fit - b| / |b|; ``decay_rate_ke`` and
+      ``decay_rate_ke_error`` the kinetic-energy fit always;
     * ``l1_u`` = mean_i |v_i - v_exact(x_i, t)| / (U e^{bt}) (the vector
       error, relative to the exact amplitude at t);
     * ``l1_speed`` = mean_i ||v_i| - |v_exact(x_i, t)|| / (U e^{bt}) (the
@@ -374,13 +406,16 @@ def taylor_green_metrics(x, v, rho, t: float, history_t, history_E_kin, *, U: fl
     * ``max_density_error`` = max_i |rho_i / rho0 - 1|.
     """
     b = _tg.decay_rate(Re)
-    b_fit = fit_decay_rate(history_t, history_E_kin, t_min=t_min)
+    b_ke = fit_decay_rate(history_t, history_E_kin, t_min=t_min)
+    b_fit = b_ke if history_amplitude is None else fit_amplitude_rate(
+        history_t, history_amplitude, t_min=t_min)
     v = np.asarray(v, dtype=float)
     ve = _tg.velocity(x, t, U, Re)
     amp = U * math.exp(b * t)
     speed = np.hypot(v[:, 0], v[:, 1])
     return {"decay_rate": b_fit, "decay_rate_exact": b,
             "decay_rate_error": abs(b_fit - b) / abs(b),
+            "decay_rate_ke": b_ke, "decay_rate_ke_error": abs(b_ke - b) / abs(b),
             "l1_u": float(np.mean(np.hypot(*(v - ve).T)) / amp),
             "l1_speed": float(np.mean(np.abs(speed - np.hypot(*ve.T))) / amp),
             "max_density_error": float(np.max(np.abs(np.asarray(rho, dtype=float) / rho0 - 1.0)))}
@@ -392,6 +427,6 @@ METRIC_NOTES = {
     "sedov": sedov_metrics.__doc__,
     "kelvin_helmholtz": mode_amplitude.__doc__ + fit_growth_rate.__doc__,
     "square": square_metrics.__doc__,
-    "taylor_green": taylor_green_metrics.__doc__,
+    "taylor_green": taylor_green_amplitude.__doc__ + taylor_green_metrics.__doc__,
 }
 """Each scene's metric definitions, for ``psph report``'s notes and docs/metrics.md."""

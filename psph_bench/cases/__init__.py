@@ -22,7 +22,15 @@ The runner knows no case by name.
 
 from __future__ import annotations
 
-from psph_bench.cases import gresho, kelvin_helmholtz, sedov, settling, shock_tube, square
+from psph_bench.cases import (
+    gresho,
+    kelvin_helmholtz,
+    sedov,
+    settling,
+    shock_tube,
+    square,
+    taylor_green,
+)
 
 
 def no_step_check(sim, energies: dict, cfg: dict) -> None:
@@ -43,7 +51,7 @@ HOOK_DEFAULTS = {"ANALYSE_PARTIAL": True, "settled": None, "record": None,
 
 #: The registry, by config name (``case: riemann`` is the shock-tube module).
 CASES = {m.NAME: m for m in (shock_tube, settling, gresho, square, kelvin_helmholtz,
-                                     sedov)}
+                                     sedov, taylor_green)}
 for _case in CASES.values():
     for _hook, _default in HOOK_DEFAULTS.items():
         if not hasattr(_case, _hook):
