@@ -212,3 +212,21 @@ def test_jaxsph_state_without_its_config(tmp_path):
     shutil.copy(JAXSPH, f)
     with pytest.raises(ConfigError, match="config.yaml"):
         readers.read(f)
+
+
+def test_jaxsph_taylor_green_score(cli):
+    """psph score on the JAX-SPH state against the suite's Taylor-Green case: the
+    vortex's amplitude after t = 0.05 decays at the viscous rate b = -8 pi^2 / Re
+    within a few per cent (two-point rate from the exact start), L1(u) small."""
+    res = cli("score", JAXSPH, "--case", REPO / "configs" / "taylor_green.yaml", "--json")
+    assert res.exit_code == 0, res.output
+    (out,) = [json.loads(line) for line in res.stdout.splitlines()]
+    m = out["metrics"]
+    assert out["case"] == "taylor_green" and out["reader"] == "jaxsph"
+    assert m["decay_rate_exact"] == pytest.approx(-8 * np.pi**2 / 100)
+    assert m["decay_rate_error"] < 0.05 and m["l1_u"] < 0.1 and m["max_density_error"] < 0.05
+
+
+def test_score_refuses_a_scene_it_cannot_score(cli):
+    res = cli("score", JAXSPH, "--case", REPO / "configs" / "gresho.yaml")
+    _bad(res, "cannot score", "gresho")

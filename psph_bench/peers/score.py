@@ -18,9 +18,12 @@ from pathlib import Path
 import numpy as np
 
 from psph_bench import config as config_mod
+from psph_bench.analysis.scenes import taylor_green_amplitude
 from psph_bench.cases import CASES
+from psph_bench.cases.scene_box import BOX
 from psph_bench.config import ConfigError
 from psph_bench.errors import Infeasible
+from psph_bench.exact import taylor_green as exact_tg
 from psph_bench.peers.readers import Snapshot, read
 
 #: A snapshot time this close (relative) to the case's t_end is t_end itself:
@@ -30,6 +33,10 @@ T_MATCH = 1e-9
 #: Relative tolerance of the domain / box comparison.
 BOX_TOL = 1e-6
 #: The riemann metrics in table order (summary.json's ``metrics`` keys).
+#: The cases psph score knows, and the rows its table prints for each (the
+#: riemann rows in table order: summary.json's ``metrics`` keys).
+SCORED = ("riemann", "settling", "taylor_green")
+TG_ROWS = ("decay_rate", "decay_rate_exact", "decay_rate_error", "l1_u", "max_density_error")
 RIEMANN_ROWS = ("l1_rho", "l1_u", "l1_p", "l1_e", "r2_rho", "r2_u", "w_rt_rho", "w_cd_rho",
                 "w_sw_rho", "w_rt_u", "w_cd_u", "w_sw_u", "precursor", "entropy_error")
 
@@ -55,9 +62,9 @@ def load_case(case: str | Path, overrides: list[str] | None = None) -> dict:
     """The case configuration, checked to be one ``psph score`` can score."""
 
     cfg = config_mod.load(case, overrides or [])
-    if cfg["case"] not in ("riemann", "settling"):
+    if cfg["case"] not in SCORED:
         raise ConfigError(str(case), "case", f"psph score cannot score case '{cfg['case']}' "
-                          "(it scores riemann and settling cases)")
+                          f"(it scores {', '.join(SCORED)} cases)")
     if cfg["case"] == "riemann":
         try:
             CASES["riemann"].exact(cfg)
@@ -78,8 +85,9 @@ def _check_match(snap: Snapshot, cfg: dict, path: str) -> list[str]:
         lo, hi = (np.array([v], dtype=float) for v in cfg["domain"])
         what = f"the case's domain [{cfg['domain'][0]:g}, {cfg['domain'][1]:g}]"
     else:
-        lo, hi = np.zeros(dim), np.asarray(cfg["box"], dtype=float)
-        what = f"the case's box {[float(b) for b in cfg['box']]}"
+        box = cfg["box"] if cfg["case"] == "settling" else BOX
+        lo, hi = np.zeros(dim), np.asarray(box, dtype=float)
+        what = f"the case's box {[float(b) for b in box]}"
     tol = BOX_TOL * float(np.max(hi - lo))
     if snap.box is not None:
         blo, bhi = (np.asarray(b, dtype=float) for b in snap.box)
@@ -136,6 +144,9 @@ def score_snapshot(snap: Snapshot, cfg: dict, path: str) -> dict:
         metrics = case.analyse(final, None, at_t, {})
         out["t_exact"] = t
         out["window"] = list(case.window(cfg))
+    elif cfg["case"] == "taylor_green":
+        metrics, more = _score_taylor_green(snap, cfg, path)
+        notes += more
     else:
         v2 = np.sum(snap.vel**2, axis=1)
         ke = float(0.5 * np.sum(snap.m * v2))
@@ -151,6 +162,32 @@ def score_snapshot(snap: Snapshot, cfg: dict, path: str) -> dict:
     out["metrics"] = metrics
     out["notes"] = notes
     return _jsonable(out)
+
+
+def _score_taylor_green(snap: Snapshot, cfg: dict, path: str) -> tuple[dict, list[str]]:
+    """The vortex's metrics at the snapshot's time (the case's own analysis).
+
+    One file holds one time, so the decay rate is the two-point one between
+    the exact start (amplitude U at t = 0, where every code starts) and this
+    state's amplitude; a run's own metric fits its whole recorded series.
+    """
+    t = snap.time
+    if not t > 0:
+        raise ConfigError(path, None, f"snapshot at t = {t:g}: the initial state has "
+                          "nothing to score")
+    if snap.rho is None:
+        raise ConfigError(path, None, "snapshot has no densities")
+    tg = CASES["taylor_green"]
+    v0 = exact_tg.velocity(snap.pos, 0.0, tg.U, 1.0)
+    history = {"t": [0.0, t],
+               "amplitude": [tg.U, taylor_green_amplitude(snap.pos, snap.vel, snap.m)],
+               "E_kin": [0.5 * float(np.sum(snap.m * np.sum(v0 * v0, axis=1))),
+                         0.5 * float(np.sum(snap.m * np.sum(snap.vel**2, axis=1)))],
+               "max_density_error": [float(np.max(np.abs(snap.rho / tg.RHO0 - 1.0)))]}
+    final = {"x": snap.pos, "v": snap.vel, "rho": snap.rho, "t": t}
+    metrics = tg.analyse(final, None, cfg, history)
+    return metrics, ["one snapshot: the decay rate between the exact start (A = U at t = 0) "
+                     "and this state's amplitude"]
 
 
 def score_files(files: list[str | Path], case: str | Path,
@@ -182,6 +219,8 @@ def format_table(results: list[dict]) -> str:
     case = results[0]["case"]
     if case == "riemann":
         rows = [(k, [r["metrics"].get(k) for r in results]) for k in RIEMANN_ROWS]
+    elif case == "taylor_green":
+        rows = [(k, [r["metrics"].get(k) for r in results]) for k in TG_ROWS]
     else:
         rows = [("order_parameter", [r["metrics"]["order_parameter"]["final"] for r in results]),
                 ("order_floor", [r["metrics"]["order_parameter"]["floor"] for r in results]),
