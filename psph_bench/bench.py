@@ -1,9 +1,16 @@
 """Throughput benchmark (``make bench``): writes results/bench/<date>.json.
 
 Per scheme and dimension: particle updates per second (N x steps / solver
-loop seconds), pair interactions per second, steps, the per-phase time
-breakdown, and compile time measured apart (cold: an empty numba cache;
-cached: the on-disk cache), each on 1 and 2 threads. Every measurement runs
+loop seconds), pair interactions per second (ordered pairs inside the force
+support x steps / loop seconds; the neighbour list's entries, which include
+the Verlet skin's and the density search's extra pairs, are reported beside
+them), the neighbour counts, steps, the per-phase time breakdown, and
+compile time measured apart (cold: an empty numba cache; cached: the on-disk
+cache), each on 1 and 2 threads. The 2D rows are the settling box and the
+Gresho vortex (configs/gresho.yaml at 64^2 and 256^2, issue #15), both at
+the presets' neighbour counts. Beside the wall-clock loop time, the loop's
+process CPU time and the load average are recorded: on a shared machine the
+serial rows' CPU time is the figure the load disturbs least. Every measurement runs
 in a fresh subprocess so thread counts and caches cannot leak between them.
 The timed loop is repeated (``REPEATS``, each from a fresh set-up) and the
 fastest repeat is reported, as ``timeit`` does: on a shared machine the
@@ -35,10 +42,17 @@ CASES = {
     "settle2d_1e3": ("configs/settling.yaml", ["particles.n=1000", "box=[1.0, 1.0]"], 20),
     "settle2d_1e4": ("configs/settling.yaml", ["particles.n=10000", "box=[1.0, 1.0]"], 10),
     "settle2d_1e5": ("configs/settling.yaml", ["particles.n=100000", "box=[1.0, 1.0]"], 4),
+    # The Gresho vortex at its preset's neighbour counts (issue #15's 2D rows):
+    # 64^2 for the per-particle cost, 256^2 (few steps) for a list far beyond cache.
+    "gresho2d_64": ("configs/gresho.yaml", ["particles.n=4096"], 20),
+    "gresho2d_256": ("configs/gresho.yaml", ["particles.n=65536"], 3),
 }
 NGB_2D = {"mpm": 50, "gsph": 50, "psph": 18}
 # Timed repeats per measurement (1e5 particles: one, its set-up alone takes seconds).
-REPEATS = {"sod1d": 5, "settle2d_1e3": 3, "settle2d_1e4": 3, "settle2d_1e5": 1}
+REPEATS = {"sod1d": 5, "settle2d_1e3": 3, "settle2d_1e4": 3, "settle2d_1e5": 1,
+           "gresho2d_64": 3, "gresho2d_256": 1}
+DEFAULT_CASES = ["sod1d", "settle2d_1e3", "settle2d_1e4", "settle2d_1e5", "gresho2d_64",
+                 "gresho2d_256"]
 
 
 def _measure(case: str, scheme: str) -> dict:
@@ -72,6 +86,7 @@ def _measure(case: str, scheme: str) -> dict:
             for k in s.phase_s:
                 s.phase_s[k] = 0.0
             n0 = s.step_count
+            c0 = time.process_time()
             t0 = time.perf_counter()
             if steps is None:
                 while s.t < cfg["t_end"] * (1 - 1e-14):
@@ -80,11 +95,14 @@ def _measure(case: str, scheme: str) -> dict:
                 for _ in range(steps):
                     s.step(cfg["t_end"])
             loop_s = time.perf_counter() - t0 - (comp[0] - c1)
+            cpu_s = time.process_time() - c0
             repeats.append(loop_s)
             if best is None or loop_s < best[0]:
-                best = (loop_s, s, s.step_count - n0)
-    loop, sim, nsteps = best
-    pairs = int(sim.nl.nbr.size)
+                best = (loop_s, s, s.step_count - n0, cpu_s)
+    loop, sim, nsteps, loop_cpu = best
+    entries = int(sim.nl.nbr.size)
+    pairs = _force_pairs(sim)
+    ngb_mean, _ = sim.neighbour_count()
     # I/O: one snapshot of the final state, as the runner writes it.
     from psph_bench.io import write_snapshot
     from psph_bench.kernels import KERNEL_GAMMA
@@ -101,10 +119,23 @@ def _measure(case: str, scheme: str) -> dict:
     return {"case": case, "scheme": scheme, "dimension": sim.dim, "n_particles": sim.n,
             "threads": get_num_threads(), "steps": nsteps, "loop_s": loop,
             "loop_s_repeats": repeats,
+            "loop_cpu_s": loop_cpu, "load_average_1min": os.getloadavg()[0],
             "particle_updates_per_s": sim.n * nsteps / loop,
+            "us_per_particle_step": 1e6 * loop / (sim.n * nsteps),
             "pair_interactions_per_s": pairs * nsteps / loop, "pairs_per_step": pairs,
+            "list_entries_per_step": entries, "neighbours_within_H": ngb_mean,
+            "force_pairs_per_particle": pairs / sim.n,
             "compile_s": comp[0], "compile_in_setup_s": compile_setup, "setup_s": setup_s,
             "phase_s": dict(sim.phase_s), "io_s_per_snapshot": io_s}
+
+
+def _force_pairs(sim) -> int:
+    """Ordered pairs (i, j) inside the force support r < kappa max(H_i, H_j) at the
+    last step: what the force loop interacts (the list holds more, see above)."""
+    nl = sim.nl
+    Hi = np.repeat(sim.He[: sim.n], np.diff(nl.start))
+    inside = (nl.r > 0.0) & (nl.r < sim.kappa * np.maximum(Hi, sim.He[nl.nbr]))
+    return int(np.count_nonzero(inside))
 
 
 def _subprocess(case: str, scheme: str, threads: int, cache_dir: str | None) -> dict:
@@ -122,8 +153,7 @@ def _subprocess(case: str, scheme: str, threads: int, cache_dir: str | None) -> 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--one", nargs=2, metavar=("CASE", "SCHEME"), help=argparse.SUPPRESS)
-    ap.add_argument("--cases", nargs="*",
-                    default=["sod1d", "settle2d_1e3", "settle2d_1e4", "settle2d_1e5"],
+    ap.add_argument("--cases", nargs="*", default=DEFAULT_CASES,
                     help=f"cases among {', '.join(CASES)}")
     ap.add_argument("--schemes", nargs="*", default=["mpm", "gsph", "psph"])
     ap.add_argument("--threads", nargs="*", type=int, default=[1, 2])

@@ -34,25 +34,39 @@ def _sums(i, H, m, start, nbr, r, dim, kid):
 
 
 @njit(cache=True, parallel=True)
-def solve_density(m, H, H_search, H_lo, H_hi, start, nbr, r, n_real, dim, kid, eta, tol,
-                  max_iter, rho_out, omega_out, iters_out, flag_out):
+def solve_density(m, H, H_search, H_cover, H_lo, H_hi, start, nbr, r, n_real, dim, kid, eta,
+                  tol, max_iter, rho_out, omega_out, iters_out, flag_out):
     """Newton solve of (rho_i, H_i) for the first n_real particles, in place on H.
 
+    H_search bounds the iterates (the step's search radius); the list need
+    only hold the pairs within H_cover <= H_search: an iterate beyond
+    H_cover_i stops particle i with flag 4, and the caller solves again on a
+    list that covers H_search. Iterates and sums do not depend on how far
+    the list reaches beyond them (pairs outside the support are skipped, the
+    rest summed in the row's order), so that second solve, and any solve
+    without flag 4, is bit for bit the solve on a list built at H_search.
+
     flag_out[i]: 0 converged, 1 at an H bound, 2 needs a wider neighbour
-    search (H_i reached H_search_i), 3 bisection used.
+    search (H_i reached H_search_i), 3 bisection used, 4 an iterate beyond
+    H_cover_i (H[i] and the outputs of i are then left unset).
     """
     for i in prange(n_real):
         h = H[i]
         hmax = min(H_hi[i], H_search[i])
         hmin = H_lo[i]
+        hcov = H_cover[i]
         flag = 0
         it = 0
         converged = False
         rho = 0.0
         drho = 0.0
         hn = h
+        short = False
         while it < max_iter:
             it += 1
+            if h > hcov:
+                short = True
+                break
             rho, drho = _sums(i, h, m, start, nbr, r, dim, kid)
             rho_h = m[i] * (eta / h) ** dim
             f = rho - rho_h
@@ -67,6 +81,12 @@ def solve_density(m, H, H_search, H_lo, H_hi, start, nbr, r, n_real, dim, kid, e
                 converged = True
                 break
             h = hn
+        if not converged and not short and hmax > hcov:
+            short = True  # bisection may sample anywhere up to hmax
+        if short:
+            iters_out[i] = it
+            flag_out[i] = 4
+            continue
         if not converged:
             # f(H) = rho_sum(H) - m (eta/H)^d increases with H: bisect.
             lo, hi = hmin, hmax

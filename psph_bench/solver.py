@@ -27,6 +27,13 @@ from psph_bench.kernels import KERNEL_IDS
 # holds every neighbour the solve can reach in one step; a particle that
 # reaches that radius triggers a rebuild.
 SEARCH_SLACK = 1.25
+# The list itself need only reach LIST_COVER H_prev: H moves far less than 20 %
+# in a step, and every pair between the two radii is one every pair loop
+# walks and skips ((1.25/1.05)^2 = 1.42x the entries in 2D). A particle whose
+# Newton iterate passes LIST_COVER H_prev sends the step back to a list at
+# SEARCH_SLACK H_prev (``solve_density``'s flag 4): the same numbers, bit for
+# bit, as a list built at SEARCH_SLACK every step.
+LIST_COVER = 1.05
 
 
 class _KeptList(NamedTuple):
@@ -176,15 +183,18 @@ def _dt_limits(H, vsig, a, cfl, force):
 
 @njit(cache=True)
 def _density_tallies(flags, iters):
-    """(particles needing a wider search, particles at an H bound, Newton iterations)."""
+    """(particles needing a wider search, particles at an H bound, Newton
+    iterations, particles whose iterates left the list's reach)."""
     n2 = 0
     n1 = 0
+    n4 = 0
     it = 0
     for i in range(flags.shape[0]):
         n2 += flags[i] == 2
         n1 += flags[i] == 1
+        n4 += flags[i] == 4
         it += iters[i]
-    return n2, n1, it
+    return n2, n1, it, n4
 
 
 @njit(cache=True)
@@ -249,6 +259,7 @@ class Simulation:
         self._kept: _KeptList | None = None
         self.list_builds = 0
         self.list_reuses = 0
+        self.list_short = 0  # density solves repeated on a list reaching H_search
         self._m_ext: tuple = (None, None)
         self.n_at_bound = 0
         self.threads = _set_threads(cfg, self.n)
@@ -270,7 +281,9 @@ class Simulation:
         return mirror_positions(x_real, self.src, self.wall)
 
     def _neighbour_list(self, H_search: np.ndarray, kappa: float):
-        """Positions with ghosts, and a list of every pair within kappa max(H_search).
+        """Positions with ghosts, and a list of every pair within kappa max(H_search)
+        (the caller passes the radius the list must cover, LIST_COVER H or the full
+        search radius).
 
         With run.neighbour_skin > 0, the list is built at H_b = (1 + skin)
         H_search and kept while it still covers the step (the test in
@@ -339,25 +352,33 @@ class Simulation:
         t0 = _time.perf_counter()
         # One list serves the density pass (kappa 1) and the force pass.
         kappa_max = max(1.0, self.kappa)
+        full = False  # True once this step needs the list to reach H_search
         for _attempt in range(6):
             H_search = np.minimum(self.H * SEARCH_SLACK, self.H_hi)
-            x_ext, nl = self._neighbour_list(H_search, kappa_max)
-            t1 = _time.perf_counter()
-            self.phase_s["neighbours"] += t1 - t0
-            if self._m_ext[0] is not self.src:  # masses are fixed: extend once per ghost set
-                self._m_ext = (self.src, self.ghost(self.m))
-            m_ext = self._m_ext[1]
-            rho = np.empty(self.n)
-            omega = np.empty(self.n)
-            iters = np.empty(self.n, dtype=np.int64)
-            flags = np.empty(self.n, dtype=np.int64)
-            H = self.H.copy()
-            solve_density(m_ext, H, H_search, self.H_lo, self.H_hi, nl.start, nl.nbr, nl.r,
-                          self.n, self.dim, self.kid, self.eta, self._density_tol,
-                          self._density_max_iter, rho, omega, iters, flags)
-            t0 = _time.perf_counter()
-            self.phase_s["density"] += t0 - t1
-            n_wider, n_bound, n_iters = _density_tallies(flags, iters)
+            while True:
+                H_cover = H_search if full else np.minimum(self.H * LIST_COVER, H_search)
+                x_ext, nl = self._neighbour_list(H_cover, kappa_max)
+                t1 = _time.perf_counter()
+                self.phase_s["neighbours"] += t1 - t0
+                if self._m_ext[0] is not self.src:  # masses are fixed: extend once per ghost set
+                    self._m_ext = (self.src, self.ghost(self.m))
+                m_ext = self._m_ext[1]
+                rho = np.empty(self.n)
+                omega = np.empty(self.n)
+                iters = np.empty(self.n, dtype=np.int64)
+                flags = np.empty(self.n, dtype=np.int64)
+                H = self.H.copy()
+                solve_density(m_ext, H, H_search, H_cover, self.H_lo, self.H_hi, nl.start,
+                              nl.nbr, nl.r, self.n, self.dim, self.kid, self.eta,
+                              self._density_tol, self._density_max_iter, rho, omega, iters,
+                              flags)
+                t0 = _time.perf_counter()
+                self.phase_s["density"] += t0 - t1
+                n_wider, n_bound, n_iters, n_short = _density_tallies(flags, iters)
+                if n_short == 0:
+                    break
+                full = True  # an iterate left the list's reach: again on one that holds H_search
+                self.list_short += 1
             if n_wider == 0:
                 break
             self.H = np.where(flags == 2, H * SEARCH_SLACK, H)

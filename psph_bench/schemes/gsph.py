@@ -298,6 +298,81 @@ def _gradient_row_1d(i, v, m, H, rho, P, start, nbr, dx, r, kid, g_rho, g_P, g_v
     div_v[i] = sv / M
 
 
+@njit(cache=True, inline="always")
+def _gradient_row_2d(i, v, m, H, rho, P, start, nbr, dx, r, kid, g_rho, g_P, g_v, div_v):
+    """The 2D case of :func:`_gradients` in scalars: the same sums, products and
+    inversion, element by element in the same order (so the same bits), without
+    the per-particle scratch views (a quarter of GSPH's 2D gradient pass)."""
+    Hi = H[i]
+    Hd1 = Hi * Hi * Hi  # Hi ** 3 as numba's integer power forms it, x (x x)
+    M00 = 0.0
+    M01 = 0.0
+    M10 = 0.0
+    M11 = 0.0
+    Sr0 = 0.0
+    Sr1 = 0.0
+    Sp0 = 0.0
+    Sp1 = 0.0
+    Sv00 = 0.0  # S[a, 2 + b]: a the gradient component, b the velocity component
+    Sv01 = 0.0
+    Sv10 = 0.0
+    Sv11 = 0.0
+    for k in range(start[i], start[i + 1]):
+        rij = r[k]
+        if rij <= 0.0 or rij >= Hi:
+            continue
+        j = nbr[k]
+        w = m[j] * dw_q(rij / Hi, 2, kid) / (Hd1 * rij)  # m_j grad_i W_ij = w dx
+        d0 = dx[k, 0]
+        d1 = dx[k, 1]
+        fr = rho[j] - rho[i]
+        fp = P[j] - P[i]
+        f0 = v[j, 0] - v[i, 0]
+        f1 = v[j, 1] - v[i, 1]
+        ga = w * d0
+        M00 -= ga * d0  # x_j - x_i = -dx
+        M01 -= ga * d1
+        Sr0 += ga * fr
+        Sp0 += ga * fp
+        Sv00 += ga * f0
+        Sv01 += ga * f1
+        ga = w * d1
+        M10 -= ga * d0
+        M11 -= ga * d1
+        Sr1 += ga * fr
+        Sp1 += ga * fp
+        Sv10 += ga * f0
+        Sv11 += ga * f1
+    # Invert M; fall back to M = rho_i I if singular.
+    N00 = 0.0
+    N01 = 0.0
+    N10 = 0.0
+    N11 = 0.0
+    det = M00 * M11 - M01 * M10
+    if det > 1e-12 * rho[i] * rho[i]:
+        N00 = M11 / det
+        N11 = M00 / det
+        N01 = -M01 / det
+        N10 = -M10 / det
+    else:
+        N00 = 1.0 / rho[i]
+        N11 = 1.0 / rho[i]
+    # grad f = M^-1 S, each sum from 0.0 as the general loop forms it
+    g_rho[i, 0] = (0.0 + N00 * Sr0) + N01 * Sr1
+    g_rho[i, 1] = (0.0 + N10 * Sr0) + N11 * Sr1
+    g_P[i, 0] = (0.0 + N00 * Sp0) + N01 * Sp1
+    g_P[i, 1] = (0.0 + N10 * Sp0) + N11 * Sp1
+    g00 = (0.0 + N00 * Sv00) + N01 * Sv10
+    g01 = (0.0 + N00 * Sv01) + N01 * Sv11
+    g10 = (0.0 + N10 * Sv00) + N11 * Sv10
+    g11 = (0.0 + N10 * Sv01) + N11 * Sv11
+    g_v[i, 0, 0] = g00
+    g_v[i, 0, 1] = g01
+    g_v[i, 1, 0] = g10
+    g_v[i, 1, 1] = g11
+    div_v[i] = (0.0 + g00) + g11
+
+
 @njit(cache=True, parallel=True)
 def _gradients(v, m, H, rho, P, start, nbr, dx, r, n_real, dim, kid, g_rho, g_P, g_v, div_v, work):
     """Fill g_rho, g_P (n, d), g_v (n, d, d) with g_v[i, a, b] = dv_b/dx_a, and div_v (n,).
@@ -308,6 +383,9 @@ def _gradients(v, m, H, rho, P, start, nbr, dx, r, n_real, dim, kid, g_rho, g_P,
     for i in prange(n_real):
         if dim == 1:
             _gradient_row_1d(i, v, m, H, rho, P, start, nbr, dx, r, kid, g_rho, g_P, g_v, div_v)
+            continue
+        if dim == 2:
+            _gradient_row_2d(i, v, m, H, rho, P, start, nbr, dx, r, kid, g_rho, g_P, g_v, div_v)
             continue
         Hi = H[i]
         Hd1 = Hi ** (dim + 1)
@@ -423,9 +501,11 @@ def _pair_pass(
     pf[k] = P* F, pfv[k] = P* F v* with F = V2(H_R) W'_R + V2(H_L) W'_L (the
     bracket's magnitude along e, <= 0) for left = row particle i, right = j,
     e = (x_j - x_i)/r; kc[k] the ADKE coefficient; states[k] the reconstructed
-    (rho_L, u_L, P_L, rho_R, u_R, P_R); counts[i] the per-row tallies
+    (rho_L, u_L, P_L, rho_R, u_R, P_R) (only when ``states`` has rows: the
+    diagnostics' replay); pf is zeroed at every other entry; counts[i] the per-row tallies
     (pairs, first order, v slopes zeroed, limited, vacuum).
     """
+    store = states.shape[0] > 0
     for i in prange(n_real):
         n_pair = 0
         n_first = 0
@@ -434,9 +514,9 @@ def _pair_pass(
         n_vac = 0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
+            pf[k] = 0.0  # every entry: pf is all zeros but the owners' pairs
             if not _owner(i, j, k, dx, dim):
                 continue
-            pf[k] = 0.0
             pfv[k] = 0.0
             kc[k] = 0.0
             rij = r[k]
@@ -495,12 +575,13 @@ def _pair_pass(
                 ps, us = hllc_pu(rhoL, uL, PL, rhoR, uR, PR, gamma)
             if ps == 0.0:
                 n_vac += 1
-            states[k, 0] = rhoL
-            states[k, 1] = uL
-            states[k, 2] = PL
-            states[k, 3] = rhoR
-            states[k, 4] = uR
-            states[k, 5] = PR
+            if store:
+                states[k, 0] = rhoL
+                states[k, 1] = uL
+                states[k, 2] = PL
+                states[k, 3] = rhoR
+                states[k, 4] = uR
+                states[k, 5] = PR
             # V2 interpolation of 1/rho (unreconstructed particle densities)
             VL = 1.0 / rho[i]
             VR = 1.0 / rho[j]
@@ -535,6 +616,16 @@ def _pair_pass(
         counts[i, 4] = n_vac
 
 
+@njit(cache=True, parallel=True)
+def _partners(start, nbr, dx, n_real, dim, out):
+    """out[k] = k where row i's entry k owns its pair (``_owner``), else the
+    owner entry in row j (``_partner``; -1 if the list lacks it)."""
+    for i in prange(n_real):  # rows are disjoint
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            out[k] = k if _owner(i, j, k, dx, dim) else _partner(k, i, j, start, nbr, dx, dim)
+
+
 # --------------------------------------------------------------------------------------
 # Pass 3: gather
 # --------------------------------------------------------------------------------------
@@ -542,12 +633,13 @@ def _pair_pass(
 
 @njit(cache=True, parallel=True)
 def _gather(
-    v, m, e, H, c, start, nbr, dx, r, n_real, dim, kk, beta, pf, pfv, kc, adke, energy, a, dedt,
-    missing, vsig,
+    v, m, e, H, c, start, nbr, dx, r, n_real, dim, kk, beta, pf, pfv, kc, partner, adke, energy,
+    a, dedt, missing, vsig,
 ):
     """a_i = -sum_j m_j P* F e_ij; de_i/dt = -sum_j m_j P* F (s_i v* - v_i . e_ij) (+ ADKE).
 
-    s_i = -1 where i is the pair's left particle (the owner), +1 where right.
+    s_i = -1 where i is the pair's left particle (the owner), +1 where right;
+    partner[k] the owner entry of entry k's pair (``_partners``).
     vsig: the time-step signal speed over the same pairs.
     """
     for i in prange(n_real):
@@ -566,11 +658,10 @@ def _gather(
                 vr += (v[i, d] - v[j, d]) * dx[k, d]
             vr /= rij
             best = max(best, signal_term(vr, c[i], c[j], beta))
-            if _owner(i, j, k, dx, dim):
-                kp = k
+            kp = partner[k]
+            if kp == k:
                 s = -1.0
             else:
-                kp = _partner(k, i, j, start, nbr, dx, dim)
                 s = 1.0
                 if kp < 0:
                     missing[i] += 1
@@ -663,7 +754,7 @@ def forces(sim, nl, params: Params, a, dedt, vsig) -> float:
             g_P,
             g_v,
             div_v,
-            np.empty((n, dim, 3 * dim + 2)),
+            np.empty((n if dim == 3 else 0, dim, 3 * dim + 2)),  # 1D, 2D: scalar rows
         )
         params.state["grad_rho"] = g_rho
         params.state["grad_P"] = g_P
@@ -680,47 +771,17 @@ def forces(sim, nl, params: Params, a, dedt, vsig) -> float:
         dcond_e = sim.ghost(dcond)
     else:
         dcond_e = np.zeros(1)
-    npairs = nl.nbr.shape[0]
-    # Only pf must start at zero (_iterations skips entries with pf == 0); the
-    # pair pass writes pfv, kc and states at every entry that is ever read.
-    pf = np.zeros(npairs)
-    pfv = np.empty(npairs)
-    kc = np.empty(npairs)
-    states = np.empty((npairs, 6))
+    st = params.state
+    bufs = _list_buffers(st, nl, n, dim)
+    pf, pfv, kc, partner = bufs
     counts = np.zeros((n, 5), dtype=np.int64)
-    _pair_pass(
-        sim.ve,
-        sim.me,
-        sim.He,
-        sim.rhoe,
-        sim.Pe,
-        sim.ce,
-        g_rho_e,
-        g_P_e,
-        g_v_e,
-        dcond_e,
-        nl.start,
-        nl.nbr,
-        nl.dx,
-        nl.r,
-        n,
-        dim,
-        sim.kid,
-        params.gamma,
-        params.rsolver,
-        params.tol,
-        params.max_iter,
-        params.v2,
-        params.hg_factor,
-        params.kk,
-        params.order,
-        params.adke,
-        pf,
-        pfv,
-        kc,
-        states,
-        counts,
-    )
+    # The pair pass's inputs: kept so that diagnostics can replay this pass
+    # with its states stored (the run itself does not store them).
+    inputs = (sim.ve, sim.me, sim.He, sim.rhoe, sim.Pe, sim.ce, g_rho_e, g_P_e, g_v_e, dcond_e,
+              nl.start, nl.nbr, nl.dx, nl.r, n, dim, sim.kid, params.gamma, params.rsolver,
+              params.tol, params.max_iter, params.v2, params.hg_factor, params.kk,
+              params.order, params.adke)
+    _pair_pass(*inputs, pf, pfv, kc, _NO_STATES, counts)
     missing = np.zeros(n, dtype=np.int64)
     _gather(
         sim.ve,
@@ -739,6 +800,7 @@ def forces(sim, nl, params: Params, a, dedt, vsig) -> float:
         pf,
         pfv,
         kc,
+        partner,
         params.adke,
         sim.energy,
         a,
@@ -752,16 +814,38 @@ def forces(sim, nl, params: Params, a, dedt, vsig) -> float:
             "(the neighbour list is not symmetric)"
         )
     tot = counts.sum(axis=0)
-    st = params.state
     st["pairs"] += int(tot[0])
     st["first_order"] += int(tot[1])
     st["v_zeroed"] += int(tot[2])
     st["limited"] += int(tot[3])
     st["vacuum"] += int(tot[4])
     st["evaluations"] += 1
-    st["last_states"] = states
+    st["last_inputs"] = inputs
     st["last_pf"] = pf
     return np.inf
+
+
+# The pair pass's states argument when they are not wanted (the run's own passes).
+_NO_STATES = np.empty((0, 6))
+
+
+def _list_buffers(st: dict, nl, n: int, dim: int):
+    """(pf, pfv, kc, partner) for this neighbour list, kept while the list is.
+
+    A kept list (Verlet skin) is the same object with the same entries: the
+    per-entry buffers are reused instead of allocated (fresh pages, touched
+    for the first time, every step), and each entry's partner (``_partners``)
+    is found once per list, not per step: refreshed dx stay exact negatives of
+    their partners' (x_i - x_j and x_j - x_i; periodic image shifts s and -s),
+    so every step would find the same partner.
+    """
+    if st.get("buffers_nl") is not nl:
+        npairs = nl.nbr.shape[0]
+        partner = np.empty(npairs, dtype=np.int64)
+        _partners(nl.start, nl.nbr, nl.dx, n, dim, partner)
+        st["buffers"] = (np.empty(npairs), np.empty(npairs), np.empty(npairs), partner)
+        st["buffers_nl"] = nl
+    return st["buffers"]
 
 
 def after_drift(sim, params, dt) -> None:
@@ -781,7 +865,10 @@ def diagnostics(sim, params: Params) -> dict:
     ``limited_fraction`` (some reconstructed value left the pair's range),
     ``vacuum_fraction`` (the solver returned P* = 0). ``riemann_iters_*_last``:
     iterations of the exact solver per pair in the last force evaluation,
-    replayed from the stored states (star_pu does not return its count).
+    replayed from its states (star_pu does not return its count); the run's
+    passes do not store them (48 bytes per entry per step), so the last
+    pass is run again here, from its kept inputs, with its states stored:
+    the same pass on the same arrays, so the same states.
     """
     st = params.state
     pairs = max(st["pairs"], 1)
@@ -792,9 +879,15 @@ def diagnostics(sim, params: Params) -> dict:
         "limited_fraction": st["limited"] / pairs,
         "vacuum_fraction": st["vacuum"] / pairs,
     }
-    if params.rsolver == 0 and "last_states" in st:
-        it = np.empty(st["last_pf"].shape[0], dtype=np.int64)
-        _iterations(st["last_states"], st["last_pf"], params.gamma, params.tol, params.max_iter, it)
+    if params.rsolver == 0 and "last_inputs" in st:
+        inputs = st["last_inputs"]
+        npairs = inputs[11].shape[0]
+        pf = np.zeros(npairs)  # _iterations skips entries with pf == 0
+        states = np.empty((npairs, 6))
+        _pair_pass(*inputs, pf, np.empty(npairs), np.empty(npairs), states,
+                   np.zeros((inputs[14], 5), dtype=np.int64))
+        it = np.empty(npairs, dtype=np.int64)
+        _iterations(states, pf, params.gamma, params.tol, params.max_iter, it)
         it = it[it > 0]
         out["riemann_iters_mean_last"] = float(it.mean()) if it.size else 0.0
         out["riemann_iters_max_last"] = int(it.max()) if it.size else 0

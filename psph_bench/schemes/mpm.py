@@ -148,20 +148,33 @@ def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
     (more than dim only in scene_cost's all-dimensions comparison, where the
     extra components are zero and the results are bit-identical)."""
     nv = dx.shape[1]
+    # Per-particle factors, each the expression the pair loop used to form per
+    # pair (H_j^(d+1), P_j/(Omega_j rho_j^2)): the same numbers, once per particle.
+    ntot = H.shape[0]
+    Hp1 = np.empty(ntot)
+    A = np.empty(ntot)
+    for j in prange(ntot):
+        Hp1[j] = H[j] ** (dim + 1)
+        A[j] = P[j] / (omega[j] * rho[j] * rho[j])
     for i in prange(n_real):
-        Ai = P[i] / (omega[i] * rho[i] * rho[i])
-        Hi1 = H[i] ** (dim + 1)
+        Ai = A[i]
+        Hi1 = Hp1[i]
         du = 0.0
         dv = 0.0
         best = c[i]
+        # The row's sums in registers, not in a[i] (stored once at the end):
+        # the same additions in the same order.
+        a0 = a[i, 0]
+        a1 = a[i, 1] if nv > 1 else 0.0
+        a2 = a[i, 2] if nv > 2 else 0.0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             rij = r[k]
             if rij <= 0.0 or rij >= max(H[i], H[j]):
                 continue
             Fi = dw_q(rij / H[i], dim, kid) / Hi1
-            Fj = dw_q(rij / H[j], dim, kid) / H[j] ** (dim + 1)
-            Aj = P[j] / (omega[j] * rho[j] * rho[j])
+            Fj = dw_q(rij / H[j], dim, kid) / Hp1[j]
+            Aj = A[j]
             vr = 0.0
             for d in range(nv):
                 vr += (v[i, d] - v[j, d]) * dx[k, d]
@@ -180,11 +193,19 @@ def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
                 aij = alpha
             acc, heat = viscosity(vr, c[i], c[j], rho_bar, aij, beta, Fbar)
             s = -m[j] * (Ai * Fi + Aj * Fj) + m[j] * acc
-            for d in range(nv):
-                a[i, d] += s * dx[k, d] / rij
+            a0 += s * dx[k, 0] / rij
+            if nv > 1:
+                a1 += s * dx[k, 1] / rij
+            if nv > 2:
+                a2 += s * dx[k, 2] / rij
             if energy:
                 du += m[j] * (Ai * vr * Fi + heat
                               + conduction(e[i], e[j], P[i], P[j], rho_bar, alpha_u, Fbar))
+        a[i, 0] = a0
+        if nv > 1:
+            a[i, 1] = a1
+        if nv > 2:
+            a[i, 2] = a2
         dedt[i] = du
         vsig[i] = best
         if switch:
