@@ -158,6 +158,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--schemes", nargs="*", default=["mpm", "gsph", "psph"])
     ap.add_argument("--threads", nargs="*", type=int, default=[1, 2])
     ap.add_argument("--out", default="results/bench")
+    ap.add_argument("--no-cold", action="store_true",
+                    help="skip the cold-compile rows (an empty numba cache per scheme)")
     args = ap.parse_args(argv)
     if args.one:
         print(json.dumps(_measure(*args.one)))
@@ -165,11 +167,12 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     with tempfile.TemporaryDirectory() as cold:
         for scheme in args.schemes:
-            # Cold compile, once per scheme: an empty cache directory.
-            r = _subprocess(args.cases[0], scheme, 1, os.path.join(cold, scheme))
-            r["cache"] = "cold"
-            rows.append(r)
-            print(json.dumps(r), flush=True)
+            if not args.no_cold:
+                # Cold compile, once per scheme: an empty cache directory.
+                r = _subprocess(args.cases[0], scheme, 1, os.path.join(cold, scheme))
+                r["cache"] = "cold"
+                rows.append(r)
+                print(json.dumps(r), flush=True)
             for case in args.cases:
                 if case == "settle2d_1e5" and scheme == "psph":
                     # P-SPH's hard-core pre-pass of a random start dominates

@@ -129,6 +129,33 @@ def test_kept_neighbour_list_is_bit_identical(scheme):
         assert np.array_equal(a, b)
 
 
+@pytest.mark.parametrize("case,over", [
+    ("sod.yaml", ["particles.n=240", "t_end=0.04"]),
+    ("gresho.yaml", ["particles.n=256", "t_end=0.03"]),
+])
+def test_short_list_cover_is_bit_identical(monkeypatch, case, over):
+    """A list reaching only solver.LIST_COVER H: every step whose density
+    iterates pass it is solved again on a list at the full search radius, so
+    a run with the smallest cover (nearly every step repeated) equals one
+    whose list always reaches SEARCH_SLACK H, bit for bit."""
+    from psph_bench import solver
+    from psph_bench.cases import CASES
+
+    out = {}
+    for cover in (1.0 + 1e-9, solver.SEARCH_SLACK):
+        monkeypatch.setattr(solver, "LIST_COVER", cover)
+        cfg = config.load(CONFIGS / case, [*over, "schemes=[gsph]"])
+        sim = Simulation(cfg, SCHEMES["gsph"], CASES[cfg["case"]].setup(cfg, "gsph"))
+        while sim.t < cfg["t_end"] * (1 - 1e-14):
+            sim.step(cfg["t_end"])
+        out[cover] = (sim, (sim.x, sim.v, sim.e, sim.H, sim.rho, sim.a, sim.dedt))
+    short, full = out[1.0 + 1e-9][0], out[solver.SEARCH_SLACK][0]
+    assert short.list_short > 0 and full.list_short == 0
+    assert short.step_count == full.step_count and short.newton_iters == full.newton_iters
+    for a, b in zip(out[1.0 + 1e-9][1], out[solver.SEARCH_SLACK][1], strict=True):
+        assert np.array_equal(a, b)
+
+
 @pytest.mark.parametrize("scheme", list(SCHEMES))
 def test_fused_signal_speed_equals_reference(scheme):
     """Each force loop's vsig is solver.signal_speed over the same pairs, bit for bit."""
