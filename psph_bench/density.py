@@ -39,7 +39,8 @@ def solve_density(m, H, H_search, H_cover, H_lo, H_hi, start, nbr, r, n_real, di
     """Newton solve of (rho_i, H_i) for the first n_real particles, in place on H.
 
     H_search bounds the iterates (the step's search radius); the list need
-    only hold the pairs within H_cover <= H_search: an iterate beyond
+    only hold the pairs within H_cover <= H_search (inf: no check, the list
+    reaches H_search): an iterate beyond
     H_cover_i stops particle i with flag 4, and the caller solves again on a
     list that covers H_search. Iterates and sums do not depend on how far
     the list reaches beyond them (pairs outside the support are skipped, the

@@ -356,8 +356,14 @@ class Simulation:
         for _attempt in range(6):
             H_search = np.minimum(self.H * SEARCH_SLACK, self.H_hi)
             while True:
-                H_cover = H_search if full else np.minimum(self.H * LIST_COVER, H_search)
-                x_ext, nl = self._neighbour_list(H_cover, kappa_max)
+                if full:
+                    # The list reaches H_search and no iterate is flagged short
+                    # (not even an H above H_search that a wider-search retry
+                    # left): exactly the solve on a list built at H_search.
+                    H_list, H_cover = H_search, np.full(self.n, np.inf)
+                else:
+                    H_list = H_cover = np.minimum(self.H * LIST_COVER, H_search)
+                x_ext, nl = self._neighbour_list(H_list, kappa_max)
                 t1 = _time.perf_counter()
                 self.phase_s["neighbours"] += t1 - t0
                 if self._m_ext[0] is not self.src:  # masses are fixed: extend once per ghost set
