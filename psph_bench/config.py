@@ -573,10 +573,27 @@ def for_scheme(cfg: dict, scheme: str) -> dict:
     return run
 
 
+#: Keys added after runs were first keyed, at the value that reproduces what
+#: runs did before the key existed: a run at that value is the same run, so
+#: the key leaves its hash alone (finished runs, the committed summaries and
+#: the report's golden fixture stay valid); any other value enters the hash.
+HASH_NEUTRAL = {("mpm", "switch_start"): "max"}
+
+
+def _hash_payload(run_cfg: dict) -> dict:
+    run = {k: v for k, v in run_cfg.items() if not k.startswith("_")}
+    # The glass section is read only by a run that starts on a glass.
+    if run.get("lattice") != "glass":
+        run.pop("glass", None)
+    for (section, key), neutral in HASH_NEUTRAL.items():
+        if isinstance(run.get(section), dict) and run[section].get(key) == neutral:
+            run[section] = {k: v for k, v in run[section].items() if k != key}
+    return run
+
+
 def run_hash(run_cfg: dict, code_version: str) -> str:
     """Short hash of a run's resolved configuration and the code version."""
-    payload = json.dumps({k: v for k, v in run_cfg.items() if not k.startswith("_")},
-                         sort_keys=True, default=str)
+    payload = json.dumps(_hash_payload(run_cfg), sort_keys=True, default=str)
     return hashlib.sha256((payload + code_version).encode()).hexdigest()[:10]
 
 

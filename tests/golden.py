@@ -24,8 +24,9 @@ The scene studies' runs (issue #15) joined the fixture later and apart
 (:func:`add_runs`): the summaries of the scene runs done under a results root,
 re-keyed to the fixture's source hash. The runs no such root had (the full
 build's high-resolution scene runs, never made so far) are named in
-``golden.json``'s ``absent``: the report renders them as missing rows, and the
-test accepts exactly those as missing.
+``golden.json``'s ``absent``, and the full build's scene sweeps (never run to
+the end so far) in its ``absent_sweeps`` (their configs): the report renders
+them as missing, and the test accepts exactly those as missing.
 
 Regenerate after a deliberate change to the report's output, and review the
 diff of ``tests/data/golden``::
@@ -33,6 +34,8 @@ diff of ``tests/data/golden``::
     .venv/bin/python -m tests.golden              # re-record the expected files
     .venv/bin/python -m tests.golden --inputs     # ... and re-freeze the inputs
                                                   # from results/ (after make report-full)
+    .venv/bin/python -m tests.golden --absent-sweeps sweeps/X.yaml  # a full-build sweep
+                                                  # the fixture has no runs of
     .venv/bin/python -m tests.golden --add-runs ROOT  # ... after adding the scene
                                                   # runs done under results root ROOT
 """
@@ -127,9 +130,11 @@ def render_tree(root: Path, source_hash: str, full: bool) -> dict[str, bytes]:
             warnings.catch_warnings():
         warnings.simplefilter("ignore")
         g = gather(default_plan(), root, full)
-        absent = set(json.loads((root / "golden.json").read_text()).get("absent", []))
+        meta = json.loads((root / "golden.json").read_text())
+        absent = set(meta.get("absent", []))
+        absent_sweeps = set(meta.get("absent_sweeps", []))
         lacking = [e.describe() for e in g.runs_to_do if e.spec.id not in absent]
-        lacking += [s.command() for s in g.sweeps_to_do]
+        lacking += [s.command() for s in g.sweeps_to_do if s.config not in absent_sweeps]
         assert not lacking, "the golden fixture lacks runs:\n" + "\n".join(lacking)
         files, _ = render(g)
     return {k: v for k, v in files.items() if compared(k)}
@@ -251,11 +256,29 @@ def add_runs(results: Path) -> list[str]:
     return absent
 
 
+def mark_absent_sweeps(configs: list[str]) -> None:
+    """Name sweeps (their ``config``, e.g. ``sweeps/gresho_neighbours.yaml``) that the
+    fixture holds no runs of: the full build renders them as missing."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as t:
+        tmp = Path(t)
+        with tarfile.open(INPUTS) as tar:
+            tar.extractall(tmp, filter="data")
+        meta = json.loads((tmp / "golden.json").read_text())
+        meta["absent_sweeps"] = sorted(set(meta.get("absent_sweeps", [])) | set(configs))
+        (tmp / "golden.json").write_text(json.dumps(meta))
+        _write_inputs(tmp)
+
+
 if __name__ == "__main__":  # pragma: no cover
     import tempfile
 
     if "--inputs" in sys.argv:
         freeze_inputs(REPO / "results")
+    if "--absent-sweeps" in sys.argv:
+        mark_absent_sweeps(sys.argv[sys.argv.index("--absent-sweeps") + 1:])
+        sys.exit(0)
     if "--add-runs" in sys.argv:
         left = add_runs(Path(sys.argv[sys.argv.index("--add-runs") + 1]))
         print(f"scene runs added; {len(left)} absent (golden.json)")
