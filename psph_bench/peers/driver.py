@@ -108,9 +108,15 @@ class Env:
     extra: dict = field(default_factory=dict)
 
 
-def _version(python: str, module: str, what: str, venv: str) -> str:
-    out = subprocess.run([python, "-c", f"import {module}; print({module}.__version__)"],
-                         capture_output=True, text=True)
+def _version(python: str, module: str, what: str, venv: str, dist: str) -> str:
+    # The distribution's version (jax_sph has no __version__), after the
+    # import: a package that is installed but does not import counts as absent.
+    code = f"import importlib.metadata, {module}; print(importlib.metadata.version({dist!r}))"
+    try:
+        out = subprocess.run([python, "-c", code], capture_output=True, text=True)
+    except OSError as exc:
+        raise LookupError(f"{python}: {exc.strerror}; `make peers` installs {what} "
+                          f"into {venv}") from None
     if out.returncode != 0:
         raise LookupError(f"{python} has no {what} ({out.stderr.strip().splitlines()[-1:]}); "
                           f"`make peers` installs it into {venv}")
@@ -120,7 +126,7 @@ def _version(python: str, module: str, what: str, venv: str) -> str:
 # --- PySPH: its gas-dynamics examples, output <name>_<iteration>.hdf5 -------
 
 def _pysph_version(python: str) -> str:
-    return _version(python, "pysph", "PySPH", ".venv-peers")
+    return _version(python, "pysph", "PySPH", ".venv-peers", "pysph")
 
 
 def _final_output(out_dir: Path) -> Path:
@@ -176,7 +182,7 @@ def _pysph_spec(run: PeerRun, env: Env) -> dict:
 # --- JAX-SPH: jaxsph_tgv.py, output <dir>/traj_<k>.h5 and config.yaml ------
 
 def _jaxsph_version(python: str) -> str:
-    return _version(python, "jax_sph", "JAX-SPH", ".venv-peers-jaxsph")
+    return _version(python, "jax_sph", "JAX-SPH", ".venv-peers-jaxsph", "jax-sph")
 
 
 def _jaxsph_final(out_dir: Path) -> Path:
