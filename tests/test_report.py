@@ -357,7 +357,9 @@ def test_default_plan_lists_the_suite():
     assert not any("shared_start=true" in r.overrides for r in plan.runs if r.role == "settling")
     assert any(r.fallback_for == "settling/psph" for r in plan.runs)
     roles = {s.role: s.full_only for s in plan.sweeps}
-    assert roles == {"table1": False, "fine": True, "tradeoff": True, "extremes": True}
+    assert roles == {"table1": False, "fine": True, "tradeoff": True, "extremes": True,
+                     "scene_neighbours_gresho": True, "scene_neighbours_square": True,
+                     "scene_tradeoff": True}
     for s in plan.sweeps:
         assert s.path().exists(), s.config
 

@@ -30,7 +30,7 @@ from psph_bench.report.model import Extra
 from psph_bench.report.plan import SCHEME_ORDER, SweepSpec
 
 # The trade-off study's point-label placement, shared rather than copied.
-from psph_bench.report.studies.tradeoff import LABEL_OFFSETS, _declutter, _plain_log_ticks
+from psph_bench.report.studies.tradeoff import LABEL_OFFSETS, declutter, plain_log_ticks
 from psph_bench.report.study import Build, Study
 
 SCENE_TRADEOFF_SWEEP = SweepSpec("scene_tradeoff", "sweeps/scenes_tradeoff.yaml",
@@ -246,13 +246,13 @@ def fig_scene_tradeoff(df: pd.DataFrame) -> Figure:
             ax.set_yscale("log")
             ax.autoscale_view()
             if len(sub):
-                _plain_log_ticks(ax)
+                plain_log_ticks(ax)
             # Under the axis, where no point can hide it.
             ax.set_xlabel("solver loop wall time (s)"
                           + (f"\n{missing_text(lost)}" if len(lost) else ""))
             ax.set_ylabel(f.axis)
             ax.set_title(f.title)
-            _declutter(fig, tags)
+            declutter(fig, tags)
         handles["pareto"] = Line2D([], [], color="k", ls=":", marker="o", mfc="none", ms=11,
                                    label="Pareto set (no run both faster and more accurate)")
         handles["hollow"] = Line2D([], [], color="#777777", ls="none", marker="o", mfc="white",

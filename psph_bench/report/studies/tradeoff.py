@@ -217,16 +217,16 @@ def fig_tradeoff(df, case: str) -> Figure:
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.autoscale_view()
-        _plain_log_ticks(ax)
+        plain_log_ticks(ax)
         ax.set_xlabel("solver loop wall time (s)")
         ax.set_ylabel("L1(ρ) in the evaluation window")
         ax.set_title(f"Speed–accuracy trade-off: {case} (labels: particle count N)")
         ax.legend(fontsize=8)
-        _declutter(fig, tags)
+        declutter(fig, tags)
     return fig
 
 
-def _plain_log_ticks(ax) -> None:
+def plain_log_ticks(ax) -> None:
     from matplotlib.ticker import FuncFormatter, NullFormatter
 
     fmt = FuncFormatter(lambda v, _pos: f"{v:g}")
@@ -240,7 +240,7 @@ def _plain_log_ticks(ax) -> None:
 LABEL_OFFSETS = ((6, 1), (6, -9), (-20, 1), (-20, -9), (1, 7), (1, -15), (10, 9), (10, -17))
 
 
-def _declutter(fig: Figure, tags: list) -> None:
+def declutter(fig: Figure, tags: list) -> None:
     """Move each point label to the first offset where it overlaps no marker
     and no label placed before it; a label with no free place is hidden (its
     line's other labels still give the sequence)."""
