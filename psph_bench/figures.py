@@ -685,5 +685,80 @@ def fig_ladder(points: dict, ladder, title: str, ylabel: str) -> Figure:
 
 
 #: The drawing of each scene case (``psph plot`` and the report's scene studies).
+def fig_noh(panels: list[dict], info: dict, title: str) -> Figure:
+    """Noh: rho(r) of every particle against the closed form at t."""
+    from psph_bench.exact import noh as exact_noh  # lazy: as the other scene drawings
+
+    t, gamma = info["t"], info["gamma"]
+    rs = exact_noh.shock_radius(t, gamma)
+    re = np.linspace(1e-3, 0.8, 1600)
+    rho_e = exact_noh.profile(re, t, gamma)[0]
+    post = exact_noh.post_shock(gamma)["rho"]
+    with style():
+        fig, axes = _scene_axes(1, len(panels), height=3.2)
+        for j, p in enumerate(panels):
+            ax = axes[0, j]
+            m = p.get("metrics") or {}
+            pl, r_s = m.get("plateau_rho"), m.get("shock_radius")
+            line = (f"plateau {pl:.3g}, shock at r = {r_s:.3f}"
+                    if pl is not None and r_s is not None else "")
+            if p.get("x") is not None:
+                _, r = _radius(p, (0.0, 0.0), None)
+                _points(ax, r, p["rho"], p["scheme"], p.get("n"))
+            else:
+                _missing(ax, p)
+            ax.plot(re, rho_e, color=EXACT_COLOUR, lw=1.1, zorder=3)
+            ax.axvline(rs, color="#555555", lw=0.8, ls=(0, (2, 2)), zorder=1)
+            ax.set_xlim(0.0, 0.8)
+            ax.set_ylim(0.0, 1.15 * post)
+            ax.set_title(_panel_head(p, line, t), fontsize=9)
+            ax.set_xlabel("r")
+            if j == 0:
+                ax.set_ylabel("density ρ")
+        handles = [Line2D([], [], color=EXACT_COLOUR, lw=1.2, label="exact (closed form)"),
+                   Line2D([], [], color="#555555", lw=0.8, ls=(0, (2, 2)),
+                          label=f"exact shock radius {rs:.3f}")]
+        handles += [Line2D([], [], ls="none", marker=".", ms=8, color=colour(s),
+                           label=f"{label(s)} particles")
+                    for s in dict.fromkeys(p["scheme"] for p in panels if p.get("x") is not None)]
+        fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8.5)
+        fig.get_layout_engine().set(rect=(0, 0.08, 1, 0.9))
+        fig.suptitle(f"{title} at t = {t:g} (γ = {gamma:.4g})")
+    return fig
+
+
+def fig_taylor_green(panels: list[dict], info: dict, title: str) -> Figure:
+    """Taylor-Green: every run's vortex amplitude A(t) against the exact e^{bt}."""
+    with style():
+        fig, ax = plt.subplots(figsize=(6.6, 4.4))
+        b = None
+        for p in panels:
+            s = p.get("series")
+            m = p.get("metrics") or {}
+            b = m.get("decay_rate_exact", b)
+            if not s or "amplitude" not in s:
+                continue
+            t, A = np.asarray(s["t"], float), np.asarray(s["amplitude"], float)
+            ok = np.isfinite(A) & (A > 0)
+            rate = m.get("decay_rate")
+            ax.semilogy(t[ok], A[ok], color=colour(p["scheme"]), lw=1.3,
+                        label=p["title"] + (f" (rate {rate:.3g})" if rate is not None else "")
+                        + ("" if p.get("status") == "stable" else f", {p.get('status')}"))
+        if b is not None:
+            tt = np.linspace(0.0, info["t"], 100)
+            ax.semilogy(tt, np.exp(b * tt), color=EXACT_COLOUR, ls="--", lw=1.1,
+                        label=f"exact e^(bt), b = {b:.3g}")
+        if not ax.lines:
+            no_data(ax, "no amplitude series")
+        ax.set_xlabel("t")
+        ax.set_ylabel("vortex amplitude A (U = 1)")
+        ax.set_ylim(1e-2, 1.5)
+        if ax.lines:
+            ax.legend(fontsize=7.5, loc="lower left")
+        ax.set_title(f"{title}\nthe vortex's amplitude, projected on its mode", fontsize=10)
+    return fig
+
+
 SCENE_FIGURES = {"gresho": fig_gresho, "sedov": fig_sedov, "square": fig_square,
-                 "kelvin_helmholtz": fig_kelvin_helmholtz}
+                 "kelvin_helmholtz": fig_kelvin_helmholtz, "noh": fig_noh,
+                 "taylor_green": fig_taylor_green}

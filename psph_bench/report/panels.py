@@ -138,4 +138,7 @@ def scene_panel(summary: dict, run_dir, cfg: dict, title: str, subtitle: str = "
     elif "mode_amplitude_t" in metrics:
         d["series"] = {"t": np.asarray(metrics["mode_amplitude_t"], float),
                        "mode_amplitude": np.asarray(metrics["mode_amplitude"], float)}
+    elif "amplitude_t" in metrics:  # the Taylor-Green vortex's amplitude A(t)
+        d["series"] = {"t": np.asarray(metrics["amplitude_t"], float),
+                       "amplitude": np.asarray(metrics["amplitude"], float)}
     return d

@@ -49,6 +49,8 @@ STUDIES: list[Study] = [
     scenes.study("square"),  # extra_scene_square
     scenes.study("kelvin_helmholtz"),  # extra_scene_kelvin_helmholtz
     scenes.study("sedov"),  # extra_scene_sedov
+    scenes.study("noh"),  # extra_scene_noh
+    scenes.study("taylor_green"),  # extra_scene_taylor_green
     cost.STUDY,  # extra_cost
     tradeoff.STUDY,  # speed-accuracy trade-off (--full)
     throughput.STUDY,  # make bench's throughput and scene cost

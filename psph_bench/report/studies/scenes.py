@@ -160,6 +160,44 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
         ),
     ),
     Scene(
+        "noh", "Noh implosion (2D)", "noh.yaml",
+        "Cold gas streaming inwards at unit speed, to t = 0.6, against the closed form (a "
+        "shock at r_s = t/3 = 0.2 with ρ = 16 behind it, ρ = 1 + t/r ahead): the mean density "
+        "of the plateau (r_s/4 < r < 3r_s/4), the central minimum (wall heating), L1 of ρ ahead "
+        "of the shock and the shock radius; nearer the exact values is more accurate.",
+        (Metric("plateau_rho", "plateau ρ", "closer", "plateau_rho_exact"),
+         Metric("centre_min_rho", "centre min ρ", "closer", "plateau_rho_exact"),
+         Metric("l1_rho_preshock", "pre-shock L1 ρ"),
+         Metric("shock_radius", "shock radius", "closer", "shock_radius_exact")),
+        default_n=4418, full_n=(17671,),
+        counts_note="A lattice of [−1.5, 1.5]² cut to the disc r < 1.5: N = 4418 has spacing "
+                    "0.04 (50² on [−1, 1]²) and 17671 spacing 0.02 (the anchor's 100² on "
+                    "[−1, 1]²).",
+        anchors=(
+            Anchor("PySPH MPM (α ≥ 1, fixed dt 1e-3)", ("mpm",), 17671,
+                   {"plateau_rho": 14.6, "centre_min_rho": 7.7, "l1_rho_preshock": 0.007},
+                   "plateau 14.6, centre minimum 7.7, pre-shock L1 0.7 % (its windows unstated)"),
+        ),
+    ),
+    Scene(
+        "taylor_green", "Taylor–Green vortex (viscous, weakly compressible)", "taylor_green.yaml",
+        "A decaying viscous vortex (Re = 100, c0 = 10 U through a background pressure), to "
+        "t = 2, against the exact decay e^{bt}, b = −8π²/Re: the fitted decay rate of the "
+        "vortex's amplitude (nearer b is more accurate), L1 of u against the exact field "
+        "(relative to its amplitude) and the largest |ρ/ρ0 − 1|.",
+        (Metric("decay_rate", "decay rate", "closer", "decay_rate_exact"),
+         Metric("decay_rate_error", "decay-rate error"),
+         Metric("l1_u", "L1 u (relative)"),
+         Metric("max_density_error", "max |ρ/ρ0 − 1|")),
+        default_n=1024, full_n=(2500,),
+        anchors=(
+            Anchor("PySPH EDAC (another scheme: no suite counterpart)",
+                   ("mpm", "mpm_mm", "mpm_cd", "gsph", "gsph_hllc", "psph"), 2500,
+                   {"decay_rate_error": 0.0175, "l1_u": 0.020},
+                   "decay error 1.75 %, L1(u) 2.0 %"),
+        ),
+    ),
+    Scene(
         "sedov", "Sedov–Taylor blast (2D)", "sedov.yaml",
         "Energy 1 deposited in the centre of a cold gas, to t = 0.1, against the self-similar "
         "solution (r_s = 0.365, post-shock ρ = 4): the radius of the peak of the azimuthally "
