@@ -517,47 +517,59 @@ def fig_gresho(panels: list[dict], info: dict, title: str,
     return fig
 
 
+def _radial_density(panels: list[dict], info: dict, suptitle: str, exact: tuple,
+                    shock_radius: float, r_max: float, y_max: float, exact_label: str,
+                    line) -> Figure:
+    """rho(r) about the origin of every run's particles against an exact profile
+    ``exact`` = (r, rho), the exact shock radius dashed; ``line(metrics)`` is the
+    panel's one-line summary (Sedov's and Noh's drawings)."""
+    t = info["t"]
+    with style():
+        fig, axes = _scene_axes(1, len(panels), height=3.2)
+        for j, p in enumerate(panels):
+            ax = axes[0, j]
+            if p.get("x") is not None:
+                _, r = _radius(p, (0.0, 0.0), None)
+                _points(ax, r, p["rho"], p["scheme"], p.get("n"))
+            else:
+                _missing(ax, p)
+            ax.plot(*exact, color=EXACT_COLOUR, lw=1.1, zorder=3)
+            ax.axvline(shock_radius, color="#555555", lw=0.8, ls=(0, (2, 2)), zorder=1)
+            ax.set_xlim(0.0, r_max)
+            ax.set_ylim(0.0, y_max)
+            ax.set_title(_panel_head(p, line(p.get("metrics") or {}), t), fontsize=9)
+            ax.set_xlabel("r")
+            if j == 0:
+                ax.set_ylabel("density ρ")
+        handles = [Line2D([], [], color=EXACT_COLOUR, lw=1.2, label=exact_label),
+                   Line2D([], [], color="#555555", lw=0.8, ls=(0, (2, 2)),
+                          label=f"exact shock radius {shock_radius:.3f}")]
+        handles += [Line2D([], [], ls="none", marker=".", ms=8, color=colour(s),
+                           label=f"{label(s)} particles")
+                    for s in dict.fromkeys(p["scheme"] for p in panels if p.get("x") is not None)]
+        fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8.5)
+        fig.get_layout_engine().set(rect=(0, 0.08, 1, 0.9))
+        fig.suptitle(suptitle)
+    return fig
+
+
 def fig_sedov(panels: list[dict], info: dict, title: str) -> Figure:
     """Sedov-Taylor: rho(r) of every particle against the self-similar solution."""
     from psph_bench.cases import CASES  # lazy: the case modules load the solver (numba)
 
     sol = CASES["sedov"].exact(info["cfg"])
     t = info["t"]
-    rs = sol.shock_radius(t)
     re = np.linspace(0.0, 0.5, 1500)
-    rho_e = sol.profile(re, t)[0]
     post = sol.post_shock(t)["rho"]
-    with style():
-        fig, axes = _scene_axes(1, len(panels), height=3.2)
-        for j, p in enumerate(panels):
-            ax = axes[0, j]
-            m = p.get("metrics") or {}
-            r_pk, ratio = m.get("shock_radius"), m.get("peak_rho_ratio")
-            line = (f"peak at r = {r_pk:.3f}, peak/{post:g} = {ratio:.3f}"
-                    if r_pk is not None and ratio is not None else "")
-            if p.get("x") is not None:
-                _, r = _radius(p, (0.0, 0.0), None)
-                _points(ax, r, p["rho"], p["scheme"], p.get("n"))
-            else:
-                _missing(ax, p)
-            ax.plot(re, rho_e, color=EXACT_COLOUR, lw=1.1, zorder=3)
-            ax.axvline(rs, color="#555555", lw=0.8, ls=(0, (2, 2)), zorder=1)
-            ax.set_xlim(0.0, 0.5)
-            ax.set_ylim(0.0, 1.12 * post)
-            ax.set_title(_panel_head(p, line, t), fontsize=9)
-            ax.set_xlabel("r")
-            if j == 0:
-                ax.set_ylabel("density ρ")
-        handles = [Line2D([], [], color=EXACT_COLOUR, lw=1.2, label="self-similar solution"),
-                   Line2D([], [], color="#555555", lw=0.8, ls=(0, (2, 2)),
-                          label=f"exact shock radius {rs:.3f}")]
-        handles += [Line2D([], [], ls="none", marker=".", ms=8, color=colour(s),
-                           label=f"{label(s)} particles")
-                    for s in dict.fromkeys(p["scheme"] for p in panels if p.get("x") is not None)]
-        fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8.5)
-        fig.get_layout_engine().set(rect=(0, 0.08, 1, 0.9))
-        fig.suptitle(f"{title} at t = {t:g} (γ = {info['gamma']:.4g})")
-    return fig
+
+    def line(m: dict) -> str:
+        r_pk, ratio = m.get("shock_radius"), m.get("peak_rho_ratio")
+        return (f"peak at r = {r_pk:.3f}, peak/{post:g} = {ratio:.3f}"
+                if r_pk is not None and ratio is not None else "")
+
+    return _radial_density(panels, info, f"{title} at t = {t:g} (γ = {info['gamma']:.4g})",
+                           (re, sol.profile(re, t)[0]), sol.shock_radius(t), 0.5, 1.12 * post,
+                           "self-similar solution", line)
 
 
 def _density_maps(fig, axes, panels: list[dict], t_end: float, box=(1.0, 1.0),
@@ -690,41 +702,18 @@ def fig_noh(panels: list[dict], info: dict, title: str) -> Figure:
     from psph_bench.exact import noh as exact_noh  # lazy: as the other scene drawings
 
     t, gamma = info["t"], info["gamma"]
-    rs = exact_noh.shock_radius(t, gamma)
     re = np.linspace(1e-3, 0.8, 1600)
-    rho_e = exact_noh.profile(re, t, gamma)[0]
     post = exact_noh.post_shock(gamma)["rho"]
-    with style():
-        fig, axes = _scene_axes(1, len(panels), height=3.2)
-        for j, p in enumerate(panels):
-            ax = axes[0, j]
-            m = p.get("metrics") or {}
-            pl, r_s = m.get("plateau_rho"), m.get("shock_radius")
-            line = (f"plateau {pl:.3g}, shock at r = {r_s:.3f}"
-                    if pl is not None and r_s is not None else "")
-            if p.get("x") is not None:
-                _, r = _radius(p, (0.0, 0.0), None)
-                _points(ax, r, p["rho"], p["scheme"], p.get("n"))
-            else:
-                _missing(ax, p)
-            ax.plot(re, rho_e, color=EXACT_COLOUR, lw=1.1, zorder=3)
-            ax.axvline(rs, color="#555555", lw=0.8, ls=(0, (2, 2)), zorder=1)
-            ax.set_xlim(0.0, 0.8)
-            ax.set_ylim(0.0, 1.15 * post)
-            ax.set_title(_panel_head(p, line, t), fontsize=9)
-            ax.set_xlabel("r")
-            if j == 0:
-                ax.set_ylabel("density ρ")
-        handles = [Line2D([], [], color=EXACT_COLOUR, lw=1.2, label="exact (closed form)"),
-                   Line2D([], [], color="#555555", lw=0.8, ls=(0, (2, 2)),
-                          label=f"exact shock radius {rs:.3f}")]
-        handles += [Line2D([], [], ls="none", marker=".", ms=8, color=colour(s),
-                           label=f"{label(s)} particles")
-                    for s in dict.fromkeys(p["scheme"] for p in panels if p.get("x") is not None)]
-        fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8.5)
-        fig.get_layout_engine().set(rect=(0, 0.08, 1, 0.9))
-        fig.suptitle(f"{title} at t = {t:g} (γ = {gamma:.4g})")
-    return fig
+
+    def line(m: dict) -> str:
+        pl, r_s = m.get("plateau_rho"), m.get("shock_radius")
+        return (f"plateau {pl:.3g}, shock at r = {r_s:.3f}"
+                if pl is not None and r_s is not None else "")
+
+    return _radial_density(panels, info, f"{title} at t = {t:g} (γ = {gamma:.4g})",
+                           (re, exact_noh.profile(re, t, gamma)[0]),
+                           exact_noh.shock_radius(t, gamma), 0.8, 1.15 * post,
+                           "exact (closed form)", line)
 
 
 def fig_taylor_green(panels: list[dict], info: dict, title: str) -> Figure:
