@@ -32,6 +32,7 @@ seed: 1                  # seed of the random start
 # --- the 2D scenes (gresho, square, kelvin_helmholtz, sedov, noh, taylor_green: issue #15)
 energy: 1.0              # sedov: blast energy E deposited (kernel-weighted) in the central particles
 viscosity: 0.01          # taylor_green: kinematic viscosity nu of the Navier-Stokes term (Re = U L / nu = 100)
+eos: ideal_gas           # taylor_green: equation of state, ideal_gas (with the background pressure of c0 = 10 U) | linear (P = c0^2 (rho - rho0)); every other case: the ideal gas
 lattice: square          # initial particles of the scenes: square | hexagonal (rows dx/2 apart, stretched to the box) | glass (below); the square case: square | glass; noh: square | hexagonal, cut to its disc
 glass:                   # lattice: glass: n random particles settled by the settling case, cached in <results>/glass/ (cases/glass.py)
   scheme: mpm            # scheme that settles the glass: mpm | gsph (the same glass for every scheme of a scene)

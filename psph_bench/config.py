@@ -577,7 +577,7 @@ def for_scheme(cfg: dict, scheme: str) -> dict:
 #: runs did before the key existed: a run at that value is the same run, so
 #: the key leaves its hash alone (finished runs, the committed summaries and
 #: the report's golden fixture stay valid); any other value enters the hash.
-HASH_NEUTRAL = {("mpm", "switch_start"): "max"}
+HASH_NEUTRAL = {("mpm", "switch_start"): "max", (None, "eos"): "ideal_gas"}
 
 
 def _hash_payload(run_cfg: dict) -> dict:
@@ -586,7 +586,10 @@ def _hash_payload(run_cfg: dict) -> dict:
     if run.get("lattice") != "glass":
         run.pop("glass", None)
     for (section, key), neutral in HASH_NEUTRAL.items():
-        if isinstance(run.get(section), dict) and run[section].get(key) == neutral:
+        if section is None:  # a top-level key
+            if run.get(key) == neutral:
+                run.pop(key)
+        elif isinstance(run.get(section), dict) and run[section].get(key) == neutral:
             run[section] = {k: v for k, v in run[section].items() if k != key}
     return run
 

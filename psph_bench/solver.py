@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import time as _time
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit, prange
@@ -20,7 +20,7 @@ from psph_bench import neighbours
 from psph_bench import viscosity as ns_viscosity
 from psph_bench.boundaries import mirror_positions, mirror_sources
 from psph_bench.density import eta_for_neighbours, solve_density
-from psph_bench.eos import ideal_gas
+from psph_bench.eos import IdealGas
 from psph_bench.errors import Infeasible, Timeout, Unstable
 from psph_bench.kernels import KERNEL_IDS
 
@@ -99,7 +99,9 @@ class Particles:
     without one); ``energy`` says whether e is integrated; ``viscosity``
     is the kinematic viscosity nu of a Navier--Stokes term
     (:mod:`psph_bench.viscosity`), 0 for the inviscid gas of every case
-    that declares none.
+    that declares none; ``eos`` the equation of state
+    (:mod:`psph_bench.eos`; the run's ideal gas unless the case declares
+    another: a barotropic one comes with ``energy=False``).
     """
 
     x: np.ndarray
@@ -118,6 +120,7 @@ class Particles:
     viscosity: float = 0.0
     ids: np.ndarray | None = None
     info: dict = field(default_factory=dict)
+    eos: Any = field(default_factory=IdealGas)
 
 
 @njit(cache=True, parallel=True)
@@ -203,10 +206,11 @@ def _density_tallies(flags, iters):
 
 
 @njit(cache=True)
-def _first_bad_state(rho, P):
-    """First particle with a non-finite or non-positive density or negative pressure; -1 if none."""
+def _first_bad_state(rho, P, p_min):
+    """First particle with a non-finite or non-positive density or a pressure
+    below p_min (0 for the ideal gas, -inf for a barotropic EOS); -1 if none."""
     for i in range(rho.shape[0]):
-        if not (np.isfinite(rho[i]) and rho[i] > 0.0 and np.isfinite(P[i]) and P[i] >= 0.0):
+        if not (np.isfinite(rho[i]) and rho[i] > 0.0 and np.isfinite(P[i]) and P[i] >= p_min):
             return i
     return -1
 
@@ -231,6 +235,10 @@ class Simulation:
         self.n_ngb = float(cfg["neighbours"][scheme.NAME])
         self.eta = eta_for_neighbours(self.n_ngb, self.dim)
         self.energy = particles.energy
+        self.eos = particles.eos
+        if self.eos.barotropic and self.energy:
+            raise ValueError(f"the {self.eos.name} equation of state has no energy equation "
+                             "(the case must set energy=False)")
         self.tau = particles.damping_time
         self.nu = float(particles.viscosity)
         self.box_lo = np.asarray(particles.box_lo, dtype=np.float64)
@@ -406,7 +414,9 @@ class Simulation:
         self.rho, self.omega = rho, omega
         P = np.empty(self.n)
         c = np.empty(self.n)
-        ideal_gas(rho, e_hat, self.gamma, P, c)
+        self.eos.fill(rho, e_hat, self.gamma, P, c)
+        if self.eos.barotropic:  # e = e(rho): the work the pressure stores
+            self.e[:] = e_hat
         self.P, self.c = P, c
         # Extended arrays the scheme's pair loops read: the scalars are extended
         # as the rows of one block (one gather instead of six).
@@ -433,7 +443,7 @@ class Simulation:
         self.vsig = vsig
 
     def check_state(self):
-        i = _first_bad_state(self.rho, self.P)
+        i = _first_bad_state(self.rho, self.P, float(self.eos.p_min))
         if i >= 0:
             raise Unstable(f"non-finite or negative state at particle {i} "
                            f"(rho={self.rho[i]:.4g}, P={self.P[i]:.4g})", t=self.t)

@@ -7,6 +7,7 @@ import pytest
 
 from psph_bench import config
 from psph_bench.cases import shock_tube as riemann_case
+from psph_bench.eos import IdealGas
 from psph_bench.schemes import SCHEMES, gsph
 from psph_bench.solver import Particles, Simulation
 
@@ -52,6 +53,7 @@ def test_gaussian_length_matches_the_kernel_variance():
 
     class _Sim:
         kid, dim = 0, 1
+        eos = IdealGas()
 
     p = gsph.setup(cfg, _Sim())
     assert p.hg_factor == pytest.approx(0.365, abs=1e-3)  # docs/schemes.md: h_G = 0.365 H in 1D

@@ -181,9 +181,25 @@ def test_decay_rate_from_the_amplitude_series():
 
 
 def test_preset_and_setup_are_the_exact_start():
+    """The preset's linear EOS: the exact pressure in the masses, no energy equation."""
     cfg = _cfg()
     assert cfg["case"] == "taylor_green" and CASES["taylor_green"] is tg_case
     assert cfg["viscosity"] == NU and cfg["t_end"] == 2.0 and cfg["lattice"] == "square"
+    assert cfg["eos"] == "linear"
+    p = tg_case.setup(cfg, "mpm")
+    n = p.x.shape[0]
+    assert n == 1024 and not p.energy and p.eos.barotropic
+    assert p.eos.c0 == 10.0 and p.eos.rho0 == 1.0
+    # m_i n = rho0 + p(x_i, 0)/c0^2: the lattice's summed density carries the pressure
+    np.testing.assert_allclose(p.m * n - 1.0, taylor_green.pressure(p.x, 0.0, Re=RE) / 100.0,
+                               atol=1e-15)
+    assert p.m.sum() == pytest.approx(1.0, rel=1e-12)  # the pressure averages to zero
+    np.testing.assert_array_equal(p.v, taylor_green.velocity(p.x, 0.0, Re=RE))
+    assert p.info["P0"] == 0.0 and p.info["eos"] == "linear"
+
+
+def test_ideal_gas_setup_carries_the_background_pressure():
+    cfg = _cfg("eos=ideal_gas")
     p = tg_case.setup(cfg, "mpm")
     n = p.x.shape[0]
     assert n == 1024 and p.m.sum() == pytest.approx(1.0, rel=1e-14) and np.ptp(p.m) == 0.0
@@ -198,6 +214,17 @@ def test_preset_and_setup_are_the_exact_start():
     assert np.all(P > 0.9 * P0)
     assert sorted(p.ids) == list(range(n))
     assert tg_case.reynolds(_cfg("viscosity=0.02")) == pytest.approx(50.0)
+
+
+def test_eos_key_is_checked_and_owned_by_the_scene():
+    with pytest.raises(ConfigError, match="eos"):
+        _cfg("eos=tait")
+    with pytest.raises(ConfigError, match="eos"):
+        config.load(CONFIGS / "gresho.yaml", ["eos=linear"])
+    # the ideal gas is the key's neutral value: such a run keeps the hash it had before
+    ideal = config.for_scheme(_cfg("eos=ideal_gas"), "mpm")
+    assert "eos" not in config._hash_payload(ideal)
+    assert config._hash_payload(config.for_scheme(_cfg(), "mpm"))["eos"] == "linear"
 
 
 def test_viscosity_key_is_checked_and_owned_by_the_scene():

@@ -7,24 +7,27 @@ declares the viscosity to the solver (``Particles.viscosity``), which then
 adds Morris et al.'s (1997) term after the scheme's forces
 (:mod:`psph_bench.viscosity`); no other case has it.
 
-Equation of state: the suite's ideal gas with a background pressure,
-P0 = rho0 c0^2 / gamma, so the sound speed at rest is c0 = 10 U (Mach 0.1:
-density varies by about Ma^2 = 1 %). Chosen over a weakly compressible
-P = c0^2 (rho - rho0) because it needs no new physics: every scheme's
-energy equation and GSPH's Riemann solvers (exact and HLLC, both for an
-ideal gas) stay valid as they are, and P stays positive everywhere (the
-fluctuations, rho0 U^2 / 2, are 1/120 of P0 for gamma 5/3), so neither
-the solver's positive-pressure check nor the tensile instability of a
-negative-pressure fluid enters. Its price is what any background pressure
-costs SPH: the zeroth-order error of the pressure gradient on a disordered
-set grows with P0, which the scene measures with the rest. The energy is
-integrated (viscous heating raises e by at most U^2/4 against e0 =
-P0/((gamma-1) rho0) = 90: the pressure it adds is uniform to that order).
+Equation of state (key ``eos``), both with c0 = 10 U (Mach 0.1: density
+varies by about Ma^2 = 1 %):
 
-Particles: equal masses rho0/n on a lattice of the unit box (``lattice``),
-the exact velocity at t = 0, e_i = (P0 + p(x_i, 0)) / ((gamma - 1) rho0)
-with p the exact pressure, so the start is in the exact pressure balance
-wherever the summed density is rho0. The case states rho0 as its rest
+* ``linear`` (the preset's): the weakly compressible P = c0^2 (rho - rho0)
+  of :mod:`psph_bench.eos`, no energy equation, negative pressures allowed,
+  GSPH on its exact isothermal Riemann problem. No background pressure: the
+  pressure is the flow's own, O(rho0 U^2).
+* ``ideal_gas``: the suite's ideal gas with a background pressure P0 =
+  rho0 c0^2 / gamma, energy integrated (viscous heating raises e by at most
+  U^2/4 against e0 = P0/((gamma - 1) rho0) = 90). It needs no new physics,
+  but every scheme then carries P0 = 60, 120 times the flow's pressure, and
+  the zeroth-order error of SPH's pressure gradient on a disordered set
+  grows with it: all three schemes lose the vortex by t = 0.3 on it
+  (docs/scenes.md gives the numbers).
+
+Particles: a lattice of the unit box (``lattice``), the exact velocity at
+t = 0 and the exact pressure p(x, 0) at the start: under ``linear`` in the
+masses, m_i = (rho0 + p(x_i, 0)/c0^2)/n (the summed density then carries
+p); under ``ideal_gas`` in the energies, equal masses rho0/n and e_i = (P0 +
+p(x_i, 0)) / ((gamma - 1) rho0). Either way the start is in the exact
+pressure balance to the summation's smoothing. The case states rho0 as its rest
 density: P-SPH's incompressibility control (eqs. 14--16) is then on (its
 default psph.eta = 0.01), which is the paper's incompressibility claim at
 work.
@@ -62,16 +65,18 @@ from psph_bench.cases.scene_box import (
     check_2d,
     unit_box_lattice,
 )
+from psph_bench.eos import EOS_NAMES, Linear
 from psph_bench.exact import taylor_green as exact_tg
 from psph_bench.solver import Particles
 
 NAME = "taylor_green"
 DESCRIPTION = ("Taylor-Green vortex, weakly compressible (c0 = 10 U), viscous, periodic unit box "
                "(decay rate, L1(u), density error)")
-#: The lattice (every periodic scene's) and the kinematic viscosity nu.
-KEYS = (*SCENE_KEYS, "viscosity")
+#: The lattice (every periodic scene's), the kinematic viscosity nu and the
+#: equation of state.
+KEYS = (*SCENE_KEYS, "viscosity", "eos")
 REQUIRED = SCENE_REQUIRED
-RANGES = {**SCENE_RANGES, "viscosity": "> 0"}
+RANGES = {**SCENE_RANGES, "viscosity": "> 0", "eos": EOS_NAMES}
 #: Fewest particles: an 8 x 8 lattice (two spacings per quarter wavelength).
 MIN_PARTICLES = 64
 U = 1.0
@@ -98,6 +103,11 @@ def background_pressure(gamma: float) -> float:
     return RHO0 * (MACH_INV * U) ** 2 / gamma
 
 
+def sound_speed() -> float:
+    """c0 = 10 U."""
+    return MACH_INV * U
+
+
 def positions(cfg: dict) -> tuple[np.ndarray, np.ndarray]:
     """The lattice in cell order and each site's lattice index."""
     x = unit_box_lattice(cfg["particles"]["n"], cfg["lattice"])
@@ -110,15 +120,25 @@ def setup(cfg: dict, scheme: str) -> Particles:
     n = x.shape[0]
     gamma, Re = float(cfg["gamma"]), reynolds(cfg)
     v = exact_tg.velocity(x, 0.0, U, Re)
-    P = background_pressure(gamma) + exact_tg.pressure(x, 0.0, U, Re, RHO0)
-    m = np.full(n, RHO0 / n)
+    p = exact_tg.pressure(x, 0.0, U, Re, RHO0)
+    if cfg["eos"] == "linear":
+        c0 = sound_speed()
+        eos, energy, P0 = Linear(c0=c0, rho0=RHO0), False, 0.0
+        m = (RHO0 + p / c0**2) / n
+        e = np.zeros(n)  # the solver fills e(rho)
+    else:
+        eos, energy, P0 = None, True, background_pressure(gamma)
+        m = np.full(n, RHO0 / n)
+        e = (P0 + p) / ((gamma - 1.0) * RHO0)
+    extra = {} if eos is None else {"eos": eos}
     return Particles(
         x=np.ascontiguousarray(x), v=np.ascontiguousarray(v), m=m,
-        e=P / ((gamma - 1.0) * RHO0), spacing=np.full(n, np.sqrt(1.0 / n)), dim=2,
+        e=e, spacing=np.full(n, np.sqrt(1.0 / n)), dim=2,
         box_lo=np.zeros(2), box_hi=np.asarray(BOX), periodic=(True, True), walls=False,
-        energy=True, rho0=RHO0, damping_time=0.0, viscosity=float(cfg["viscosity"]),
+        energy=energy, rho0=RHO0, damping_time=0.0, viscosity=float(cfg["viscosity"]),
         ids=np.asarray(ids, dtype=np.int64),
-        info={"lattice": cfg["lattice"], "reynolds": Re, "P0": background_pressure(gamma)})
+        info={"lattice": cfg["lattice"], "reynolds": Re, "eos": cfg["eos"], "P0": P0},
+        **extra)
 
 
 def exact(cfg: dict):
@@ -149,7 +169,7 @@ def analyse(final: dict, initial: dict, cfg: dict, history: dict) -> dict:
                 "max_density_error_run": float(np.nanmax(drho)) if drho.size else float("nan"),
                 "amplitude_t": [float(v) for v in t[ok][keep]],
                 "amplitude": [float(v) for v in A[ok][keep]],
-                "lattice": cfg["lattice"]})
+                "lattice": cfg["lattice"], "eos": cfg["eos"]})
     return out
 
 

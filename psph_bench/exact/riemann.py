@@ -13,7 +13,11 @@ The same compiled ``pressure_function`` and ``star_pu`` serve two callers:
   (:class:`RiemannSolution`), sampled by ``x/t`` for the metrics;
 * GSPH's compiled pair loop calls :func:`star_pu` (or :func:`hllc_pu`, the
   HLLC star state of Toro ch. 10 with Batten et al. 1997 wave speeds) once per
-  pair; both take only scalars, allocate nothing and never raise.
+  pair; both take only scalars, allocate nothing and never raise. Under the
+  linear equation of state P = c0^2 (rho - rho0) it calls
+  :func:`star_isothermal` instead: P + c0^2 rho0 = c0^2 rho is an isothermal
+  gas, whose exact Riemann problem has the same waves as the ideal gas's
+  with the isothermal shock and rarefaction relations.
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ __all__ = [
     "pressure_function",
     "star_pu",
     "hllc_pu",
+    "star_isothermal",
     "solve",
     "exact_json",
 ]
@@ -169,6 +174,52 @@ def star_pu(rhoL, uL, pL, rhoR, uR, pR, gamma, tol, max_iter):
     fR, _ = pressure_function(p, rhoR, pR, cR, gamma)
     u = 0.5 * (uL + uR) + 0.5 * (fR - fL)
     return p, u
+
+
+@njit(cache=True)
+def _isothermal_wave(rho, rho_k, c):
+    """u-jump f_K and df_K/d(ln rho) of the isothermal wave from rho_k to rho.
+
+    Shock (rho > rho_k): f = c (rho - rho_k)/sqrt(rho rho_k) = 2 c sinh(y/2),
+    y = ln(rho/rho_k); rarefaction: f = c y. Increasing and convex in y.
+    """
+    y = math.log(rho / rho_k)
+    if y > 0.0:
+        return 2.0 * c * math.sinh(0.5 * y), c * math.cosh(0.5 * y)
+    return c * y, c
+
+
+@njit(cache=True)
+def star_isothermal(rhoL, uL, rhoR, uR, c, tol, max_iter):
+    """Star density and velocity of the exact isothermal Riemann problem (sound speed c).
+
+    Solves f_L(rho*) + f_R(rho*) + (u_R - u_L) = 0 by Newton in ln rho*, from
+    the two-rarefaction solution rho* = sqrt(rho_L rho_R) e^{(u_L - u_R)/(2c)}
+    (exact when both waves are rarefactions). In y = ln rho the function is
+    increasing and convex, so after the first step every Newton iterate lies
+    above the root and the iteration decreases monotonically to it; no vacuum
+    forms. ``tol`` is the change of ln rho* at which to stop. A non-positive
+    density gives (rho* = 0, mean u) instead of raising.
+
+    Returns
+    -------
+    rho_star, u_star : float
+    """
+    if not (rhoL > 0.0 and rhoR > 0.0 and c > 0.0):
+        return 0.0, 0.5 * (uL + uR)
+    du = uR - uL
+    y = 0.5 * (math.log(rhoL) + math.log(rhoR)) - 0.5 * du / c
+    fL, dfL = _isothermal_wave(math.exp(y), rhoL, c)
+    fR, dfR = _isothermal_wave(math.exp(y), rhoR, c)
+    for _ in range(max_iter):
+        g = fL + fR + du
+        dy = -g / (dfL + dfR)
+        y += dy
+        fL, dfL = _isothermal_wave(math.exp(y), rhoL, c)
+        fR, dfR = _isothermal_wave(math.exp(y), rhoR, c)
+        if abs(dy) < tol:
+            break
+    return math.exp(y), 0.5 * (uL + uR) + 0.5 * (fR - fL)
 
 
 @njit(cache=True)

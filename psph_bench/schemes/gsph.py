@@ -53,12 +53,18 @@ slopes are zeroed where they disagree in sign. In addition (a departure from
 i02; PySPH's i02 option lacks it) a reconstructed value outside
 [min(f_i, f_j), max(f_i, f_j)] sends that quantity (rho, P or v) back to
 first order for the pair: the slope may not exceed 2 |f_i - f_j| / r_ij, the
-bound of the monotonised-central limiter, and rho, P stay positive. On
+bound of the monotonised-central limiter, and rho (and the ideal gas's P) stay positive. On
 PySPH's Sod set-up this rule lowers L1(rho) from 3.2e-3 to 2.5e-3.
 
 Riemann solver (``gsph.riemann``): ``exact`` (:func:`psph_bench.exact.riemann.star_pu`,
 Newton on P*, tolerance ``gsph.riemann_tol``, at most 20 iterations) or
-``hllc`` (:func:`psph_bench.exact.riemann.hllc_pu`). No artificial viscosity.
+``hllc`` (:func:`psph_bench.exact.riemann.hllc_pu`), both for the ideal gas.
+Under a case's linear equation of state P = c0^2 (rho - rho0)
+(:mod:`psph_bench.eos`) the pair's problem is an isothermal gas's
+(P + c0^2 rho0 = c0^2 rho), solved exactly by
+:func:`psph_bench.exact.riemann.star_isothermal` from the reconstructed
+densities, P* = c0^2 (rho* - rho0); ``riemann: exact`` selects it there and
+``hllc``, an ideal-gas solver, is infeasible. No artificial viscosity.
 Optional ADKE-style conduction (``gsph.adke``, Puri & Ramachandran 2014, as
 PySPH's GSPH): de_i/dt += sum_j m_j (D_i + D_j)(e_i - e_j) x_ij . grad W_ij /
 (rho_bar r^2), D_i = g1 h_i c_i + g2 h_i^2 (|div v_i| - div v_i), h = H/2
@@ -89,7 +95,8 @@ import numpy as np
 from numba import njit, prange
 
 from psph_bench.dissipation import signal_term
-from psph_bench.exact.riemann import hllc_pu, star_pu
+from psph_bench.errors import Infeasible
+from psph_bench.exact.riemann import hllc_pu, star_isothermal, star_pu
 from psph_bench.kernels import KERNEL_GAMMA, dw_q
 
 NAME = "gsph"
@@ -101,6 +108,9 @@ KAPPA = math.sqrt(2.0)  # radius factor of the force pass with the sqrt(2) H ker
 MAX_ITER = 20  # iteration cap of the per-pair exact Riemann solver (docs/schemes.md)
 
 RIEMANN_IDS = {"exact": 0, "hllc": 1}
+#: The solver id of the linear EOS's exact (isothermal) Riemann problem: not
+#: a ``gsph.riemann`` choice, the EOS selects it.
+ISOTHERMAL = 2
 V2_IDS = {"delta": 0, "linear": 1, "cubic": 2}
 #: The ``gsph.`` keys this scheme owns: the values they accept (config.py checks them).
 CHOICES = {"riemann": tuple(RIEMANN_IDS), "v2": ("linear", "delta", "cubic"),
@@ -122,6 +132,8 @@ class Params(NamedTuple):
     g1: float
     g2: float
     beta: float  # the time-step signal speed's beta (mpm.beta, shared by every scheme)
+    c_iso: float  # ISOTHERMAL: the linear EOS's c0 (0 for the ideal gas)
+    rho_ref: float  # ISOTHERMAL: its rho0, P* = c0^2 (rho* - rho0)
     state: dict  # mutable: run totals and the last pass's arrays (diagnostics, snapshots)
 
 
@@ -139,6 +151,13 @@ def setup(cfg: dict, sim) -> Params:
     tol = float(c["riemann_tol"])
     if not tol > 0.0:
         raise ValueError(f"gsph.riemann_tol must be > 0, got {tol}")
+    rsolver, c_iso, rho_ref = RIEMANN_IDS[c["riemann"]], 0.0, 0.0
+    if sim.eos.barotropic:
+        if c["riemann"] != "exact":
+            raise Infeasible(f"gsph.riemann: {c['riemann']} is an ideal-gas solver; under the "
+                             f"case's {sim.eos.name} equation of state only 'exact' (its "
+                             "isothermal Riemann problem) applies", t=0.0)
+        rsolver, c_iso, rho_ref = ISOTHERMAL, float(sim.eos.c0), float(sim.eos.rho0)
     state = {
         "pairs": 0,
         "first_order": 0,
@@ -149,7 +168,7 @@ def setup(cfg: dict, sim) -> Params:
     }
     return Params(
         float(cfg["gamma"]),
-        RIEMANN_IDS[c["riemann"]],
+        rsolver,
         tol,
         MAX_ITER,
         V2_IDS[c["v2"]],
@@ -160,6 +179,8 @@ def setup(cfg: dict, sim) -> Params:
         float(c["g1"]),
         float(c["g2"]),
         float(cfg["mpm"]["beta"]),
+        c_iso,
+        rho_ref,
         state,
     )
 
@@ -490,6 +511,8 @@ def _pair_pass(
     kk,
     order,
     adke,
+    c_iso,
+    rho_ref,
     pf,
     pfv,
     kc,
@@ -571,9 +594,12 @@ def _pair_pass(
                         n_lim += 1
             if rsolver == 0:
                 ps, us = star_pu(rhoL, uL, PL, rhoR, uR, PR, gamma, tol, max_iter)
-            else:
+            elif rsolver == 1:
                 ps, us = hllc_pu(rhoL, uL, PL, rhoR, uR, PR, gamma)
-            if ps == 0.0:
+            else:  # ISOTHERMAL: P may be negative; no vacuum forms
+                rs, us = star_isothermal(rhoL, uL, rhoR, uR, c_iso, tol, max_iter)
+                ps = c_iso * c_iso * (rs - rho_ref)
+            if ps == 0.0 and rsolver != ISOTHERMAL:
                 n_vac += 1
             if store:
                 states[k, 0] = rhoL
@@ -780,7 +806,7 @@ def forces(sim, nl, params: Params, a, dedt, vsig) -> float:
     inputs = (sim.ve, sim.me, sim.He, sim.rhoe, sim.Pe, sim.ce, g_rho_e, g_P_e, g_v_e, dcond_e,
               nl.start, nl.nbr, nl.dx, nl.r, n, dim, sim.kid, params.gamma, params.rsolver,
               params.tol, params.max_iter, params.v2, params.hg_factor, params.kk,
-              params.order, params.adke)
+              params.order, params.adke, params.c_iso, params.rho_ref)
     _pair_pass(*inputs, pf, pfv, kc, _NO_STATES, counts)
     missing = np.zeros(n, dtype=np.int64)
     _gather(

@@ -54,7 +54,11 @@ VARIANTS = (
     Variant("gsph_hllc", "gsph", "GSPH, HLLC Riemann solver", ("gsph.riemann=hllc",)),
     Variant("psph", "psph", "P-SPH, default"),
 )
-VARIANT = {v.key: v for v in VARIANTS}
+#: A variant one scene adds (``Scene.extra_variants``): MPM with the
+#: physical viscosity alone, where the flow has one (Taylor-Green), to
+#: separate the artificial viscosity's dissipation from the rest.
+MPM_NO_AV = Variant("mpm_a0", "mpm", "MPM, α = 0 (physical viscosity only)", ("mpm.alpha=0",))
+VARIANT = {v.key: v for v in (*VARIANTS, MPM_NO_AV)}
 #: The variant drawn for each scheme in a scene's figure.
 DEFAULTS = ("mpm", "gsph", "psph")
 
@@ -104,6 +108,11 @@ class Scene:
     ladder_metric: str = ""
     ladder_anchors: dict[str, dict[int, float]] = field(default_factory=dict)
     counts_note: str = ""       # how a count maps to the lattice, where not n = side²
+    extra_variants: tuple[Variant, ...] = ()  # run beside VARIANTS in this scene only
+
+    @property
+    def variants(self) -> tuple[Variant, ...]:
+        return (*VARIANTS, *self.extra_variants)
 
 
 GRESHO_L1 = "l1_vphi"
@@ -181,18 +190,19 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
     ),
     Scene(
         "taylor_green", "Taylor–Green vortex (viscous, weakly compressible)", "taylor_green.yaml",
-        "A decaying viscous vortex (Re = 100, c0 = 10 U through a background pressure), to "
-        "t = 2, against the exact decay e^{bt}, b = −8π²/Re: the fitted decay rate of the "
+        "A decaying viscous vortex (Re = 100, weakly compressible: P = c0²(ρ − ρ0), c0 = 10 U), "
+        "to t = 2, against the exact decay e^{bt}, b = −8π²/Re: the fitted decay rate of the "
         "vortex's amplitude (nearer b is more accurate), L1 of u against the exact field "
-        "(relative to its amplitude) and the largest |ρ/ρ0 − 1|.",
+        "(relative to its amplitude) and the largest |ρ/ρ0 − 1|. GSPH's HLLC solver is for an "
+        "ideal gas (infeasible here); MPM also runs with α = 0, the physical viscosity alone.",
         (Metric("decay_rate", "decay rate", "closer", "decay_rate_exact"),
          Metric("decay_rate_error", "decay-rate error"),
          Metric("l1_u", "L1 u (relative)"),
          Metric("max_density_error", "max |ρ/ρ0 − 1|")),
-        default_n=1024, full_n=(2500,),
+        default_n=1024, full_n=(2500,), extra_variants=(MPM_NO_AV,),
         anchors=(
             Anchor("PySPH EDAC (another scheme: no suite counterpart)",
-                   ("mpm", "mpm_mm", "mpm_cd", "gsph", "gsph_hllc", "psph"), 2500,
+                   ("mpm", "mpm_a0", "mpm_mm", "mpm_cd", "gsph", "gsph_hllc", "psph"), 2500,
                    {"decay_rate_error": 0.0175, "l1_u": 0.020},
                    "decay error 1.75 %, L1(u) 2.0 %"),
         ),
@@ -250,7 +260,7 @@ def scene_runs(sc: Scene) -> list[RunSpec]:
         sets = () if n == preset else (f"particles.n={n}",)
         if n != sc.default_n:
             sets += (f"run.max_wall_s={FULL_WALL_S}",)
-        for v in VARIANTS:
+        for v in sc.variants:
             out.append(RunSpec(f"scene_{sc.name}_{v.key}_{n}", sc.config, v.scheme,
                                sets + v.overrides, label=v.label,
                                side=SceneRun(sc.name, v.key, n),
