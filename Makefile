@@ -53,7 +53,7 @@ $(PEERS_STAMP):
 # JAX-SPH 0.1.0 beside them, on the Taylor-Green vortex. It declares
 # Requires-Python <= 3.11 (which excludes 3.11.1 and later) and pins jax
 # 0.4.29, so it gets a Python 3.10 or 3.9 of its own: the first of these
-# that runs (JAXSPH_PY=... to choose); with none, make peers skips JAX-SPH.
+# that runs (JAXSPH_PY=... to choose); with none, make peers-jaxsph skips it.
 JAXSPH_VENV := .venv-peers-jaxsph
 JAXSPH_STAMP := $(JAXSPH_VENV)/.installed
 JAXSPH_PY ?= $(firstword $(foreach p,python3.10 python3.9 $(wildcard $(HOME)/.pyenv/versions/3.10*/bin/python3.10),$(shell $(p) -c "import sys; print(sys.executable)" 2>/dev/null)))
@@ -66,7 +66,14 @@ $(JAXSPH_STAMP):
 	  $(JAXSPH_VENV)/bin/pip install -q jax-sph==0.1.0 && touch $(JAXSPH_STAMP); \
 	fi
 
-.PHONY: peers
-peers: $(STAMP) $(PEERS_STAMP) $(JAXSPH_STAMP)
-	$(BIN)/python -m psph_bench.peers --python $(PEERS_VENV)/bin/python \
-	  --jaxsph-python $(JAXSPH_VENV)/bin/python
+# The suite's venv and PySPH's build go side by side (the build is one
+# core's work for minutes); then PySPH's runs, two at a time.
+.PHONY: peers peers-jaxsph
+peers:
+	$(MAKE) -j2 $(STAMP) $(PEERS_STAMP)
+	$(BIN)/python -m psph_bench.peers --code pysph --python $(PEERS_VENV)/bin/python
+
+# JAX-SPH's two Taylor-Green runs (its own threads; about as long as all of
+# make peers on 2 cores), kept out of make peers for that reason.
+peers-jaxsph: $(STAMP) $(JAXSPH_STAMP)
+	$(BIN)/python -m psph_bench.peers --code jaxsph --jaxsph-python $(JAXSPH_VENV)/bin/python

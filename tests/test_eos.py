@@ -32,7 +32,7 @@ def test_linear_eos_pressure_sound_speed_and_stored_work():
     eos.Linear(c0=C0, rho0=RHO0).fill(rho, e, 5 / 3, P, c)
     np.testing.assert_allclose(P, C0**2 * (rho - RHO0), rtol=1e-15)
     assert np.all(c == C0) and P[0] < 0.0
-    for r, ei in zip(rho, e):  # e(rho) = int_rho0^rho P/rho'^2 drho'
+    for r, ei in zip(rho, e, strict=True):  # e(rho) = int_rho0^rho P/rho'^2 drho'
         ref, _ = quad(lambda s: C0**2 * (s - RHO0) / s**2, RHO0, r, epsabs=1e-14)
         assert ei == pytest.approx(ref, rel=1e-10, abs=1e-15)
     assert e[1] == 0.0 and np.all(e >= 0.0)  # a minimum at rest density

@@ -154,6 +154,39 @@ def test_peer_runs_are_cached_and_listed(tmp_path):
     assert results(tmp_path / "nothing") == []
 
 
+def test_peer_runs_go_two_at_a_time_and_keep_their_order(monkeypatch, tmp_path):
+    """PySPH's single-threaded runs share the machine (--jobs at once, smallest
+    dt first); JAX-SPH's, which thread themselves, run alone; the records come
+    back in RUNS order."""
+    import threading
+    import time
+
+    from psph_bench.peers import driver
+
+    lock, live, seen, started = threading.Lock(), [], [], []
+
+    def fake(run, env, root, log=print):
+        with lock:
+            live.append(run)
+            started.append(run)
+            seen.append([r.code for r in live])
+        time.sleep(0.2)  # long enough for the pool to start its second
+        with lock:
+            live.remove(run)
+        return {"name": run.name}
+
+    monkeypatch.setattr(driver, "run_one", fake)
+    envs = {name: driver.Env(python="py") for name in driver.CODES}
+    recs = driver.run_all(list(driver.RUNS), envs, tmp_path, jobs=2)
+    assert [r["name"] for r in recs] == [r.name for r in driver.RUNS]
+    assert max(len(s) for s in seen) == 2  # two at once
+    assert all(s.count("jaxsph") == len(s) == 1 for s in seen if "jaxsph" in s)
+    pysph = [r for r in started if r.code == "pysph"]
+    assert pysph[0].dt == min(r.dt for r in pysph)  # the smallest dt starts first
+    driver.run_all(list(driver.RUNS), envs, tmp_path, jobs=1)
+    assert max(len(s) for s in seen[len(driver.RUNS):]) == 1
+
+
 PYSPH_SOD = REPO / "configs" / "peers" / "pysph_sod.yaml"
 
 

@@ -1,12 +1,18 @@
 """``make peers``: other SPH codes' own set-ups, run, timed and scored.
 
     python -m psph_bench.peers [--results DIR] [--python PY] [--jaxsph-python PY]
-                               [--only NAME ...] [--no-throughput]
+                               [--code NAME ...] [--only NAME ...] [--jobs N]
+                               [--no-throughput]
 
 The codes (``CODES``): PySPH 1.0b2's gas-dynamics examples (Sod, the blast
 wave) and JAX-SPH 0.1.0's weakly compressible SPH on the suite's
 Taylor--Green vortex (``psph_bench/peers/jaxsph_tgv.py``). A code whose
 interpreter is missing is skipped with a message; the others still run.
+``make peers`` runs PySPH's (``--code pysph``), ``make peers-jaxsph``
+JAX-SPH's (its two runs take about as long as all of PySPH's, install
+included). A code that runs single-threaded (PySPH) runs ``--jobs`` of its
+configurations at once (default 2, one per core of the machine it was
+built for); JAX-SPH's runs, which thread themselves, run one at a time.
 
 Each configuration runs in a directory of its own,
 
@@ -30,6 +36,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import math
 import re
 import shutil
 import statistics
@@ -37,6 +44,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -108,18 +116,19 @@ class Env:
     extra: dict = field(default_factory=dict)
 
 
-def _version(python: str, module: str, what: str, venv: str, dist: str) -> str:
+def _version(python: str, module: str, what: str, venv: str, dist: str,
+             target: str = "make peers") -> str:
     # The distribution's version (jax_sph has no __version__), after the
     # import: a package that is installed but does not import counts as absent.
     code = f"import importlib.metadata, {module}; print(importlib.metadata.version({dist!r}))"
     try:
         out = subprocess.run([python, "-c", code], capture_output=True, text=True)
     except OSError as exc:
-        raise LookupError(f"{python}: {exc.strerror}; `make peers` installs {what} "
+        raise LookupError(f"{python}: {exc.strerror}; `{target}` installs {what} "
                           f"into {venv}") from None
     if out.returncode != 0:
         raise LookupError(f"{python} has no {what} ({out.stderr.strip().splitlines()[-1:]}); "
-                          f"`make peers` installs it into {venv}")
+                          f"`{target}` installs it into {venv}")
     return out.stdout.strip()
 
 
@@ -182,7 +191,8 @@ def _pysph_spec(run: PeerRun, env: Env) -> dict:
 # --- JAX-SPH: jaxsph_tgv.py, output <dir>/traj_<k>.h5 and config.yaml ------
 
 def _jaxsph_version(python: str) -> str:
-    return _version(python, "jax_sph", "JAX-SPH", ".venv-peers-jaxsph", "jax-sph")
+    return _version(python, "jax_sph", "JAX-SPH", ".venv-peers-jaxsph", "jax-sph",
+                    "make peers-jaxsph")
 
 
 def _jaxsph_final(out_dir: Path) -> Path:
@@ -226,13 +236,15 @@ class PeerCode:
     final_output: Callable[[Path], Path]
     wall: Callable[[Path, str], float | None]          # its own solver time (out dir, log)
     steps_and_n: Callable[[Path], tuple[int, int]]
+    single_threaded: bool = True  # its runs may share the machine (--jobs at once)
 
 
 CODES = {c.name: c for c in (
     PeerCode("pysph", "PySPH", ".venv-peers", _pysph_version, _pysph_command, _pysph_spec,
              _final_output, _pysph_wall, _steps_and_n),
     PeerCode("jaxsph", "JAX-SPH", ".venv-peers-jaxsph", _jaxsph_version, _jaxsph_command,
-             _jaxsph_spec, _jaxsph_final, _jaxsph_wall, _jaxsph_steps_and_n),
+             _jaxsph_spec, _jaxsph_final, _jaxsph_wall, _jaxsph_steps_and_n,
+             single_threaded=False),
 )}
 
 
@@ -412,6 +424,33 @@ def run_throughput(env: Env, root: Path, pairs: int = PAIRS, log=print) -> dict:
     return out
 
 
+#: Configurations of a single-threaded code run at once (the 2-core machine's cores).
+JOBS = 2
+
+
+def run_all(runs: list[PeerRun], envs: dict[str, Env], root: Path, jobs: int = JOBS,
+            log=print) -> list[dict]:
+    """Every run's record, in the order of ``runs``.
+
+    A single-threaded code's runs go ``jobs`` at a time, smallest fixed dt
+    first (the rough cost order: Sod's dt = 1e-5, the longest, starts at
+    once instead of last); a threaded code's runs follow one at a time. Each run owns
+    its directory, so concurrent runs share nothing but the machine (each
+    one's wall time is its own solver's, from its own log).
+    """
+    shared = sorted((r for r in runs if CODES[r.code].single_threaded),
+                    key=lambda r: r.dt if r.dt is not None else math.inf)
+    recs: dict[PeerRun, dict] = {}
+    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+        for r, rec in zip(shared, pool.map(lambda r: run_one(r, envs[r.code], root, log),
+                                           shared), strict=True):
+            recs[r] = rec
+    for r in runs:
+        if r not in recs:
+            recs[r] = run_one(r, envs[r.code], root, log)
+    return [recs[r] for r in runs]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m psph_bench.peers", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -424,6 +463,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--only", action="append", default=[],
                     help="run only these (case/setting, e.g. sod/mpm, tg/sph, or throughput); "
                          "repeatable")
+    ap.add_argument("--code", action="append", default=[], choices=sorted(CODES),
+                    help="run only this code's configurations (repeatable; default: every code)")
+    ap.add_argument("--jobs", type=int, default=JOBS,
+                    help=f"configurations of a single-threaded code run at once (default {JOBS})")
     ap.add_argument("--no-throughput", action="store_true", help="skip the paired timing")
     ap.add_argument("--pairs", type=int, default=PAIRS, help="throughput pairs (default 3)")
     args = ap.parse_args(argv)
@@ -435,6 +478,8 @@ def main(argv: list[str] | None = None) -> int:
     pythons = {"pysph": args.python, "jaxsph": args.jaxsph_python}
     envs: dict[str, Env] = {}
     for name, code in CODES.items():
+        if args.code and name not in args.code:
+            continue
         env = Env(python=str(Path(pythons[name]).absolute()))
         try:
             env.version = code.version(env.python)
@@ -445,7 +490,7 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     runs = [r for r in RUNS if r.code in envs
             and (not args.only or f"{r.case}/{r.setting}" in args.only)]
-    recs = [run_one(r, envs[r.code], args.results) for r in runs]
+    recs = run_all(runs, envs, args.results, jobs=args.jobs)
     if ("pysph" in envs and not args.no_throughput
             and (not args.only or args.only == ["throughput"])):
         run_throughput(envs["pysph"], args.results, pairs=args.pairs)

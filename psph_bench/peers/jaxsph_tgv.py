@@ -3,7 +3,7 @@
     <jax-sph python> psph_bench/peers/jaxsph_tgv.py OUT_DIR [--dx 0.02] [--t-end 2]
                      [--solver SPH|RIE] [--tvf 0|1] [--write-every 100]
 
-This file is run by the interpreter that has JAX-SPH 0.1.0 (``make peers``
+This file is run by the interpreter that has JAX-SPH 0.1.0 (``make peers-jaxsph``
 installs it into ``.venv-peers-jaxsph``), never imported by the suite: it
 needs ``jax_sph`` and nothing of ``psph_bench``. JAX-SPH ships its library on
 the registry but its case set-ups (``cases/tgv.py``) only in its source
