@@ -15,7 +15,11 @@ results are identical where the extra terms are zero:
   dimensions (positions, velocities, dx and accelerations with y = z = 0,
   the general 3D cell search and three-component force loops, as a code that
   always works in 3D does; the kernel stays 1D): neighbour search plus MPM
-  force loop; the neighbours, r and a_x must be identical.
+  force loop; the neighbours, r and a_x must be identical;
+* Gresho (2D, inviscid): MPM's force loop against the same loop followed by
+  Taylor-Green's physical-viscosity pair loop at nu = 0 (what a code that
+  always carries a Navier-Stokes term computes); a and de/dt must be
+  bit-identical.
 
 Writes results/tables/scene_cost.{md,csv}. A measurement, not a test.
 """
@@ -148,6 +152,43 @@ def _tube_three_vectors() -> dict:
             "identical": identical}
 
 
+def _gresho_viscous_term() -> dict:
+    from psph_bench import config, viscosity
+    from psph_bench.cases import gresho
+    from psph_bench.schemes import SCHEMES, mpm
+    from psph_bench.solver import Simulation
+
+    cfg = config.load(config.CONFIG_DIR / "gresho.yaml")
+    sim = Simulation(cfg, SCHEMES["mpm"], gresho.setup(cfg, "mpm"))
+    for _ in range(5):
+        sim.step(cfg["t_end"])
+    nl, p = sim.nl, sim.params
+    out = {}
+    for with_nu in (False, True):
+        a = np.zeros((sim.n, sim.dim))
+        de = np.zeros(sim.n)
+
+        def call(with_nu=with_nu, a=a, de=de):
+            a[:] = 0.0
+            de[:] = 0.0
+            mpm._forces(sim.xe, sim.ve, sim.me, sim.ee, sim.He, sim.rhoe, sim.omegae, sim.Pe,
+                        sim.ce, nl.start, nl.nbr, nl.dx, nl.r, sim.n, sim.dim, sim.kid,
+                        p.alpha, p.beta, p.alpha_u, sim.energy, a, de)
+            if with_nu:  # what a code that always carries Navier-Stokes viscosity adds
+                viscosity.pair_loop(sim.ve, sim.me, sim.He, sim.rhoe, nl.start, nl.nbr, nl.dx,
+                                    nl.r, sim.n, sim.dim, sim.kid, 0.0, sim.energy, a, de)
+
+        call()
+        out[with_nu] = (_best(call), a.copy(), de.copy())
+    identical = bool(np.array_equal(out[False][1], out[True][1])
+                     and np.array_equal(out[False][2], out[True][2]))
+    return {"scene": f"Gresho (2D, inviscid, MPM, {sim.n} particles, N_ngb 40)",
+            "required": "force loop without a physical viscosity",
+            "all_terms": "Morris viscous term evaluated too (nu = 0: Taylor-Green's loop)",
+            "required_us": 1e6 * out[False][0], "all_terms_us": 1e6 * out[True][0],
+            "ratio": out[True][0] / out[False][0], "identical": identical}
+
+
 def _markdown(df) -> list[str]:
     def cell(v):
         return f"{v:.3g}" if isinstance(v, float) else str(v)
@@ -164,7 +205,8 @@ def main(argv: list[str] | None = None) -> int:
     from psph_bench.io import atomic_write_text, code_version
 
     numba.set_num_threads(1)
-    rows = [_settling_energy_terms(), _tube_periodic_search(), _tube_three_vectors()]
+    rows = [_settling_energy_terms(), _tube_periodic_search(), _tube_three_vectors(),
+            _gresho_viscous_term()]
     df = pd.DataFrame(rows)
     out = Path(argv[0] if argv else "results/tables")
     out.mkdir(parents=True, exist_ok=True)

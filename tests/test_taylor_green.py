@@ -278,3 +278,11 @@ def test_tiny_run(cli, tmp_path, scheme):
     assert np.all(rec["step"][:-1] % 2 == 0)
     assert rec["amplitude"][0] == pytest.approx(1.0, rel=1e-12)
     assert np.all(rec["amplitude"][1:] < 1.0)  # it decays
+
+
+def test_the_viscous_loop_at_nu_zero_changes_nothing_in_an_inviscid_scene():
+    """scene_cost's row: the cost of the term is measured where it adds exactly zero."""
+    from psph_bench import scene_cost
+
+    row = scene_cost._gresho_viscous_term()
+    assert row["identical"] and row["all_terms_us"] > 0.0
