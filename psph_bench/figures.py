@@ -731,6 +731,7 @@ def fig_taylor_green(panels: list[dict], info: dict, title: str) -> Figure:
             ok = np.isfinite(A) & (A > 0)
             rate = m.get("decay_rate")
             ax.semilogy(t[ok], A[ok], color=colour(p["scheme"]), lw=1.3,
+                        ls=p.get("linestyle", "-"),
                         label=p["title"] + (f" (rate {rate:.3g})" if rate is not None else "")
                         + ("" if p.get("status") == "stable" else f", {p.get('status')}"))
         if b is not None:

@@ -445,17 +445,23 @@ def _figure_source(sc: Scene, g: Gathered, variant: str) -> tuple[RunSpec, Entry
 
 
 def scene_figure(sc: Scene, g: Gathered):
-    """The scene's figure: each scheme's default, at the highest count that ran."""
+    """The scene's figure: each scheme's default, at the highest count that ran,
+    and the scene's own extra variants (drawn dotted, under their labels)."""
     panels, cfg = [], None
-    for key in DEFAULTS:
+    extra = {v.key for v in sc.extra_variants}
+    for key in (*DEFAULTS, *(v.key for v in sc.extra_variants)):
         got = _figure_source(sc, g, key)
         if got is None:
             continue
         spec, e = got
         cfg = cfg or e.cfg
-        panels.append(scene_panel(e.summary, e.run_dir, e.cfg, scheme_label(spec.scheme),
-                                  _lattice(e.summary.get("n_particles") or spec.side.n),
-                                  snapshots=not e.committed))
+        title = VARIANT[key].label if key in extra else scheme_label(spec.scheme)
+        panel = scene_panel(e.summary, e.run_dir, e.cfg, title,
+                            _lattice(e.summary.get("n_particles") or spec.side.n),
+                            snapshots=not e.committed)
+        if key in extra:
+            panel["linestyle"] = ":"
+        panels.append(panel)
     if not panels:
         return None
     case = cfg["case"]
@@ -472,8 +478,10 @@ def build_scene(sc: Scene, b: Build) -> None:
     fig_name = f"scene_{sc.name}.png"
     fig = scene_figure(sc, g)
     if fig is not None:
+        also = "".join(f"; dotted: {v.label}" for v in sc.extra_variants)
         b.figure(fig_name, fig, f"{sc.title}: each scheme's default at the highest particle "
-                 "count this build ran (particles as points; exact answer as the black line).")
+                 f"count this build ran{also} (particles as points; exact answer as the "
+                 "black line).")
     full_counts = ", ".join(_lattice(n) for n in dict.fromkeys((*sc.full_n, *sc.ladder))
                             if n != sc.default_n)
     met = sum(ln.count(": as accurate or more") for ln in lines)
