@@ -42,7 +42,7 @@ def _done_dirs(root):
 
 def _check_index_agrees(root, name):
     """Every index row is a completed run whose summary says the same; every run is indexed."""
-    df = pd.read_csv(root / "sweeps" / name / "index.csv")
+    df = pd.read_csv(root / "sweeps" / name / "index.csv", dtype={"hash": str})
     for row in df.to_dict("records"):
         d = root / row["run_dir"]
         assert (d / "DONE").exists(), row["run_dir"]
@@ -300,7 +300,7 @@ def test_refinement_bisects_both_edges_to_adjacent_counts(write_yaml, tmp_path):
     n_mpm = int((df.scheme == "mpm").sum())
     assert (out["runs"], out["ran"], out["skipped"]) == (n_mpm, 0, n_mpm)
     assert not out["complete"]
-    index = pd.read_csv(root / "sweeps" / "ref" / "index.csv")
+    index = pd.read_csv(root / "sweeps" / "ref" / "index.csv", dtype={"hash": str})
     assert set(index.scheme) == {"mpm", "gsph"} and str(gone.relative_to(root)) not in set(
         index.run_dir)
 
@@ -381,7 +381,7 @@ def test_undefined_metric_in_a_real_sweep_is_an_empty_cell(cli, write_yaml, tmp_
     r = cli("sweep", spec, "--set", "right.p=1.0", "--results", root, "--workers", "1", "--json")
     out = _json_out(r)
     assert (out["ran"], out["failed"]) == (1, 0) and out["complete"]
-    df = pd.read_csv(out["index"])
+    df = pd.read_csv(out["index"], dtype={"hash": str})
     run = json.loads((root / df.run_dir[0] / "summary.json").read_text())
     assert run["metrics"]["r2_u"] is None and pd.isna(df.r2_u[0])
     assert "start sod/mpm" in r.stderr and "1/1 sod/mpm" in r.stderr

@@ -136,7 +136,7 @@ def test_undefined_metrics_are_empty_cells_and_undefined_in_progress(tmp_path, c
     state.finish(p.run_dir, summary)
     info = state.write()
     assert info["done"] == 1
-    df = pd.read_csv(root / "sweeps" / "undef" / "index.csv")
+    df = pd.read_csv(root / "sweeps" / "undef" / "index.csv", dtype={"hash": str})
     assert df.loc[0, "l1_rho"] == pytest.approx(1e-3)
     assert df[["r2_rho", "r2_u", "w_cd_u", "total_s"]].isna().all(axis=None)
     text = (root / "sweeps" / "undef" / "index.csv").read_text().splitlines()

@@ -292,7 +292,9 @@ def load_committed(spec: SweepSpec, root: Path) -> SweepData | None:
     index = base / "sweeps" / name / "index.csv"
     if not index.exists():
         return None
-    df = pd.read_csv(index, keep_default_na=False, na_values=[""])
+    # A run hash such as 5621e96631 reads as a float (inf) unless it is kept a string.
+    df = pd.read_csv(index, keep_default_na=False, na_values=[""],
+                     dtype={"hash": str, "run_dir": str})
     summaries = []
     for _, row in df.iterrows():
         rd = row.get("run_dir")
