@@ -45,36 +45,56 @@ def _best(f, reps: int = 20, rounds: int = 5) -> float:
     return best
 
 
-def _settling_energy_terms() -> dict:
+def _mpm_state(preset: str, sets: list[str] | None = None, steps: int = 5):
+    """An MPM simulation of ``preset`` a few steps in (a state with velocities)."""
     from psph_bench import config
-    from psph_bench.cases import settling
-    from psph_bench.schemes import SCHEMES, mpm
+    from psph_bench.cases import CASES
+    from psph_bench.schemes import SCHEMES
     from psph_bench.solver import Simulation
 
-    cfg = config.load(config.CONFIG_DIR / "settling.yaml", ["neighbours.mpm=50"])
-    sim = Simulation(cfg, SCHEMES["mpm"], settling.setup(cfg, "mpm"))
-    for _ in range(5):  # a state with velocities
+    cfg = config.load(config.CONFIG_DIR / preset, sets or [])
+    sim = Simulation(cfg, SCHEMES["mpm"], CASES[cfg["case"]].setup(cfg, "mpm"))
+    for _ in range(steps):
         sim.step(cfg["t_end"])
+    return sim
+
+
+def _mpm_force_loop(sim, energy: bool, a: np.ndarray, de: np.ndarray) -> None:
+    """MPM's force loop on the simulation's current extended arrays and list."""
+    from psph_bench.schemes import mpm
+
     nl, p = sim.nl, sim.params
-    out = {}
-    for energy in (False, True):
+    mpm._forces(sim.xe, sim.ve, sim.me, sim.ee, sim.He, sim.rhoe, sim.omegae, sim.Pe, sim.ce,
+                nl.start, nl.nbr, nl.dx, nl.r, sim.n, sim.dim, sim.kid, p.alpha, p.beta,
+                p.alpha_u, energy, a, de)
+
+
+def _time_paths(sim, required, all_terms):
+    """Best time of each path, each filling (a, de) from zero, and what each filled."""
+    out = []
+    for path in (required, all_terms):
         a = np.zeros((sim.n, sim.dim))
         de = np.zeros(sim.n)
 
-        def call(energy=energy, a=a, de=de):
+        def call(path=path, a=a, de=de):
             a[:] = 0.0
-            mpm._forces(sim.xe, sim.ve, sim.me, sim.ee, sim.He, sim.rhoe, sim.omegae, sim.Pe,
-                        sim.ce, nl.start, nl.nbr, nl.dx, nl.r, sim.n, sim.dim, sim.kid,
-                        p.alpha, p.beta, p.alpha_u, energy, a, de)
+            de[:] = 0.0
+            path(a, de)
 
         call()
-        out[energy] = (_best(call), a.copy())
-    identical = bool(np.array_equal(out[False][1], out[True][1]))
+        out.append((_best(call), a.copy(), de.copy()))
+    return out
+
+
+def _settling_energy_terms() -> dict:
+    sim = _mpm_state("settling.yaml", ["neighbours.mpm=50"])
+    (t0, a0, _), (t1, a1, _) = _time_paths(sim, lambda a, de: _mpm_force_loop(sim, False, a, de),
+                                           lambda a, de: _mpm_force_loop(sim, True, a, de))
     return {"scene": "settling (2D, MPM, 980 particles, N_ngb 50)",
             "required": "force loop without the energy equation",
             "all_terms": "energy equation evaluated too (pdV, heating, conduction)",
-            "required_us": 1e6 * out[False][0], "all_terms_us": 1e6 * out[True][0],
-            "ratio": out[True][0] / out[False][0], "identical": identical}
+            "required_us": 1e6 * t0, "all_terms_us": 1e6 * t1, "ratio": t1 / t0,
+            "identical": bool(np.array_equal(a0, a1))}
 
 
 def _tube_periodic_search() -> dict:
@@ -153,40 +173,23 @@ def _tube_three_vectors() -> dict:
 
 
 def _gresho_viscous_term() -> dict:
-    from psph_bench import config, viscosity
-    from psph_bench.cases import gresho
-    from psph_bench.schemes import SCHEMES, mpm
-    from psph_bench.solver import Simulation
+    from psph_bench import viscosity
 
-    cfg = config.load(config.CONFIG_DIR / "gresho.yaml")
-    sim = Simulation(cfg, SCHEMES["mpm"], gresho.setup(cfg, "mpm"))
-    for _ in range(5):
-        sim.step(cfg["t_end"])
-    nl, p = sim.nl, sim.params
-    out = {}
-    for with_nu in (False, True):
-        a = np.zeros((sim.n, sim.dim))
-        de = np.zeros(sim.n)
+    sim = _mpm_state("gresho.yaml")
+    nl = sim.nl
 
-        def call(with_nu=with_nu, a=a, de=de):
-            a[:] = 0.0
-            de[:] = 0.0
-            mpm._forces(sim.xe, sim.ve, sim.me, sim.ee, sim.He, sim.rhoe, sim.omegae, sim.Pe,
-                        sim.ce, nl.start, nl.nbr, nl.dx, nl.r, sim.n, sim.dim, sim.kid,
-                        p.alpha, p.beta, p.alpha_u, sim.energy, a, de)
-            if with_nu:  # what a code that always carries Navier-Stokes viscosity adds
-                viscosity.pair_loop(sim.ve, sim.me, sim.He, sim.rhoe, nl.start, nl.nbr, nl.dx,
-                                    nl.r, sim.n, sim.dim, sim.kid, 0.0, sim.energy, a, de)
+    def with_nu(a, de):  # what a code that always carries Navier-Stokes viscosity adds
+        _mpm_force_loop(sim, sim.energy, a, de)
+        viscosity.pair_loop(sim.ve, sim.me, sim.He, sim.rhoe, nl.start, nl.nbr, nl.dx, nl.r,
+                            sim.n, sim.dim, sim.kid, 0.0, sim.energy, a, de)
 
-        call()
-        out[with_nu] = (_best(call), a.copy(), de.copy())
-    identical = bool(np.array_equal(out[False][1], out[True][1])
-                     and np.array_equal(out[False][2], out[True][2]))
+    (t0, a0, d0), (t1, a1, d1) = _time_paths(
+        sim, lambda a, de: _mpm_force_loop(sim, sim.energy, a, de), with_nu)
     return {"scene": f"Gresho (2D, inviscid, MPM, {sim.n} particles, N_ngb 40)",
             "required": "force loop without a physical viscosity",
             "all_terms": "Morris viscous term evaluated too (nu = 0: Taylor-Green's loop)",
-            "required_us": 1e6 * out[False][0], "all_terms_us": 1e6 * out[True][0],
-            "ratio": out[True][0] / out[False][0], "identical": identical}
+            "required_us": 1e6 * t0, "all_terms_us": 1e6 * t1, "ratio": t1 / t0,
+            "identical": bool(np.array_equal(a0, a1) and np.array_equal(d0, d1))}
 
 
 def _markdown(df) -> list[str]:
