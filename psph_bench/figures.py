@@ -630,16 +630,13 @@ def fig_kelvin_helmholtz(panels: list[dict], info: dict, title: str) -> Figure:
         lin = None
         anchor = None
         for p in panels:
-            s = p.get("series")
             m = p.get("metrics") or {}
             lin = m.get("growth_rate_linear", lin)
-            if not s or "mode_amplitude" not in s:
+            got = _log_series(ax, p, "mode_amplitude", f"{p['title']}" + (
+                f" ({m['growth_rate']:.3g})" if m.get("growth_rate") is not None else ""))
+            if got is None:
                 continue
-            t, M = np.asarray(s["t"], float), np.asarray(s["mode_amplitude"], float)
-            ok = np.isfinite(M) & (M > 0)
-            ax.semilogy(t[ok], M[ok], color=colour(p["scheme"]), lw=1.3,
-                        label=f"{p['title']}" + (f" ({m['growth_rate']:.3g})"
-                                                 if m.get("growth_rate") is not None else ""))
+            t, M = got
             win = m.get("fit_window") or []
             if anchor is None and len(win) == 2 and win[0] is not None and np.isfinite(win[0]):
                 k = int(np.argmin(np.abs(t - win[0])))
@@ -716,23 +713,30 @@ def fig_noh(panels: list[dict], info: dict, title: str) -> Figure:
                            "exact (closed form)", line)
 
 
+def _log_series(ax, p: dict, key: str, label: str):
+    """Draw a panel's positive ``series[key]`` against t on a log axis (the
+    scheme's colour, the panel's ``linestyle``); (t, y) drawn from, or None."""
+    s = p.get("series")
+    if not s or key not in s:
+        return None
+    t, y = np.asarray(s["t"], float), np.asarray(s[key], float)
+    ok = np.isfinite(y) & (y > 0)
+    ax.semilogy(t[ok], y[ok], color=colour(p["scheme"]), lw=1.3, ls=p.get("linestyle", "-"),
+                label=label)
+    return t, y
+
+
 def fig_taylor_green(panels: list[dict], info: dict, title: str) -> Figure:
     """Taylor-Green: every run's vortex amplitude A(t) against the exact e^{bt}."""
     with style():
         fig, ax = plt.subplots(figsize=(6.6, 4.4))
         b = None
         for p in panels:
-            s = p.get("series")
             m = p.get("metrics") or {}
             b = m.get("decay_rate_exact", b)
-            if not s or "amplitude" not in s:
-                continue
-            t, A = np.asarray(s["t"], float), np.asarray(s["amplitude"], float)
-            ok = np.isfinite(A) & (A > 0)
             rate = m.get("decay_rate")
-            ax.semilogy(t[ok], A[ok], color=colour(p["scheme"]), lw=1.3,
-                        ls=p.get("linestyle", "-"),
-                        label=p["title"] + (f" (rate {rate:.3g})" if rate is not None else "")
+            _log_series(ax, p, "amplitude",
+                        p["title"] + (f" (rate {rate:.3g})" if rate is not None else "")
                         + ("" if p.get("status") == "stable" else f", {p.get('status')}"))
         if b is not None:
             tt = np.linspace(0.0, info["t"], 100)
