@@ -85,7 +85,7 @@ class Anchor:
 
     setting: str                # PySPH's scheme and setting, as measured
     variants: tuple[str, ...]   # the suite's variants it is compared with
-    n: int                      # particles of PySPH's run
+    n: int                      # the particles.n that meets PySPH's resolution
     values: dict[str, float]    # metric key -> value (in the suite metric's units)
     quoted: str = ""            # how docs/scenes.md states it, where it differs
 
@@ -344,7 +344,9 @@ def scene_rows(sc: Scene, g: Gathered) -> tuple[list[dict], list[str]]:
         for mt in sc.metrics:
             rec[mt.label] = _value(m.get(mt.key)) if s and s["status"] not in NO_RESULT else None
         rec["wall s"] = (s or {}).get("wall_s")
-        here = anchors_for(sc, side.variant, n_used if s else side.n)
+        # Matched by the count asked for (the plan's particles.n, which the scene
+        # sets to the anchor's): a lattice cut to a disc (Noh) uses a few more.
+        here = anchors_for(sc, side.variant, side.n)
         quoted, said = [], []
         for a in here:
             quoted.append(f"{a.setting}: " + (a.quoted or ", ".join(
