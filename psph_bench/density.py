@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from numba import njit, prange
 
-from psph_bench.kernels import V_D, dWdH, w_q
+from psph_bench.kernels import V_D, _hpow, dw_q, w_q
 
 
 def eta_for_neighbours(n_ngb: float, dim: int) -> float:
@@ -20,17 +20,25 @@ def eta_for_neighbours(n_ngb: float, dim: int) -> float:
 
 @njit(cache=True, inline="always")
 def _sums(i, H, m, start, nbr, r, dim, kid):
-    """rho_sum and d rho_sum / dH at particle i for support H (self included)."""
-    Hd = H**dim
-    rho = m[i] * w_q(0.0, dim, kid) / Hd
-    drho = m[i] * dWdH(0.0, H, dim, kid)
+    """rho_sum and d rho_sum / dH at particle i for support H (self included).
+
+    W = w_q(q)/H^d and dW/dH = -(d w_q + q dw_q)/H^(d+1) (kernels.dWdH): the
+    sums are taken over m_j w_q and m_j (d w_q + q dw_q) and scaled once,
+    with q = r/H as r times 1/H, so the loop holds no division.
+    """
+    iH = 1.0 / H
+    w0 = w_q(0.0, dim, kid)
+    sw = m[i] * w0
+    sd = m[i] * (dim * w0)  # q dw_q vanishes at q = 0
     for k in range(start[i], start[i + 1]):
-        q = r[k] / H
+        q = r[k] * iH
         if q < 1.0:
-            j = nbr[k]
-            rho += m[j] * w_q(q, dim, kid) / Hd
-            drho += m[j] * dWdH(q, H, dim, kid)
-    return rho, drho
+            mj = m[nbr[k]]
+            w = w_q(q, dim, kid)
+            sw += mj * w
+            sd += mj * (dim * w + q * dw_q(q, dim, kid))
+    iHd = 1.0 / _hpow(H, dim)
+    return sw * iHd, -sd * iHd * iH
 
 
 @njit(cache=True, parallel=True)

@@ -13,15 +13,18 @@ from numba import njit
 
 
 @njit(cache=True, inline="always")
-def viscosity(vr, ci, cj, rho_bar, alpha, beta, Fbar):
+def viscosity(vr, ci, cj, irho_bar, alpha, beta, Fbar):
     """(acceleration magnitude along e_ij per unit m_j, heating of i per unit m_j).
 
     v_sig = (c_i + c_j - beta v_ij.e_ij)/2 (Price's ndspmhd; PySPH).
+    ``irho_bar`` is 1/rho_bar, rho_bar = (rho_i + rho_j)/2: the pair loops
+    form one reciprocal per pair and multiply (a division costs several
+    multiplications, and these loops are the run's hot spot).
     """
     if vr >= 0.0:
         return 0.0, 0.0
     vsig = 0.5 * (ci + cj - beta * vr)
-    k = alpha * vsig / rho_bar * Fbar  # <= 0
+    k = alpha * vsig * irho_bar * Fbar  # <= 0
     return k * vr, -0.5 * k * vr * vr
 
 
@@ -36,7 +39,8 @@ def signal_term(vr, ci, cj, beta):
 
 
 @njit(cache=True, inline="always")
-def conduction(ei, ej, Pi, Pj, rho_bar, alpha_u, Fbar):
-    """de_i/dt per unit m_j, v_sig,u = sqrt(|P_i - P_j| / rho_bar) (Price 2008)."""
-    vsig_u = np.sqrt(abs(Pi - Pj) / rho_bar)
-    return alpha_u * vsig_u / rho_bar * (ei - ej) * Fbar
+def conduction(ei, ej, Pi, Pj, irho_bar, alpha_u, Fbar):
+    """de_i/dt per unit m_j, v_sig,u = sqrt(|P_i - P_j| / rho_bar) (Price 2008);
+    ``irho_bar`` = 1/rho_bar as in :func:`viscosity`."""
+    vsig_u = np.sqrt(abs(Pi - Pj) * irho_bar)
+    return alpha_u * vsig_u * irho_bar * (ei - ej) * Fbar

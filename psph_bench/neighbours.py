@@ -261,30 +261,56 @@ def _count(n_query, nchunk, maxc, xs, Hs, js, cstart, nc, m, tc, tk, shimg, kapp
 
 
 @njit(cache=True)
-def _sort_candidates(nk, key0, qv0, key, qv):
-    """key[:nk], qv[:nk] = key0, qv0 ordered by key (keys are unique: one
-    entry per particle and image).
+def _merge(sk, sq, dk, dq, lo, mid, hi):
+    """dk/dq[lo:hi] = the merge of the sorted runs sk[lo:mid] and sk[mid:hi]."""
+    a, b = lo, mid
+    for t in range(lo, hi):
+        if b >= hi or (a < mid and sk[a] < sk[b]):
+            dk[t] = sk[a]
+            dq[t] = sq[a]
+            a += 1
+        else:
+            dk[t] = sk[b]
+            dq[t] = sq[b]
+            b += 1
 
-    Short sets (most cells of a short-range list, such as P-SPH's control
-    lists) by insertion, without the allocation an argsort makes per cell:
-    a build at 0.8 spacings went 0.65 -> 0.38 ms at 980 particles in 2D.
+
+@njit(cache=True)
+def _sort_candidates(nk, key0, qv0, key, qv, runs):
+    """key[:nk], qv[:nk] = key0, qv0 ordered by key (keys are unique: one
+    entry per particle and image); key0 and qv0 are overwritten.
+
+    A natural merge sort: the candidates arrive as one ascending run per
+    cell image (a cell's particles are in j order, the image fixed), so
+    merging runs pairwise sorts them in log2(3^d) passes, with no
+    allocation. np.argsort per cell made the fill pass 6x the count pass.
+    ``runs`` is a buffer of at least nk + 1 entries.
     """
-    if nk > 32:
-        perm = np.argsort(key0[:nk])
+    nr = 0
+    runs[0] = 0
+    for t in range(1, nk):
+        if key0[t] < key0[t - 1]:
+            nr += 1
+            runs[nr] = t
+    nr += 1
+    runs[nr] = nk
+    sk, sq, dk, dq = key0, qv0, key, qv
+    while nr > 1:
+        w = 0
+        for u in range(0, nr, 2):
+            lo = runs[u]
+            hi = runs[u + 2] if u + 2 <= nr else runs[u + 1]
+            mid = runs[u + 1] if u + 2 <= nr else hi
+            _merge(sk, sq, dk, dq, lo, mid, hi)
+            runs[w] = lo  # w <= u: runs not yet read are untouched
+            w += 1
+        runs[w] = nk
+        nr = w
+        sk, sq, dk, dq = dk, dq, sk, sq
+    if sk is not key:  # the sorted run ended in key0
         for t in range(nk):
-            key[t] = key0[perm[t]]
-            qv[t] = qv0[perm[t]]
-        return
-    for t in range(nk):
-        k = key0[t]
-        q = qv0[t]
-        u = t
-        while u > 0 and key[u - 1] > k:
-            key[u] = key[u - 1]
-            qv[u] = qv[u - 1]
-            u -= 1
-        key[u] = k
-        qv[u] = q
+            key[t] = sk[t]
+            qv[t] = sq[t]
 
 
 @njit(cache=True, parallel=True)
@@ -304,6 +330,9 @@ def _fill(
         key = np.empty(maxc, np.int64)
         qv = np.empty(maxc, np.int64)
         sj = np.empty(maxc, np.int64)
+        acc = np.empty(maxc, np.int64)
+        ok = np.empty(maxc, np.int64)
+        runs = np.empty(maxc + 1, np.int64)
         sx = np.empty((3, maxc))
         sh = np.empty((3, maxc))
         sH = np.empty(maxc)
@@ -311,7 +340,7 @@ def _fill(
             if cstart[c + 1] == cstart[c]:
                 continue
             nk = _gather(c, cstart, nc, m, tc, tk, js, bits, key0, qv0)
-            _sort_candidates(nk, key0, qv0, key, qv)
+            _sort_candidates(nk, key0, qv0, key, qv, runs)
             for t in range(nk):
                 sj[t] = key[t] >> (3 * bits)
             _load(nk, key, qv, xs, Hs, shimg, mask, sx, sh, sH)
@@ -323,31 +352,40 @@ def _fill(
                 Hi = Hs[p]
                 selfkey = (i << (3 * bits)) | zimg
                 off = start[i]
-                cnt = start[i + 1] - off
-                n = 0
+                # Accepted candidates' slots first (one store per candidate, in
+                # a loop the compiler keeps tight), then the row's entries from
+                # them: the same expressions, so dx and r are the count pass's
+                # numbers bit for bit. Writing every candidate's four values
+                # branch-free made this pass 6x the count pass.
                 for t in range(nk):
                     d0 = (xi0 - sx[0, t]) + sh[0, t]
                     d1 = (xi1 - sx[1, t]) + sh[1, t]
                     d2 = (xi2 - sx[2, t]) + sh[2, t]
-                    rr = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
                     Hj = sH[t]
                     Rij = kappa * (Hj if Hj > Hi else Hi)
-                    # Branch-free compaction: write every candidate at slot n and
-                    # advance n only on acceptance (n < cnt keeps the row's bounds).
-                    if n < cnt:
-                        e = off + n
-                        nbr[e] = sj[t]
-                        if dim == 2:
-                            dx[e, 0] = d1
-                            dx[e, 1] = d2
-                        elif dim == 3:
-                            dx[e, 0] = d0
-                            dx[e, 1] = d1
-                            dx[e, 2] = d2
-                        else:
-                            dx[e, 0] = d2
-                        r[e] = rr
-                    n += (rr < Rij) & (key[t] != selfkey)
+                    ok[t] = (math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) < Rij) & (key[t] != selfkey)
+                n = 0
+                for t in range(nk):
+                    acc[n] = t
+                    n += ok[t]
+                n = min(n, start[i + 1] - off)  # equal; the bound guards the row
+                for u in range(n):
+                    t = acc[u]
+                    e = off + u
+                    d0 = (xi0 - sx[0, t]) + sh[0, t]
+                    d1 = (xi1 - sx[1, t]) + sh[1, t]
+                    d2 = (xi2 - sx[2, t]) + sh[2, t]
+                    nbr[e] = sj[t]
+                    if dim == 2:
+                        dx[e, 0] = d1
+                        dx[e, 1] = d2
+                    elif dim == 3:
+                        dx[e, 0] = d0
+                        dx[e, 1] = d1
+                        dx[e, 2] = d2
+                    else:
+                        dx[e, 0] = d2
+                    r[e] = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
 
 
 @njit(cache=True)
@@ -545,6 +583,32 @@ def _build_sorted(x: np.ndarray, H: np.ndarray, kappa: float, n_query: int) -> N
 # Python-level API.
 
 
+class ListBuffers:
+    """Entry storage a caller reuses from one build to the next.
+
+    A list's arrays are megabytes (2e5 entries: 6 MB), and fresh arrays that
+    large come from the OS as untouched pages: the first write to each page
+    faults. On Gresho 64^2 those faults were 4 of the 11 ms of a build. Pages
+    already written once cost nothing, so a caller that builds every few
+    steps keeps two of these and alternates (the list of the previous build
+    stays intact while the next is written). Grows by a quarter beyond need.
+    """
+
+    def __init__(self) -> None:
+        self.nbr = np.empty(0, np.int64)
+        self.dx = np.empty((0, 1))
+        self.r = np.empty(0)
+
+    def take(self, npairs: int, dim: int):
+        """Views of npairs entries (C-contiguous, as fresh arrays would be)."""
+        if self.nbr.size < npairs or self.dx.shape[1] != dim:
+            cap = npairs + npairs // 4 + 64
+            self.nbr = np.empty(cap, np.int64)
+            self.dx = np.empty((cap, dim))
+            self.r = np.empty(cap)
+        return self.nbr[:npairs], self.dx[:npairs], self.r[:npairs]
+
+
 def _prepare(x, H, kappa, box_lo, box_hi, periodic, n_query):
     """Validate; return wrapped 3-slot positions and per-slot box data."""
     x = np.asarray(x, dtype=np.float64)
@@ -639,6 +703,7 @@ def build(
     box_hi: Sequence[float] | np.ndarray,
     periodic: Sequence[bool] | np.ndarray,
     n_query: int | None = None,
+    out: ListBuffers | None = None,
 ) -> NeighbourList:
     """Neighbour list by compiled cell lists.
 
@@ -652,6 +717,9 @@ def build(
     periodic : (dim,) bool, periodic axes
     n_query : int, rows are built for particles 0..n_query-1 (default N); all N
         particles are candidates (e.g. mirror ghosts at the end)
+    out : ListBuffers, storage to write the entries into (the list returned
+        is then a view of it, valid until ``out`` serves another build);
+        default fresh arrays. Not used by the 1D sorted sweep.
 
     Returns
     -------
@@ -691,9 +759,10 @@ def build(
     start = np.zeros(n_query + 1, np.int64)
     np.cumsum(counts, out=start[1:])
     npairs = int(start[-1])
-    nbr = np.empty(npairs, np.int64)
-    dx = np.empty((npairs, dim))
-    r = np.empty(npairs)
+    if out is None:
+        nbr, dx, r = np.empty(npairs, np.int64), np.empty((npairs, dim)), np.empty(npairs)
+    else:
+        nbr, dx, r = out.take(npairs, dim)
     _fill(n_query, *args, start, nbr, dx, r)
     return NeighbourList(start, nbr, dx, r)
 
@@ -795,7 +864,9 @@ def reuse_open(x, x0, H_need, H_build, kappa, src, wall, x_ext, start, nbr, dx, 
 
 @njit(cache=True, parallel=True)
 def image_shifts(x0, start, nbr, dx, L, s):
-    """Write into ``s`` (int64, one row per entry) each entry's image shift
+    """Write into ``s`` (int8, one row per entry: shifts are a few box
+    lengths at most, and the pass that reads them every step is
+    memory-bound) each entry's image shift
     (an integer per axis) in a list built at positions x0.
 
     dx = (x0_i - x0_j) + s L on the axes with L > 0 (periodic; 0 elsewhere), so
@@ -871,20 +942,39 @@ def reuse_periodic(x, x0, dwrap, H_need, H_build, kappa, L, hi, start, nbr, shif
         return False
     if not shift_ready:
         image_shifts(x0, start, nbr, dx, L, shift)
+    # The axes spelt out (dim is 1 to 3): a loop over them cost this pass,
+    # which runs every step, a third more on Gresho 64^2.
+    L0 = L[0]
+    L1 = L[1] if dim > 1 else 0.0
+    L2 = L[2] if dim > 2 else 0.0
     for i in prange(n):  # rows are disjoint: no races
+        w0 = dwrap[i, 0]
+        w1 = dwrap[i, 1] if dim > 1 else 0
+        w2 = dwrap[i, 2] if dim > 2 else 0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
-            s = 0.0
-            for a in range(dim):
-                d = x[i, a] - x[j, a]
-                if L[a] > 0.0:
-                    d = d + np.float64(shift[k, a] + dwrap[i, a] - dwrap[j, a]) * L[a]
-                else:
-                    d = d + 0.0
-                dx[k, a] = d
+            d = _image_d(x[i, 0] - x[j, 0], shift[k, 0] + w0 - dwrap[j, 0], L0)
+            dx[k, 0] = d
+            s = d * d
+            if dim > 1:
+                d = _image_d(x[i, 1] - x[j, 1], shift[k, 1] + w1 - dwrap[j, 1], L1)
+                dx[k, 1] = d
+                s += d * d
+            if dim > 2:
+                d = _image_d(x[i, 2] - x[j, 2], shift[k, 2] + w2 - dwrap[j, 2], L2)
+                dx[k, 2] = d
                 s += d * d
             r[k] = np.sqrt(s)
     return True
+
+
+@njit(cache=True, inline="always")
+def _image_d(d, s, La):
+    """d + s L on a periodic axis (L > 0), d + 0.0 on another: the cell
+    search's sum, bit for bit (s L as float(s) * L)."""
+    if La > 0.0:
+        return d + np.float64(s) * La
+    return d + 0.0
 
 
 def spatial_order(x: np.ndarray, box_lo, box_hi, width: float) -> np.ndarray:

@@ -277,6 +277,7 @@ class Simulation:
         self.list_builds = 0
         self.list_reuses = 0
         self.list_short = 0  # density solves repeated on a list reaching H_search
+        self._list_buffers = (neighbours.ListBuffers(), neighbours.ListBuffers())
         self._m_ext: tuple = (None, None)
         self.n_at_bound = 0
         self.threads = _set_threads(cfg, self.n)
@@ -334,8 +335,11 @@ class Simulation:
         H_build = H_search * (1.0 + self.skin) if self.skin > 0.0 else H_search
         depth = kappa * float(H_build.max()) * 1.0001
         x_ext = self._extend(self.x, depth)
+        # Alternate two storages: this build never overwrites the list of the
+        # previous one (ListBuffers says why they are kept at all).
         nl = neighbours.build(x_ext, self.ghost(H_build), kappa, self.box_lo, self.box_hi,
-                              self.periodic, n_query=self.n)
+                              self.periodic, n_query=self.n,
+                              out=self._list_buffers[self.list_builds % 2])
         self.list_builds += 1
         self._kept = None
         if self.skin > 0.0 and not any(self.periodic):
@@ -343,7 +347,7 @@ class Simulation:
         elif self.skin > 0.0:
             self._kept = _KeptList(self.x.copy(), H_build, self.src, self.wall, nl,
                                    self.wraps.copy(),
-                                   np.empty((nl.nbr.shape[0], self.dim), dtype=np.int64))
+                                   np.empty((nl.nbr.shape[0], self.dim), dtype=np.int8))
         return x_ext, nl
 
     def ghost(self, q: np.ndarray, parity: float = 1.0) -> np.ndarray:

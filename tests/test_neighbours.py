@@ -304,7 +304,8 @@ def test_kept_periodic_list_follows_wraps_bit_for_bit(H0):
     H = np.full(n, H0) * (1.0 + 0.5 * rng.random(n))
     Hb = H * 1.4
     nl = nbs.build(x0, Hb, 1.0, lo, box, (True, True))
-    shift = np.full((nl.nbr.shape[0], 2), -99, np.int64)  # every entry must be written
+    # int8, as the solver keeps them; every entry must be written
+    shift = np.full((nl.nbr.shape[0], 2), -99, np.int8)
     nbs.image_shifts(x0, nl.start, nl.nbr, nl.dx, L, shift)
     assert not np.any(shift == -99)
     refused = accepted = wrapped = 0
@@ -338,16 +339,46 @@ def test_kept_periodic_list_follows_wraps_bit_for_bit(H0):
     assert accepted >= 2 and refused >= 1 and wrapped >= 2
 
 
-@pytest.mark.parametrize("nk", [0, 1, 2, 7, 32, 33, 200])
-def test_candidate_sort_orders_by_key(nk):
-    """Both branches of the per-cell candidate sort (insertion up to 32, argsort
-    above) give the argsort order, with each position carried along."""
-    rng = np.random.default_rng(nk)
+@pytest.mark.parametrize("runs", [0, 1, 2, 3, 9, 27])
+@pytest.mark.parametrize("nk", [0, 1, 2, 7, 33, 200])
+def test_candidate_sort_orders_by_key(nk, runs):
+    """The per-cell candidate sort (a natural merge sort) gives the argsort
+    order, with each position carried along, whether the keys arrive as a
+    few ascending runs (one per cell image, as the gather makes them, with
+    an odd run count left over) or shuffled; nothing is written past nk."""
+    rng = np.random.default_rng(nk + 100 * runs)
     key0 = rng.permutation(10 * nk + 1)[:nk].astype(np.int64)  # unique keys
+    if runs:  # split into `runs` pieces, each sorted
+        cuts = np.sort(rng.integers(0, nk + 1, runs - 1))
+        key0 = np.concatenate([np.sort(p) for p in np.split(key0, cuts)])
     qv0 = rng.integers(0, 1000, nk).astype(np.int64)
+    o = np.argsort(key0)
+    want_k, want_q = key0[o], qv0[o]
     key = np.full(nk + 3, -1, np.int64)
     qv = np.full(nk + 3, -1, np.int64)
-    nbs._sort_candidates(nk, key0, qv0, key, qv)
-    o = np.argsort(key0)
-    assert np.array_equal(key[:nk], key0[o]) and np.array_equal(qv[:nk], qv0[o])
+    nbs._sort_candidates(nk, key0.copy(), qv0.copy(), key, qv, np.empty(nk + 1, np.int64))
+    assert np.array_equal(key[:nk], want_k) and np.array_equal(qv[:nk], want_q)
     assert np.all(key[nk:] == -1)  # nothing written past nk
+
+
+def test_list_buffers_give_a_fresh_build_bit_for_bit():
+    """build(out=ListBuffers) writes the same list as fresh arrays, as the
+    buffers grow (a larger support) and when they are reused at a smaller one;
+    the list is a view of the buffers, so a second buffer keeps it intact."""
+    rng = np.random.default_rng(3)
+    x = rng.random((400, 2))
+    lo, hi, per = np.zeros(2), np.ones(2), (True, True)
+    bufs = (nbs.ListBuffers(), nbs.ListBuffers())
+    kept = []
+    for k, H0 in enumerate((0.05, 0.12, 0.04)):
+        H = H0 * (1.0 + 0.3 * rng.random(400))
+        got = nbs.build(x, H, 1.0, lo, hi, per, out=bufs[k % 2])
+        ref = nbs.build(x, H, 1.0, lo, hi, per)
+        for a, b in zip(got, ref, strict=True):
+            assert a.tobytes() == b.tobytes() and a.shape == b.shape
+        assert got.dx.flags.c_contiguous
+        kept.append((got, ref))
+    first = kept[0][0]  # buffer 0 served build 2 since
+    assert np.shares_memory(first.nbr, kept[2][0].nbr)
+    prev, ref1 = kept[1]  # buffer 1: untouched by build 2
+    assert prev.nbr.tobytes() == ref1.nbr.tobytes() and prev.r.tobytes() == ref1.r.tobytes()

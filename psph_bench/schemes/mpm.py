@@ -157,59 +157,85 @@ def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
     (more than dim only in scene_cost's all-dimensions comparison, where the
     extra components are zero and the results are bit-identical)."""
     nv = dx.shape[1]
-    # Per-particle factors, each the expression the pair loop used to form per
-    # pair (H_j^(d+1), P_j/(Omega_j rho_j^2)): the same numbers, once per particle.
+    # Per-particle factors, formed once per particle rather than per pair:
+    # 1/H, 1/H^(d+1), 1/Omega and P/(Omega rho^2). The pair loop then
+    # multiplies where it divided (two divisions per pair are left, 1/r and
+    # 1/rho_bar, against twelve before: on Gresho 64^2 the divisions were
+    # about half of this loop's time).
     ntot = H.shape[0]
-    Hp1 = np.empty(ntot)
+    iH = np.empty(ntot)
+    iHp1 = np.empty(ntot)
+    iom = np.empty(ntot)
     A = np.empty(ntot)
     for j in prange(ntot):
-        Hp1[j] = H[j] ** (dim + 1)
+        iH[j] = 1.0 / H[j]
+        iHp1[j] = 1.0 / H[j] ** (dim + 1)
+        iom[j] = 1.0 / omega[j]
         A[j] = P[j] / (omega[j] * rho[j] * rho[j])
     for i in prange(n_real):
         Ai = A[i]
-        Hi1 = Hp1[i]
+        Hi = H[i]
+        iHi = iH[i]
+        iHi1 = iHp1[i]
+        iomi = iom[i]
+        ci = c[i]
+        rhoi = rho[i]
+        ei = e[i]
+        Pi = P[i]
+        vi0 = v[i, 0]
+        vi1 = v[i, 1] if nv > 1 else 0.0
+        vi2 = v[i, 2] if nv > 2 else 0.0
+        dx1 = 0.0
+        dx2 = 0.0
         du = 0.0
         dv = 0.0
-        best = c[i]
-        # The row's sums in registers, not in a[i] (stored once at the end):
-        # the same additions in the same order.
+        best = ci
+        # The row's sums in registers, not in a[i] (stored once at the end).
         a0 = a[i, 0]
         a1 = a[i, 1] if nv > 1 else 0.0
         a2 = a[i, 2] if nv > 2 else 0.0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             rij = r[k]
-            if rij <= 0.0 or rij >= max(H[i], H[j]):
+            Hj = H[j]
+            if rij <= 0.0 or rij >= max(Hi, Hj):
                 continue
-            Fi = dw_q(rij / H[i], dim, kid) / Hi1
-            Fj = dw_q(rij / H[j], dim, kid) / Hp1[j]
-            Aj = A[j]
-            vr = 0.0
-            for d in range(nv):
-                vr += (v[i, d] - v[j, d]) * dx[k, d]
-            vr /= rij
-            best = max(best, signal_term(vr, c[i], c[j], beta))
+            ir = 1.0 / rij
+            Fi = dw_q(rij * iHi, dim, kid) * iHi1
+            Fj = dw_q(rij * iH[j], dim, kid) * iHp1[j]
+            dx0 = dx[k, 0]
+            vr = (vi0 - v[j, 0]) * dx0
+            if nv > 1:
+                dx1 = dx[k, 1]
+                vr += (vi1 - v[j, 1]) * dx1
+            if nv > 2:
+                dx2 = dx[k, 2]
+                vr += (vi2 - v[j, 2]) * dx2
+            vr *= ir
+            cj = c[j]
+            best = max(best, signal_term(vr, ci, cj, beta))
             if hbar:
-                Hb = 0.5 * (H[i] + H[j])
+                Hb = 0.5 * (Hi + Hj)
                 Fbar = dw_q(rij / Hb, dim, kid) / Hb ** (dim + 1) if rij < Hb else 0.0
             else:
-                Fbar = 0.5 * (Fi / omega[i] + Fj / omega[j])
-            rho_bar = 0.5 * (rho[i] + rho[j])
+                Fbar = 0.5 * (Fi * iomi + Fj * iom[j])
+            irho_bar = 2.0 / (rhoi + rho[j])
             if switch:
                 aij = 0.5 * (alpha_e[i] + alpha_e[j])
                 dv += m[j] * vr * Fi
             else:
                 aij = alpha
-            acc, heat = viscosity(vr, c[i], c[j], rho_bar, aij, beta, Fbar)
-            s = -m[j] * (Ai * Fi + Aj * Fj) + m[j] * acc
-            a0 += s * dx[k, 0] / rij
+            acc, heat = viscosity(vr, ci, cj, irho_bar, aij, beta, Fbar)
+            mj = m[j]
+            s = (mj * (acc - (Ai * Fi + A[j] * Fj))) * ir
+            a0 += s * dx0
             if nv > 1:
-                a1 += s * dx[k, 1] / rij
+                a1 += s * dx1
             if nv > 2:
-                a2 += s * dx[k, 2] / rij
+                a2 += s * dx2
             if energy:
-                du += m[j] * (Ai * vr * Fi + heat
-                              + conduction(e[i], e[j], P[i], P[j], rho_bar, alpha_u, Fbar))
+                du += mj * (Ai * vr * Fi + heat
+                            + conduction(ei, e[j], Pi, P[j], irho_bar, alpha_u, Fbar))
         a[i, 0] = a0
         if nv > 1:
             a[i, 1] = a1
@@ -218,7 +244,7 @@ def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
         dedt[i] = du
         vsig[i] = best
         if switch:
-            div[i] = -dv / (omega[i] * rho[i])
+            div[i] = -dv * iomi / rhoi
 
 
 @njit(cache=True, parallel=True)

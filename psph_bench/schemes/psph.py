@@ -343,9 +343,9 @@ def _dissipation(i, j, k, rij, vr, e, H, rho, omega, P, c, dim, kid, alpha, beta
     Fi = dw_q(rij / H[i], dim, kid) / H[i] ** (dim + 1)
     Fj = dw_q(rij / H[j], dim, kid) / H[j] ** (dim + 1)
     Fbar = 0.5 * (Fi / omega[i] + Fj / omega[j])
-    rho_bar = 0.5 * (rho[i] + rho[j])
-    acc, heat = viscosity(vr, c[i], c[j], rho_bar, alpha, beta, Fbar)
-    return acc, heat + conduction(e[i], e[j], P[i], P[j], rho_bar, alpha_u, Fbar)
+    irho_bar = 2.0 / (rho[i] + rho[j])
+    acc, heat = viscosity(vr, c[i], c[j], irho_bar, alpha, beta, Fbar)
+    return acc, heat + conduction(e[i], e[j], P[i], P[j], irho_bar, alpha_u, Fbar)
 
 
 @njit(cache=True, parallel=True)
