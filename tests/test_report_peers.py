@@ -37,3 +37,30 @@ def test_throughput_table_from_the_pairs_or_says_how_to_get_it(tmp_path):
     empty = parity_pysph.extra_peer_throughput(SimpleNamespace(root=tmp_path / "none"))
     assert "make peers" in empty.notes[0] and empty.df.iloc[0].isna().all()
     assert parity_pysph._peer_runs(tmp_path / "none") == {}
+
+
+def test_2d_throughput_table_from_the_pairs_or_says_how_to_get_it(tmp_path):
+    """The 2D pairs' table carries each scheme's median ratio per suite
+    setting with its verdict against the 5x bar, from throughput_2d's files."""
+    root = tmp_path / "results"
+    base = root / "peers" / "throughput_2d" / "mpm"
+    base.mkdir(parents=True)
+    t = {"scheme": "mpm", "pairs": [{"ratio": {"default": 6.0, "gaussian": 4.5}}],
+         "median_ratio": {"default": 6.0, "gaussian": 4.5},
+         "us_per_particle_step": {"pysph": 12.0, "suite": {"default": 2.0, "gaussian": 2.67}},
+         "neighbours": {"pysph": {"volume": 40.7, "within": 38.2, "kernel_gamma": 3.0},
+                        "suite": {"default": 39.5, "gaussian": 39.0}},
+         "list_entries_per_particle": {"default": 52.0, "gaussian": 51.0},
+         "suite_config": "configs/kelvin_helmholtz.yaml",
+         "suite_set": {"default": ["particles.n=40000"], "gaussian": ["kernel=gaussian"]},
+         "pysph_command": "python -m x", "version": "1.0b2",
+         "n_particles": {"suite": 40000, "pysph": 40000},
+         "steps": {"suite": {"default": 14, "gaussian": 14}, "pysph": 12}, "threads": 1}
+    (base / "throughput.json").write_text(json.dumps(t))
+    (base / "DONE").write_text("{}")
+    x = parity_pysph.extra_peer_throughput_2d(SimpleNamespace(root=root))
+    assert list(x.df["ratio (suite / PySPH)"]) == [6.0, 4.5]
+    assert list(x.df["ratio >= 5"]) == ["met", "missed"]
+    (base / "DONE").unlink()  # unfinished: not shown
+    empty = parity_pysph.extra_peer_throughput_2d(SimpleNamespace(root=root))
+    assert "make peers" in empty.notes[0] and empty.df.iloc[0].isna().all()

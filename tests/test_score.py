@@ -263,3 +263,28 @@ def test_jaxsph_taylor_green_score(cli):
 def test_score_refuses_a_scene_it_cannot_score(cli):
     res = cli("score", JAXSPH, "--case", REPO / "configs" / "gresho.yaml")
     _bad(res, "cannot score", "gresho")
+
+
+def test_pysph_neighbour_count_of_a_lattice(monkeypatch):
+    """pysph_neighbours: n V_d (gamma_K h)^d and the count inside the support,
+    on a periodic 40^2 lattice at h = 1.2 dx with a Gaussian cut at 3h
+    (PySPH's Kelvin-Helmholtz MPM): pi 3.6^2, and the lattice points within
+    3.6 spacings less the particle itself."""
+    from psph_bench.peers import driver
+    from psph_bench.peers.readers import Snapshot
+
+    n = 40
+    dx = 1.0 / n
+    g = (np.arange(n) + 0.5) * dx
+    pos = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
+    N = pos.shape[0]
+    snap = Snapshot(time=0.0, dim=2, pos=pos, vel=np.zeros_like(pos), rho=np.ones(N), p=None,
+                    u=None, m=np.full(N, dx * dx), h=np.full(N, 1.2 * dx), kernel_gamma=3.0,
+                    H=np.full(N, 3.6 * dx),
+                    box=(np.zeros(2), np.ones(2)), code="PySPH")
+    monkeypatch.setattr(driver, "read", lambda path: snap)
+    got = driver.pysph_neighbours(Path("unused"))
+    assert got["volume"] == pytest.approx(np.pi * 3.6**2, rel=1e-12)
+    a = np.arange(-4, 5)
+    inside = int(np.count_nonzero(a[:, None] ** 2 + a[None, :] ** 2 < 3.6**2)) - 1
+    assert got["within"] == pytest.approx(inside, abs=1e-9)

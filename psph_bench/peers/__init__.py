@@ -11,6 +11,6 @@
 
 from __future__ import annotations
 
-from psph_bench.peers.driver import results, throughput
+from psph_bench.peers.driver import results, throughput, throughput_2d
 
-__all__ = ["results", "throughput"]
+__all__ = ["results", "throughput", "throughput_2d"]

@@ -28,7 +28,10 @@ second ``make peers`` does nothing. ``--python`` is the interpreter that has
 PySPH (``make peers`` installs it into ``.venv-peers``), ``--jaxsph-python``
 the one with JAX-SPH (``.venv-peers-jaxsph``). The throughput pairs
 (``<results>/peers/throughput/``) alternate a suite run and a PySPH run of
-the same Sod set-up and quote the median of the per-pair ratios.
+the same Sod set-up and quote the median of the per-pair ratios; the 2D
+pairs (``<results>/peers/throughput_2d/<scheme>/``) do the same with
+PySPH's Kelvin--Helmholtz example (MPM and GSPH, 200^2 particles) and the
+suite's Kelvin--Helmholtz preset at the neighbour count PySPH's output shows.
 """
 
 from __future__ import annotations
@@ -65,7 +68,8 @@ CASE_FILES = {"sod": CONFIG_DIR / "peers" / "pysph_sod.yaml",
 HEADLINE = {"sod": "l1_rho", "blast": "l1_rho", "tg": "l1_u"}
 #: PySPH's examples, by case.
 EXAMPLES = {"sod": "pysph.examples.gas_dynamics.sod_shocktube",
-            "blast": "pysph.examples.gas_dynamics.blastwave"}
+            "blast": "pysph.examples.gas_dynamics.blastwave",
+            "kh": "pysph.examples.gas_dynamics.kelvin_helmholtz_instability"}
 #: A PySPH output every this many steps would only cost disk: the final one counts.
 PFREQ = 10**7
 #: JAX-SPH's Taylor--Green set-up, run by JAX-SPH's interpreter (not imported here).
@@ -424,6 +428,162 @@ def run_throughput(env: Env, root: Path, pairs: int = PAIRS, log=print) -> dict:
     return out
 
 
+# ---------------------------------------------------------------------------
+# Throughput in 2D: PySPH's Kelvin-Helmholtz example beside the suite's
+# ---------------------------------------------------------------------------
+
+#: PySPH's 2D figures of issue #15 ("MPM 9-12 us per particle-step at ~41
+#: neighbours, GSPH 37-49 us at ~64") are its Kelvin-Helmholtz example: 200^2
+#: particles, its Gaussian kernel (support 3h) at h = 1.2 dx (GasDScheme) and
+#: 1.5 dx (GSPHScheme), so 40.7 and 63.6 neighbours. Each pair runs that
+#: example for KH_TF of simulated time and the suite's Kelvin-Helmholtz preset
+#: at the same particle count and the neighbour count PySPH's own output
+#: shows, serially, one after the other.
+KH_TF = 0.01
+KH_N = 40000
+KH_SCHEMES = ("mpm", "gsph")
+#: The suite's settings in each pair, by name: its default; PySPH's Gaussian
+#: kernel (the same kernel, so the same arithmetic per pair, as the Sod pairs
+#: use); for GSPH also PySPH's force support (eq. 11's sqrt(2) H kernel
+#: doubles the pairs of the suite's default, docs/schemes.md; PySPH omits it).
+KH_VARIANTS = {
+    "mpm": {"default": (), "gaussian": ("kernel=gaussian",)},
+    "gsph": {"default": (), "gaussian": ("kernel=gaussian",),
+             "pysph_support": ("gsph.sqrt2_kernel=false",)},
+}
+
+
+def pysph_neighbours(final: Path) -> dict:
+    """PySPH's neighbour count in one of its outputs, two ways.
+
+    ``volume``: the mean of n V_d (gamma_K h)^d, n = rho/m the number density,
+    which is what the suite's ``neighbours.<scheme>`` sets; ``within``: the
+    mean number of other particles inside each particle's support gamma_K h
+    (the suite's ``neighbours_mean``), counted on the periodic unit box of the
+    example.
+    """
+    import numpy as np
+
+    from psph_bench import neighbours
+    from psph_bench.kernels import V_D
+
+    snap = read(final)
+    H = snap.H
+    rho = snap.rho if snap.rho is not None else np.full(snap.n, np.nan)
+    volume = float(np.mean(V_D[snap.dim] * H ** snap.dim * rho / snap.m))
+    lo, hi = (snap.box if snap.box is not None
+              else (np.zeros(snap.dim), np.ones(snap.dim)))
+    nl = neighbours.build(snap.pos, H, 1.0, lo, hi, (True,) * snap.dim)
+    within, _ = neighbours.count_inside(nl, H, snap.n)
+    return {"volume": volume, "within": within, "kernel_gamma": snap.kernel_gamma}
+
+
+def throughput_2d(root: str | Path | None = None) -> dict:
+    """The 2D paired measurements, by scheme (``<root>/peers/throughput_2d/<scheme>/``).
+
+    Each value: ``pairs`` (list of {"pysph_updates_per_s", "suite": {variant:
+    updates/s}, "ratio": {variant: suite / PySPH}}), ``median_ratio``
+    {variant: median}, ``neighbours`` {"pysph": pysph_neighbours(...),
+    "suite": {variant: the suite run's measured neighbours_mean}},
+    ``list_entries_per_particle`` {variant: the suite run's list entries (pairs in
+    its loops, with the Verlet skin's) per particle},
+    ``suite_set`` {variant: overrides of configs/kelvin_helmholtz.yaml},
+    ``pysph_command``, ``version``, ``n_particles`` {"suite", "pysph"},
+    ``steps`` {"suite": {variant: steps}, "pysph"}, ``us_per_particle_step``
+    {"pysph", "suite": {variant: ...}} (medians over the pairs). Variants are
+    ``KH_VARIANTS[scheme]``; schemes not measured are absent.
+    """
+    base = (Path(root) if root is not None else REPO_ROOT / "results") / PEERS_DIR / "throughput_2d"
+    out = {}
+    for scheme in KH_SCHEMES:
+        if (base / scheme / "DONE").exists():
+            out[scheme] = json.loads((base / scheme / "throughput.json").read_text())
+    return out
+
+
+def _pysph_timed(run: PeerRun, env: Env, out_dir: Path) -> tuple[float, int, int, Path]:
+    """One PySPH run: (its solver seconds, steps, particles, final output)."""
+    proc = subprocess.run(_command(run, env, out_dir), cwd=out_dir.parent, capture_output=True,
+                          text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"PySPH failed in a throughput run: {proc.stderr[-300:]}")
+    final = _final_output(out_dir)
+    steps, n = _steps_and_n(final)
+    return _pysph_wall(out_dir), steps, n, final
+
+
+def run_throughput_2d(env: Env, root: Path, scheme: str, pairs: int = PAIRS,
+                      log=print) -> dict:
+    """Pair PySPH's Kelvin-Helmholtz example with the suite's at PySPH's own
+    neighbour count; cached by its spec, as the Sod pairs are."""
+    base = root / PEERS_DIR / "throughput_2d" / scheme
+    run = PeerRun("kh", scheme, f"throughput_{scheme}", None, ("--tf", str(KH_TF)))
+    variants = KH_VARIANTS[scheme]
+    spec = {"scheme": scheme, "tf": KH_TF, "n": KH_N,
+            "variants": {k: list(v) for k, v in variants.items()},
+            "pairs": pairs, "pysph_version": env.version, "source": io.source_hash()}
+    if (base / "DONE").exists():
+        try:
+            if json.loads((base / "DONE").read_text()).get("spec") == spec:
+                return json.loads((base / "throughput.json").read_text())
+        except (OSError, ValueError):
+            pass
+    if base.exists():
+        shutil.rmtree(base)
+    base.mkdir(parents=True)
+    # A first PySPH run builds its generated code (not timed) and shows the
+    # neighbour count the suite is then set to.
+    _, _, n_pysph, final = _pysph_timed(run, env, base / "pysph_probe")
+    ngb = pysph_neighbours(final)
+    shutil.rmtree(base / "pysph_probe")
+    sets = {k: (f"particles.n={KH_N}", f"neighbours.{scheme}={ngb['volume']:.4g}",
+                f"t_end={KH_TF}", "run.threads=1", "output.snapshots=2", *v)
+            for k, v in variants.items()}
+    cfgs = {k: config_mod.load(CONFIG_DIR / "kelvin_helmholtz.yaml", list(v))
+            for k, v in sets.items()}
+    for k in variants:  # compiles (not counted)
+        suite_run(cfgs[k], scheme, base / "suite", force=True)
+    rows, last = [], {}
+    for p in range(pairs):
+        wall, steps, n, _ = _pysph_timed(run, env, base / f"pysph_{p}")
+        shutil.rmtree(base / f"pysph_{p}")
+        p_ups = steps * n / wall
+        row = {"pysph_updates_per_s": p_ups, "pysph_wall_s": wall, "pysph_steps": steps,
+               "suite": {}, "ratio": {}}
+        for k in variants:
+            srun = suite_run(cfgs[k], scheme, base / "suite", force=True)
+            last[k] = srun
+            row["suite"][k] = srun["particle_updates_per_s"]
+            row["ratio"][k] = srun["particle_updates_per_s"] / p_ups
+        rows.append(row)
+        log(f"[peers] throughput 2D {scheme} pair {p + 1}/{pairs}: PySPH {p_ups:.3g} /s, "
+            + ", ".join(f"suite ({k}) {row['suite'][k]:.3g} /s = {row['ratio'][k]:.3g}x"
+                        for k in variants))
+    med = statistics.median
+    first = next(iter(variants))
+    out = {"scheme": scheme, "pairs": rows,
+           "median_ratio": {k: med(r["ratio"][k] for r in rows) for k in variants},
+           "us_per_particle_step": {
+               "pysph": med(1e6 / r["pysph_updates_per_s"] for r in rows),
+               "suite": {k: med(1e6 / r["suite"][k] for r in rows) for k in variants}},
+           "neighbours": {"pysph": ngb,
+                          "suite": {k: last[k]["neighbours_mean"] for k in variants}},
+           "list_entries_per_particle": {k: last[k]["pairs_per_step"] / last[k]["n_particles"]
+                           for k in variants},
+           "suite_config": "configs/kelvin_helmholtz.yaml",
+           "suite_set": {k: list(v) for k, v in sets.items()},
+           "pysph_command": " ".join(["python", *_command(run, env, Path("OUT"))[1:]]),
+           "version": env.version,
+           "n_particles": {"suite": last[first]["n_particles"], "pysph": n_pysph},
+           "steps": {"suite": {k: last[k]["steps"] for k in variants},
+                     "pysph": rows[-1]["pysph_steps"]},
+           "threads": last[first].get("threads")}
+    shutil.rmtree(base / "suite", ignore_errors=True)
+    io.atomic_write_text(base / "throughput.json", json.dumps(out, indent=1))
+    io.atomic_write_text(base / "DONE", json.dumps({"spec": spec}) + "\n")
+    return out
+
+
 #: Configurations of a single-threaded code run at once (the 2-core machine's cores).
 JOBS = 2
 
@@ -494,6 +654,8 @@ def main(argv: list[str] | None = None) -> int:
     if ("pysph" in envs and not args.no_throughput
             and (not args.only or args.only == ["throughput"])):
         run_throughput(envs["pysph"], args.results, pairs=args.pairs)
+        for scheme in KH_SCHEMES:
+            run_throughput_2d(envs["pysph"], args.results, scheme, pairs=args.pairs)
     versions = ", ".join(f"{CODES[k].label} {e.version}" for k, e in envs.items()) or "no code"
     print(f"[peers] {versions}: {len(recs)} runs in {time.perf_counter() - t0:.1f} s")
     for r in recs:
@@ -507,6 +669,9 @@ def main(argv: list[str] | None = None) -> int:
     if tp:
         print(f"  throughput suite / PySPH (median of {len(tp['pairs'])} pairs): "
               f"{tp['median_ratio']:.3g}")
+    for scheme, t2 in throughput_2d(args.results).items():
+        print(f"  throughput 2D {scheme} suite / PySPH (median of {len(t2['pairs'])} pairs): "
+              + ", ".join(f"{k} {v:.3g}" for k, v in t2["median_ratio"].items()))
     if not envs:
         return 1
     return 0 if all(r["status"] == "done" for r in recs) else 1

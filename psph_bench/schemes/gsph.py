@@ -529,6 +529,16 @@ def _pair_pass(
     (pairs, first order, v slopes zeroed, limited, vacuum).
     """
     store = states.shape[0] > 0
+    # Per-particle reciprocals, once per particle instead of per pair: the
+    # force kernel's 1/(kk H) and 1/(kk H)^(d+1) and the specific volume 1/rho.
+    ntot = H.shape[0]
+    isk = np.empty(ntot)
+    iskp = np.empty(ntot)
+    vol = np.empty(ntot)
+    for j in prange(ntot):
+        isk[j] = 1.0 / (kk * H[j])
+        iskp[j] = isk[j] ** (dim + 1)
+        vol[j] = 1.0 / rho[j]
     for i in prange(n_real):
         n_pair = 0
         n_first = 0
@@ -609,8 +619,8 @@ def _pair_pass(
                 states[k, 4] = uR
                 states[k, 5] = PR
             # V2 interpolation of 1/rho (unreconstructed particle densities)
-            VL = 1.0 / rho[i]
-            VR = 1.0 / rho[j]
+            VL = vol[i]
+            VR = vol[j]
             VpL = 0.0
             VpR = 0.0
             if v2 == 2:
@@ -622,11 +632,8 @@ def _pair_pass(
             else:
                 V2R = _v2(v2, hg_factor * HR, VL, VR, VpL, VpR, rij)
                 V2L = _v2(v2, hg_factor * HL, VL, VR, VpL, VpR, rij)
-            sR_ = kk * HR
-            sL_ = kk * HL
-            F = V2R * dw_q(rij / sR_, dim, kid) / sR_ ** (dim + 1) + V2L * dw_q(
-                rij / sL_, dim, kid
-            ) / sL_ ** (dim + 1)
+            F = (V2R * dw_q(rij * isk[j], dim, kid) * iskp[j]
+                 + V2L * dw_q(rij * isk[i], dim, kid) * iskp[i])
             pf[k] = ps * F
             pfv[k] = ps * F * us
             if adke:
@@ -867,9 +874,17 @@ def _list_buffers(st: dict, nl, n: int, dim: int):
     """
     if st.get("buffers_nl") is not nl:
         npairs = nl.nbr.shape[0]
-        partner = np.empty(npairs, dtype=np.int64)
+        # Storage kept across lists too, grown by a quarter when short: fresh
+        # arrays of this size (4 x 3 MB on Gresho 64^2) cost a page fault per
+        # 4 kB at their first write, as neighbours.ListBuffers explains.
+        store = st.get("store")
+        if store is None or store[0].shape[0] < npairs:
+            cap = npairs + npairs // 4 + 64
+            store = (np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap, np.int64))
+            st["store"] = store
+        pf, pfv, kc, partner = (b[:npairs] for b in store)
         _partners(nl.start, nl.nbr, nl.dx, n, dim, partner)
-        st["buffers"] = (np.empty(npairs), np.empty(npairs), np.empty(npairs), partner)
+        st["buffers"] = (pf, pfv, kc, partner)
         st["buffers_nl"] = nl
     return st["buffers"]
 

@@ -194,9 +194,62 @@ def extra_peer_throughput(g: Gathered) -> Extra:
          "(results/peers/throughput/throughput.json)."])
 
 
+#: Issue #15's speed bar: the suite's updates per second per core at least
+#: this many times PySPH's, at a matched neighbour count.
+SPEED_BAR = 5.0
+_VARIANT_LABELS = {"default": "suite default (Wendland C4)",
+                   "gaussian": "PySPH's kernel (Gaussian, cut at 3h)",
+                   "pysph_support": "PySPH's force support (gsph.sqrt2_kernel = false)"}
+
+
+def extra_peer_throughput_2d(g: Gathered) -> Extra:
+    """The 2D pairs: PySPH's Kelvin-Helmholtz example and the suite's
+    preset at PySPH's own neighbour count, alternating (``make peers``)."""
+    title = "Extra: 2D throughput beside PySPH 1.0b2 (Kelvin-Helmholtz, make peers)"
+    t2 = peers.throughput_2d(g.root)
+    if not t2:
+        df = pd.DataFrame.from_records([{"scheme": None, "suite setting": None,
+                                         "ratio (suite / PySPH)": None}])
+        return Extra("peer_throughput_2d", title, df,
+                     [f"Not measured in this results tree: `{PEERS_COMMAND}` runs PySPH's "
+                      "Kelvin-Helmholtz example and the suite's preset alternately and fills "
+                      "this table."])
+    recs, notes = [], []
+    for scheme, t in t2.items():
+        ngb = t["neighbours"]
+        for k, ratio in t["median_ratio"].items():
+            recs.append({
+                "scheme": scheme_label(scheme), "suite setting": _VARIANT_LABELS.get(k, k),
+                "PySPH us/particle-step": t["us_per_particle_step"]["pysph"],
+                "suite us/particle-step": t["us_per_particle_step"]["suite"][k],
+                "ratio (suite / PySPH)": ratio,
+                f"ratio >= {SPEED_BAR:g}": "met" if ratio >= SPEED_BAR else "missed",
+                "PySPH neighbours (n V H^d)": ngb["pysph"]["volume"],
+                "PySPH neighbours inside H": ngb["pysph"]["within"],
+                "suite neighbours inside H": ngb["suite"][k],
+                "suite list entries per particle": t["list_entries_per_particle"][k]})
+        notes.append(
+            f"{scheme_label(scheme)}: median of {len(t['pairs'])} pair(s); PySPH {t['version']} "
+            f"`{t['pysph_command']}` ({t['n_particles']['pysph']} particles, "
+            f"{t['steps']['pysph']} steps), the suite {t['suite_config']} with "
+            f"{' '.join(t['suite_set']['default'])} ({t['n_particles']['suite']} particles, "
+            f"{t['steps']['suite']['default']} steps, {t['threads']} thread).")
+    notes += [
+        "Each pair runs PySPH, then each suite setting, one after the other, on one core: "
+        "the ratio is the comparable number, the microseconds are this machine's. The "
+        "suite's neighbour count is set to PySPH's n V_d H^d (its Gaussian support 3h); the "
+        "measured counts inside the support are shown for both codes. The suite's GSPH "
+        "default uses eq. 11's sqrt(2) H force support, so it interacts about twice the "
+        "pairs PySPH's GSPH does at the same neighbour count.",
+        f"Issue #15 asks for at least {SPEED_BAR:g}x at a matched neighbour count "
+        "(results/peers/throughput_2d/<scheme>/throughput.json)."]
+    return Extra("peer_throughput_2d", title, pd.DataFrame.from_records(recs), notes)
+
+
 def build(b: Build) -> None:
     b.extra(extra_parity(b.g, b.paper))
     b.extra(extra_peer_throughput(b.g))
+    b.extra(extra_peer_throughput_2d(b.g))
 
 
 STUDY = Study("parity_pysph", build, runs=tuple(parity_runs()))
