@@ -380,11 +380,9 @@ def throughput(root: str | Path | None = None) -> dict | None:
     return json.loads((base / "throughput.json").read_text())
 
 
-def run_throughput(env: Env, root: Path, pairs: int = PAIRS, log=print) -> dict:
-
-    base = root / PEERS_DIR / "throughput"
-    spec = {"suite_set": list(SUITE_SET), "pairs": pairs, "pysph_version": env.version,
-            "source": io.source_hash()}
+def _cached_or_fresh(base: Path, spec: dict) -> dict | None:
+    """A paired measurement's throughput.json if its DONE holds ``spec``;
+    else None, with ``base`` emptied for a fresh measurement."""
     if (base / "DONE").exists():
         try:
             if json.loads((base / "DONE").read_text()).get("spec") == spec:
@@ -394,6 +392,17 @@ def run_throughput(env: Env, root: Path, pairs: int = PAIRS, log=print) -> dict:
     if base.exists():
         shutil.rmtree(base)
     base.mkdir(parents=True)
+    return None
+
+
+def run_throughput(env: Env, root: Path, pairs: int = PAIRS, log=print) -> dict:
+
+    base = root / PEERS_DIR / "throughput"
+    spec = {"suite_set": list(SUITE_SET), "pairs": pairs, "pysph_version": env.version,
+            "source": io.source_hash()}
+    cached = _cached_or_fresh(base, spec)
+    if cached is not None:
+        return cached
     cfg = config_mod.load(CONFIG_DIR / "sod.yaml", list(SUITE_SET))
     run = PeerRun("sod", "mpm", "throughput", 1e-4)
     rows = []
@@ -522,15 +531,9 @@ def run_throughput_2d(env: Env, root: Path, scheme: str, pairs: int = PAIRS,
     spec = {"scheme": scheme, "tf": KH_TF, "n": KH_N,
             "variants": {k: list(v) for k, v in variants.items()},
             "pairs": pairs, "pysph_version": env.version, "source": io.source_hash()}
-    if (base / "DONE").exists():
-        try:
-            if json.loads((base / "DONE").read_text()).get("spec") == spec:
-                return json.loads((base / "throughput.json").read_text())
-        except (OSError, ValueError):
-            pass
-    if base.exists():
-        shutil.rmtree(base)
-    base.mkdir(parents=True)
+    cached = _cached_or_fresh(base, spec)
+    if cached is not None:
+        return cached
     # A first PySPH run builds its generated code (not timed) and shows the
     # neighbour count the suite is then set to.
     _, _, n_pysph, final = _pysph_timed(run, env, base / "pysph_probe")
