@@ -89,7 +89,7 @@ def _gauss(q, dim, deriv):
 
 
 @njit(cache=True, inline="always")
-def _hpow(H, dim):
+def hpow(H, dim):
     """H**dim by multiplication (dim is 1, 2 or 3)."""
     if dim == 1:
         return H
@@ -176,7 +176,7 @@ def dWdH(q, H, dim, kid):
     W = w_q(r/H) / H^d, so dW/dH = -(d w_q + q dw_q) / H^(d+1); this is the
     ingredient of the grad-h term Omega (Price 2012, section 2.4, with H for h).
     """
-    return -(dim * w_q(q, dim, kid) + q * dw_q(q, dim, kid)) / (_hpow(H, dim) * H)
+    return -(dim * w_q(q, dim, kid) + q * dw_q(q, dim, kid)) / (hpow(H, dim) * H)
 
 
 def kernel_id(kernel: str | int) -> int:

@@ -204,6 +204,30 @@ def test_pressure_function_derivative():
         assert pressure_function(p_k, rho_k, p_k, c_k, 1.4)[0] == 0.0
 
 
+@pytest.mark.parametrize("gamma", [1.4, 5.0 / 3.0, 7.0])
+def test_rarefaction_series_is_pow_to_round_off(gamma):
+    """Near p = p_K the rarefaction's (p/p_K)^z - 1 is a binomial series
+    (riemann._pow1m, |x| < _SERIES_X): within a few ulp of expm1(z log1p x)
+    on both sides of the switch; and star_pu's per-solve form of the wave
+    (riemann._wave) is pressure_function to round-off, on both branches."""
+    from psph_bench.exact import riemann as R
+
+    z = (gamma - 1.0) / (2.0 * gamma)
+    xs = np.concatenate([-np.logspace(-14, np.log10(R._SERIES_X), 200) * (1 - 1e-12),
+                         np.logspace(-14, np.log10(R._SERIES_X), 200) * (1 - 1e-12)])
+    for x in xs:
+        ref = math.expm1(z * math.log1p(x))
+        assert abs(R._pow1m(x, z) - ref) <= 1e-15 * abs(ref)
+    p_k, rho_k = 0.7, 0.9
+    c_k = math.sqrt(gamma * p_k / rho_k)
+    A, B = 2.0 / ((gamma + 1.0) * rho_k), (gamma - 1.0) / (gamma + 1.0) * p_k
+    for p in p_k * np.concatenate([np.linspace(0.05, 3.0, 60), 1 + np.linspace(-0.02, 0.02, 41)]):
+        f, df = pressure_function(p, rho_k, p_k, c_k, gamma)
+        g, dg = R._wave(p, p_k, c_k, A, B, 1.0 / p_k, 1.0 / (rho_k * c_k), z, 2.0 / (gamma - 1.0))
+        assert g == pytest.approx(f, rel=1e-13, abs=1e-15 * c_k)
+        assert dg == pytest.approx(df, rel=1e-13)
+
+
 @pytest.mark.parametrize(
     "left,right",
     [

@@ -79,10 +79,73 @@ def pressure_function(p, rho_k, p_k, c_k, gamma):
         # rarefaction branch
         # One power serves both: ratio^(-(gamma+1)/(2 gamma)) = ratio^z / ratio.
         ratio = p / p_k
-        rz = ratio ** ((gamma - 1.0) / (2.0 * gamma))
-        f = 2.0 * c_k / (gamma - 1.0) * (rz - 1.0)
+        z = (gamma - 1.0) / (2.0 * gamma)
+        x = (p - p_k) / p_k
+        if abs(x) < _SERIES_X:
+            rz1 = _pow1m(x, z)
+            rz = 1.0 + rz1
+        else:
+            rz = ratio**z
+            rz1 = rz - 1.0
+        f = 2.0 * c_k / (gamma - 1.0) * rz1
         df = rz / (ratio * rho_k * c_k)
     return f, df
+
+
+#: Below this |p/p_K - 1| the rarefaction's (p/p_K)^z - 1 is summed as a
+#: binomial series (_pow1m) instead of calling pow: in a smooth flow nearly
+#: every GSPH pair's states are that close, and pow was a third of the pair's
+#: Riemann solve.
+_SERIES_X = 1e-2
+
+
+@njit(cache=True, inline="always")
+def _pow1m(x, z):
+    """(1 + x)^z - 1 for |x| < _SERIES_X, by its binomial series to x^8.
+
+    The first term left out is C(z, 9) x^9, below 1e-18 |x| for 0 < z < 1,
+    so the sum is pow's value to round-off, and it keeps the digits that
+    rz - 1 loses to cancellation.
+    """
+    t = z * x
+    s = t
+    t *= (z - 1.0) * 0.5 * x
+    s += t
+    t *= (z - 2.0) * (1.0 / 3.0) * x
+    s += t
+    t *= (z - 3.0) * 0.25 * x
+    s += t
+    t *= (z - 4.0) * 0.2 * x
+    s += t
+    t *= (z - 5.0) * (1.0 / 6.0) * x
+    s += t
+    t *= (z - 6.0) * (1.0 / 7.0) * x
+    s += t
+    t *= (z - 7.0) * 0.125 * x
+    return s + t
+
+
+@njit(cache=True, inline="always")
+def _wave(p, p_k, c_k, A_k, B_k, ipk, irc, z, g2):
+    """pressure_function with the state's constants formed once per solve
+    (A_k = 2/((gamma+1) rho_k), B_k = (gamma-1)/(gamma+1) p_k, ipk = 1/p_k,
+    irc = 1/(rho_k c_k), z = (gamma-1)/(2 gamma), g2 = 2/(gamma-1)): one
+    division per evaluation instead of three to five. The same function of
+    p to round-off; star_pu evaluates it four times per pair in GSPH, where
+    the divisions were most of a solve's 110 ns.
+    """
+    if p > p_k:
+        t = 1.0 / (B_k + p)
+        q = math.sqrt(A_k * t)
+        return (p - p_k) * q, q * (1.0 - 0.5 * (p - p_k) * t)
+    x = (p - p_k) * ipk
+    if abs(x) < _SERIES_X:
+        rz1 = _pow1m(x, z)
+        rz = 1.0 + rz1
+    else:
+        rz = (p * ipk) ** z
+        rz1 = rz - 1.0
+    return g2 * c_k * rz1, rz * irc / (1.0 + x)
 
 
 @njit(cache=True)
@@ -149,9 +212,20 @@ def star_pu(rhoL, uL, pL, rhoR, uR, pR, gamma, tol, max_iter):
     lo = 0.0  # f(lo) < 0
     hi = math.inf  # f(hi) > 0
     um = 0.5 * (uL + uR)
+    gp = 1.0 / (gamma + 1.0)
+    AL = 2.0 * gp / rhoL
+    AR = 2.0 * gp / rhoR
+    BL = (gamma - 1.0) * gp * pL
+    BR = (gamma - 1.0) * gp * pR
+    z = (gamma - 1.0) / (2.0 * gamma)
+    g2 = 2.0 / (gamma - 1.0)
+    ipL = 1.0 / pL
+    ipR = 1.0 / pR
+    ircL = 1.0 / (rhoL * cL)
+    ircR = 1.0 / (rhoR * cR)
     for _ in range(max_iter):
-        fL, dfL = pressure_function(p, rhoL, pL, cL, gamma)
-        fR, dfR = pressure_function(p, rhoR, pR, cR, gamma)
+        fL, dfL = _wave(p, pL, cL, AL, BL, ipL, ircL, z, g2)
+        fR, dfR = _wave(p, pR, cR, AR, BR, ipR, ircR, z, g2)
         f = fL + fR + du
         if f == 0.0:
             return p, um + 0.5 * (fR - fL)
@@ -170,8 +244,8 @@ def star_pu(rhoL, uL, pL, rhoR, uR, pR, gamma, tol, max_iter):
             dp = p_new - p
             return p_new, um + 0.5 * ((fR + dfR * dp) - (fL + dfL * dp))
         p = p_new
-    fL, _ = pressure_function(p, rhoL, pL, cL, gamma)
-    fR, _ = pressure_function(p, rhoR, pR, cR, gamma)
+    fL, _ = _wave(p, pL, cL, AL, BL, ipL, ircL, z, g2)
+    fR, _ = _wave(p, pR, cR, AR, BR, ipR, ircR, z, g2)
     u = 0.5 * (uL + uR) + 0.5 * (fR - fL)
     return p, u
 

@@ -52,8 +52,9 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from psph_bench import config as config_mod
-from psph_bench import io
+from psph_bench import io, neighbours
 from psph_bench.config import CONFIG_DIR, REPO_ROOT
+from psph_bench.kernels import V_D
 from psph_bench.peers.readers import read
 from psph_bench.peers.score import score_files
 from psph_bench.runner import run_one as suite_run
@@ -472,9 +473,6 @@ def pysph_neighbours(final: Path) -> dict:
     example.
     """
     import numpy as np
-
-    from psph_bench import neighbours
-    from psph_bench.kernels import V_D
 
     snap = read(final)
     H = snap.H
