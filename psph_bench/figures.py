@@ -689,7 +689,8 @@ def fig_ladder(points: dict, ladder, title: str, ylabel: str) -> Figure:
         ax.set_xlabel("particles (square lattice)")
         ax.set_ylabel(ylabel)
         ax.set_title(title, fontsize=10)
-        ax.legend(fontsize=7.5)
+        # Beside the axes: inside, it hid the top curve's finest point.
+        ax.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
     return fig
 
 
