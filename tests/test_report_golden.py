@@ -49,8 +49,14 @@ def test_default_build_keeps_the_full_sweeps_committed(fixture_root):
         g = gather(default_plan(), root, full=False)
         files, notes = render(g)
     kept = {r for r, sw in g.sweeps.items() if sw.committed}
-    assert kept == {"fine", "tradeoff", "extremes"}
+    # The paper's full-only sweeps and, since the full build first ran end to
+    # end, the scenes' (issue #15).
+    assert kept == {"fine", "tradeoff", "extremes", "scene_neighbours_gresho",
+                    "scene_neighbours_square", "scene_tradeoff"}
     assert not [f for f in files if f.startswith(("summaries/sweeps/neighbours_fine",
                                                   "summaries/sweeps/tradeoff",
-                                                  "summaries/sweeps/extremes"))]
+                                                  "summaries/sweeps/extremes",
+                                                  "summaries/sweeps/gresho_neighbours",
+                                                  "summaries/sweeps/square_neighbours",
+                                                  "summaries/sweeps/scenes_tradeoff"))]
     assert any("make report-full" in n for n in notes)
