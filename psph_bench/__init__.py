@@ -11,7 +11,7 @@ __version__ = "0.1.0"
 _PKG = Path(__file__).resolve().parent
 # Modules and packages (top level of psph_bench) that present numbers but never
 # change them: editing them neither invalidates finished runs nor the compiled cache.
-PRESENTATION = {"report", "sweeps", "peers", "figures.py", "cli.py", "bench.py", "progress.py",
+PRESENTATION = {"report", "sweeps", "peers", "figures.py", "scene_figures.py", "cli.py", "bench.py", "progress.py",
                 "scene_cost.py", "plot.py", "__init__.py"}
 
 

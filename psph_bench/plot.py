@@ -2,7 +2,7 @@
 
 A riemann run: density and velocity against the exact solution, one panel per
 run (Figure 3's layout). A settling run: its start and its settled state
-(Figure 2's layout). A scene run (``figures.SCENE_FIGURES``): Gresho's v_phi(r),
+(Figure 2's layout). A scene run (``scene_figures.SCENE_FIGURES``): Gresho's v_phi(r),
 rho(r) and P(r) against the exact profile; Sedov's rho(r) against the
 self-similar solution; the square's and Kelvin-Helmholtz's density maps, the
 latter with the mode amplitude of every run against linear theory. Several runs of one problem go side by side, each titled
@@ -105,7 +105,7 @@ def _check_same_problem(runs: list[Run], keys: tuple[str, ...]) -> None:
 
 def figure(runs: list[Run]):
     """The figure for these runs (all riemann or all settling, one problem)."""
-    from psph_bench import figures
+    from psph_bench import figures, scene_figures
     from psph_bench.cases import shock_tube as riemann
 
     cases = {r.summary.get("case") for r in runs}
@@ -117,7 +117,7 @@ def figure(runs: list[Run]):
     if case in PROBLEM_KEYS:  # refused before any snapshot is read
         _check_same_problem(runs, PROBLEM_KEYS[case])
     diffs = _differences(runs) if len(runs) > 1 else [""] * len(runs)
-    if case in figures.SCENE_FIGURES:
+    if case in scene_figures.SCENE_FIGURES:
         return _scene_figure(runs, diffs, case)
     panels: list[dict] = []
     for r, sub in zip(runs, diffs, strict=True):
@@ -164,8 +164,8 @@ def figure(runs: list[Run]):
 
 
 def _scene_figure(runs: list[Run], diffs: list[str], case: str):
-    """A scene's drawing (``figures.SCENE_FIGURES``), one panel per run."""
-    from psph_bench import figures
+    """A scene's drawing (``scene_figures.SCENE_FIGURES``), one panel per run."""
+    from psph_bench import figures, scene_figures
     from psph_bench.report.panels import scene_panel
 
     panels = []
@@ -176,4 +176,5 @@ def _scene_figure(runs: list[Run], diffs: list[str], case: str):
         panels.append(scene_panel(r.summary, r.path, r.cfg, figures.label(r.scheme),
                                   ", ".join(filter(None, [res, sub.replace(chr(10), ' ')]))))
     name = runs[0].summary.get("config", case)
-    return figures.SCENE_FIGURES[case](panels, figures.scene_info(runs[0].cfg), name)
+    return scene_figures.SCENE_FIGURES[case](panels, scene_figures.scene_info(runs[0].cfg),
+                                             name)

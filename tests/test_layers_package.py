@@ -31,6 +31,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("psph_bench.results", "psph_bench.peers"),
     ("psph_bench.sweeps",),
     ("psph_bench.figures",),
+    ("psph_bench.scene_figures",),
     ("psph_bench.report",),
     ("psph_bench.cli", "psph_bench.plot", "psph_bench.bench", "psph_bench.scene_cost"),
 ]

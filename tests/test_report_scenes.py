@@ -19,7 +19,7 @@ import pandas as pd
 import pytest
 
 from psph_bench import config as config_mod
-from psph_bench import figures, io
+from psph_bench import figures, io, scene_figures
 from psph_bench.report import Plan, build, gather, render
 from psph_bench.report.studies import scenes
 from psph_bench.runner import run_dir_for
@@ -207,7 +207,7 @@ def test_every_scene_entry_is_consistent():
         assert len({r.id for r in runs}) == len(runs)
         for r in runs:
             cfg = config_mod.load(r.path(), list(r.overrides))
-            assert cfg["case"] in figures.SCENE_FIGURES
+            assert cfg["case"] in scene_figures.SCENE_FIGURES
             assert r.full_only == (r.side.n != sc.default_n)
             # the full build's runs get a guard long enough for 128^2 GSPH
             assert cfg["run"]["max_wall_s"] == (scenes.FULL_WALL_S if r.full_only else 900.0)
@@ -219,7 +219,7 @@ def _panel(scheme: str, x, v, rho, P=None, **kw) -> dict:
             "rho": rho, "P": P, "time": 0.1, **kw}
 
 
-@pytest.mark.parametrize("case", sorted(figures.SCENE_FIGURES))
+@pytest.mark.parametrize("case", sorted(scene_figures.SCENE_FIGURES))
 def test_scene_drawings(case):
     """Each scene drawing renders real-looking panels and an empty one (no snapshot)."""
     cfg = config_mod.load(config_mod.CONFIG_DIR / f"{case}.yaml")
@@ -232,7 +232,7 @@ def test_scene_drawings(case):
                               "growth_rate": 2.0}),
               {"scheme": "psph", "title": "P-SPH", "status": "infeasible",
                "reason": "synthetic", "metrics": {}}]
-    fig = figures.SCENE_FIGURES[case](panels, figures.scene_info(cfg), case)
+    fig = scene_figures.SCENE_FIGURES[case](panels, scene_figures.scene_info(cfg), case)
     assert fig.axes and figures.png_bytes(fig).startswith(PNG)
 
 

@@ -8,12 +8,12 @@ and, optionally, a convergence ladder. :func:`study` turns an entry into a
 :class:`~psph_bench.report.study.Study`: every scheme's default and its main
 variants (:data:`VARIANTS`) at each count, one table of the metrics beside
 the anchors with a verdict per metric, one figure (the scene's drawing in
-``figures.SCENE_FIGURES``, the schemes' defaults at the highest count run)
+``scene_figures.SCENE_FIGURES``, the schemes' defaults at the highest count run)
 and, for a ladder, its table, fitted slopes and figure.
 
 A new scene (Noh, Taylor-Green) joins with one ``Scene`` entry below, one
 line in ``report.studies.STUDIES`` and its drawing in
-``figures.SCENE_FIGURES``.
+``scene_figures.SCENE_FIGURES``.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 
 from psph_bench import config as config_mod
-from psph_bench import figures as figs
+from psph_bench import scene_figures
 from psph_bench.report.gathering import Entry, Gathered, summary_relpath
 from psph_bench.report.model import Extra, extra_fmt, scheme_label
 from psph_bench.report.panels import scene_panel
@@ -467,7 +467,7 @@ def scene_figure(sc: Scene, g: Gathered):
     if not panels:
         return None
     case = cfg["case"]
-    return figs.SCENE_FIGURES[case](panels, figs.scene_info(cfg), sc.title)
+    return scene_figures.SCENE_FIGURES[case](panels, scene_figures.scene_info(cfg), sc.title)
 
 
 def build_scene(sc: Scene, b: Build) -> None:
@@ -522,7 +522,7 @@ def build_ladder(sc: Scene, b: Build) -> None:
     have = [lab for lab, (sch, pts) in points.items() if sch != "pysph" and len(pts) >= 2]
     name = f"scene_{sc.name}_ladder.png"
     label = next(m.label for m in sc.metrics if m.key == sc.ladder_metric)
-    fig = figs.fig_ladder(points, sc.ladder, f"{sc.title}: convergence of {label}", label)
+    fig = scene_figures.fig_ladder(points, sc.ladder, f"{sc.title}: convergence of {label}", label)
     b.figure(name, fig, f"{sc.title}: {label} against the linear resolution √N, "
              "suite runs (filled) and PySPH 1.0b2's quoted values (open), log-log.")
     counts = ", ".join(_lattice(n) for n in sc.ladder)
