@@ -23,7 +23,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from psph_bench.figures import SCHEME_MARKERS, colour, label, plt, style
+from psph_bench.figures import SCHEME_MARKERS, colour, label, plt, style, wrap
 from psph_bench.report.analysis import pareto_mask
 from psph_bench.report.gathering import SweepData, summary_relpath
 from psph_bench.report.model import Extra
@@ -247,9 +247,10 @@ def fig_scene_tradeoff(df: pd.DataFrame) -> Figure:
             ax.autoscale_view()
             if len(sub):
                 plain_log_ticks(ax)
-            # Under the axis, where no point can hide it.
+            # Under the axis, where no point can hide it; wrapped to the panel's
+            # width (one line ran into the next panel's).
             ax.set_xlabel("solver loop wall time (s)"
-                          + (f"\n{missing_text(lost)}" if len(lost) else ""))
+                          + (f"\n{wrap(missing_text(lost), 60)}" if len(lost) else ""))
             ax.set_ylabel(f.axis)
             ax.set_title(f.title)
             declutter(fig, tags)
