@@ -507,6 +507,9 @@ def validate(cfg: dict, source: str, origins: Origins | None = None) -> None:
     if not cfg["schemes"]:
         raise err("schemes", "needs at least one scheme")
     for s in cfg["schemes"]:
+        if not isinstance(s, str):  # e.g. --set "schemes=- -" (a list of lists)
+            raise err("schemes", f"each entry must be a scheme name, got {s!r} "
+                                 f"(known: {', '.join(SCHEMES)})")
         if s not in SCHEMES:
             near = difflib.get_close_matches(str(s), list(SCHEMES), n=1)
             hint = f"; did you mean '{near[0]}'?" if near else ""

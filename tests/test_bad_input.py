@@ -240,3 +240,12 @@ def test_any_set_value_is_accepted_or_refused_cleanly(key, raw):
         return
     value = config.get(cfg, key)
     assert value is not None
+
+
+@pytest.mark.parametrize("raw", ["- -", "[[mpm]]", "[1, 2]", "[mpm, {a: 1}]"])
+def test_scheme_entries_that_are_not_names_are_refused(raw):
+    """A scheme list whose entries are not strings is a ConfigError naming
+    the key, not a TypeError from the registry lookup (hypothesis found
+    ``schemes=- -``, a list holding a list)."""
+    with pytest.raises(config.ConfigError, match="schemes.*each entry must be a scheme name"):
+        config.load(SOD, [f"schemes={raw}"])
