@@ -222,10 +222,18 @@ def test_rarefaction_series_is_pow_to_round_off(gamma):
     c_k = math.sqrt(gamma * p_k / rho_k)
     A, B = 2.0 / ((gamma + 1.0) * rho_k), (gamma - 1.0) / (gamma + 1.0) * p_k
     for p in p_k * np.concatenate([np.linspace(0.05, 3.0, 60), 1 + np.linspace(-0.02, 0.02, 41)]):
-        f, df = pressure_function(p, rho_k, p_k, c_k, gamma)
-        g, dg = R._wave(p, p_k, c_k, A, B, 1.0 / p_k, 1.0 / (rho_k * c_k), z, 2.0 / (gamma - 1.0))
-        assert g == pytest.approx(f, rel=1e-13, abs=1e-15 * c_k)
-        assert dg == pytest.approx(df, rel=1e-13)
+        # Toro's eqs. 4.6-4.8 and 4.37 as printed, with pow
+        if p > p_k:
+            q = math.sqrt(A / (B + p))
+            f, df = (p - p_k) * q, q * (1.0 - 0.5 * (p - p_k) / (B + p))
+        else:
+            f = 2.0 * c_k / (gamma - 1.0) * ((p / p_k) ** z - 1.0)
+            df = (p / p_k) ** (-(gamma + 1.0) / (2.0 * gamma)) / (rho_k * c_k)
+        for g, dg in (pressure_function(p, rho_k, p_k, c_k, gamma),
+                      R._wave(p, p_k, c_k, A, B, 1.0 / p_k, 1.0 / (rho_k * c_k), z,
+                              2.0 / (gamma - 1.0))):
+            assert g == pytest.approx(f, rel=1e-13, abs=1e-15 * c_k)
+            assert dg == pytest.approx(df, rel=1e-13)
 
 
 @pytest.mark.parametrize(

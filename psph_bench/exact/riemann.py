@@ -68,28 +68,11 @@ def pressure_function(p, rho_k, p_k, c_k, gamma):
     f, df : float
         f_K(p) (velocity change across the K wave) and df_K/dp.
     """
-    if p > p_k:
-        # shock branch
-        a_k = 2.0 / ((gamma + 1.0) * rho_k)
-        b_k = (gamma - 1.0) / (gamma + 1.0) * p_k
-        q = math.sqrt(a_k / (b_k + p))
-        f = (p - p_k) * q
-        df = q * (1.0 - 0.5 * (p - p_k) / (b_k + p))
-    else:
-        # rarefaction branch
-        # One power serves both: ratio^(-(gamma+1)/(2 gamma)) = ratio^z / ratio.
-        ratio = p / p_k
-        z = (gamma - 1.0) / (2.0 * gamma)
-        x = (p - p_k) / p_k
-        if abs(x) < _SERIES_X:
-            rz1 = _pow1m(x, z)
-            rz = 1.0 + rz1
-        else:
-            rz = ratio**z
-            rz1 = rz - 1.0
-        f = 2.0 * c_k / (gamma - 1.0) * rz1
-        df = rz / (ratio * rho_k * c_k)
-    return f, df
+    # The one implementation is _wave (star_pu calls it with the constants
+    # formed once per solve); here they are formed per call.
+    gp = 1.0 / (gamma + 1.0)
+    return _wave(p, p_k, c_k, 2.0 * gp / rho_k, (gamma - 1.0) * gp * p_k, 1.0 / p_k,
+                 1.0 / (rho_k * c_k), (gamma - 1.0) / (2.0 * gamma), 2.0 / (gamma - 1.0))
 
 
 #: Below this |p/p_K - 1| the rarefaction's (p/p_K)^z - 1 is summed as a
