@@ -412,12 +412,7 @@ def run_throughput(env: Env, root: Path, pairs: int = PAIRS, log=print) -> dict:
     for k in range(pairs):
         s = suite_run(cfg, "mpm", base / "suite", force=True)
         out_dir = base / f"pysph_{k}"
-        proc = subprocess.run(_command(run, env, out_dir), cwd=base, capture_output=True,
-                              text=True)
-        if proc.returncode != 0:
-            raise RuntimeError(f"PySPH failed in the throughput pair {k}: {proc.stderr[-300:]}")
-        steps, n = _steps_and_n(_final_output(out_dir))
-        wall = _pysph_wall(out_dir)
+        wall, steps, n, _ = _pysph_timed(run, env, out_dir)
         p_ups = steps * n / wall
         suite_steps, pysph_steps = s["steps"], steps
         rows.append({"suite_updates_per_s": s["particle_updates_per_s"],
