@@ -125,6 +125,27 @@ def test_pair_antisymmetry_and_conservation(dim, n_side, ngb, opts):
     assert abs(power.sum()) <= 1e-13 * scale
 
 
+@pytest.mark.parametrize("dim,n_side,ngb", [(1, 4, 6), (2, 16, 20), (2, 3, 20)])
+def test_partners_sweep_matches_search(dim, n_side, ngb):
+    """gsph._partners (one sweep with a cursor per row) finds, for every entry,
+    the entry the per-entry binary search (gsph._partner) finds, periodic
+    images and self-images (a box smaller than the support) included."""
+    cfg = config.load("configs/sod.yaml", ["schemes=[gsph]", f"neighbours.gsph={ngb}"])
+    sim = Simulation(cfg, SCHEMES["gsph"], _lattice(dim, n_side, seed=3))
+    nl = sim.nl
+    out = np.empty(nl.nbr.size, dtype=np.int64)
+    gsph._partners(nl.start, nl.nbr, nl.dx, sim.n, dim, out)
+    n_self = 0
+    for i in range(sim.n):
+        for k in range(nl.start[i], nl.start[i + 1]):
+            j = int(nl.nbr[k])
+            n_self += j == i
+            want = k if gsph._owner(i, j, k, nl.dx, dim) else gsph._partner(
+                k, i, j, nl.start, nl.nbr, nl.dx, dim)
+            assert out[k] == want >= 0
+    assert n_self > 0 or n_side > 4
+
+
 def _sod(opts):
     cfg = config.load("configs/sod.yaml", ["schemes=[gsph]", *opts])
     sim = Simulation(cfg, SCHEMES["gsph"], riemann_case.setup(cfg, "gsph"))

@@ -236,6 +236,46 @@ def test_rarefaction_series_is_pow_to_round_off(gamma):
             assert dg == pytest.approx(df, rel=1e-13)
 
 
+def _toro_two_rarefaction(rhoL, uL, pL, rhoR, uR, pR, gamma):
+    """Toro's eq. 4.46 as printed (pow throughout): p* and u* of two rarefactions."""
+    z = (gamma - 1.0) / (2.0 * gamma)
+    cL, cR = math.sqrt(gamma * pL / rhoL), math.sqrt(gamma * pR / rhoR)
+    p = ((cL + cR - 0.5 * (gamma - 1.0) * (uR - uL)) / (cL / pL**z + cR / pR**z)) ** (1.0 / z)
+    plr = (pL / pR) ** z
+    u = (plr * uL / cL + uR / cR + 2.0 * (plr - 1.0) / (gamma - 1.0)) / (plr / cL + 1.0 / cR)
+    return p, u, cL + cR
+
+
+@pytest.mark.parametrize("gamma", [1.1, 1.4, 5.0 / 3.0])
+def test_two_rarefactions_are_closed_form(gamma):
+    """Both waves rarefactions: star_pu returns Toro's closed form (eq. 4.46,
+    riemann._two_rarefaction) without iterating (max_iter 0), to round-off,
+    on both sides of the series switch (near-equal states, a smooth flow's
+    pairs) and for gamma = 1.1, where 1/z = 22 takes pow."""
+    rng = np.random.default_rng(7)
+    cases = [(1.0, -2.0, 0.4, 1.0, 2.0, 0.4)]  # Toro's test 2 (the 123 problem)
+    for _ in range(300):
+        pL = 10.0 ** rng.uniform(-2, 2)
+        ratio = 1.0 + 10.0 ** rng.uniform(-9, 0) * rng.choice([-1.0, 1.0])
+        rhoL, rhoR = 10.0 ** rng.uniform(-1, 1, 2)
+        c = math.sqrt(gamma * pL / rhoL)
+        du = c * 10.0 ** rng.uniform(-8, 0)  # expanding: u_R > u_L
+        cases.append((rhoL, -0.5 * du, pL, rhoR, 0.5 * du, pL * ratio))
+    n_closed = 0
+    for st in cases:
+        p_ref, u_ref, cs = _toro_two_rarefaction(*st, gamma)
+        if p_ref >= min(st[2], st[5]):
+            continue  # one wave is a shock: not this case
+        p, u = star_pu(*st, gamma, 1e-6, 0)
+        assert p == pytest.approx(p_ref, rel=1e-12)
+        assert abs(u - u_ref) <= 1e-12 * cs
+        assert (p, u) == star_pu(*st, gamma, 1e-6, 20)
+        n_closed += 1
+    assert n_closed > 100
+    p, u = star_pu(*cases[0], 1.4, 1e-6, 0)
+    assert p == pytest.approx(0.00189, abs=5e-6) and abs(u) < 1e-14  # Toro's table 4.3
+
+
 @pytest.mark.parametrize(
     "left,right",
     [

@@ -3,7 +3,9 @@
 The exact solution follows Toro, *Riemann Solvers and Numerical Methods for
 Fluid Dynamics* (3rd ed.), chapter 4: the pressure function f_K (eqs. 4.6-4.8),
 a Newton iteration for p* started from Toro's adaptive PVRS / two-rarefaction /
-two-shock guess (section 4.3.2 and 9.5.1), the star velocity (eq. 4.9), the
+two-shock guess (section 4.3.2 and 9.5.1; the two-rarefaction value is
+returned as it is when both waves are rarefactions, where it is exact,
+eq. 4.46), the star velocity (eq. 4.9), the
 star densities (eqs. 4.50, 4.53, 4.57, 4.60) and the self-similar sampling of
 the rarefaction fans (eqs. 4.56, 4.63).
 
@@ -131,37 +133,45 @@ def _wave(p, p_k, c_k, A_k, B_k, ipk, irc, z, g2):
     return g2 * c_k * rz1, rz * irc / (1.0 + x)
 
 
-@njit(cache=True)
-def _guess_pressure(rhoL, uL, pL, cL, rhoR, uR, pR, cR, gamma):
-    """Toro's adaptive initial guess for p* (PVRS, else two-rarefaction, else two-shock)."""
-    du = uR - uL
-    ppv = 0.5 * (pL + pR) - 0.125 * du * (rhoL + rhoR) * (cL + cR)
-    if ppv < 0.0:
-        ppv = 0.0
-    pmin = min(pL, pR)
-    pmax = max(pL, pR)
-    if pmax / pmin <= 2.0 and pmin <= ppv <= pmax:
-        return ppv
-    if ppv < pmin:
-        # two-rarefaction approximation (exact when both waves are rarefactions)
-        z = (gamma - 1.0) / (2.0 * gamma)
-        p_tr = ((cL + cR - 0.5 * (gamma - 1.0) * du) / (cL / pL**z + cR / pR**z)) ** (1.0 / z)
-        return p_tr
-    # two-shock approximation
-    g5 = 2.0 / (gamma + 1.0)
-    g6 = (gamma - 1.0) / (gamma + 1.0)
-    gL = math.sqrt(g5 / rhoL / (g6 * pL + ppv))
-    gR = math.sqrt(g5 / rhoR / (g6 * pR + ppv))
-    return (gL * pL + gR * pR - du) / (gL + gR)
+@njit(cache=True, inline="always")
+def _two_rarefaction(pmin, pmax, cmin, cmax, du, gamma, z):
+    """Toro's two-rarefaction pressure (eq. 4.46) and the waves' velocity jumps.
+
+    Written about the lower pressure: with w = (pmin/pmax)^z - 1 and
+    1 + y = (p_TR/pmin)^z = (cmin + cmax - (gamma-1) du/2) / (cmin + cmax (1 + w)),
+    p_TR = pmin (1 + y)^(1/z), and the rarefactions' jumps f_K = 2 c_K/(gamma-1)
+    ((p_TR/p_K)^z - 1) are g2 cmin y and g2 cmax (y + w + y w): no pow for
+    them, and none at all near p_K, where (1 + x)^a - 1 is the binomial series
+    (_pow1m; for the power 1/z only while 1/z <= 9, where the series' first
+    omitted term is below 1e-18 |x|). In a smooth flow nearly half of GSPH's
+    pairs take this guess, and its three pow calls were a third of a solve.
+
+    Returns (p_TR, y, w); y <= 0 (p_TR <= pmin) is exactly the case of two
+    rarefactions, where p_TR is the star pressure itself.
+    """
+    q = pmax / pmin - 1.0
+    if q < _SERIES_X:
+        w = _pow1m(-q / (1.0 + q), z)
+    else:
+        w = (pmin / pmax) ** z - 1.0
+    y = (cmin + cmax - 0.5 * (gamma - 1.0) * du) / (cmin + cmax * (1.0 + w)) - 1.0
+    iz = 1.0 / z
+    if abs(y) < _SERIES_X and iz <= 9.0:
+        return pmin * (1.0 + _pow1m(y, iz)), y, w
+    return pmin * (1.0 + y) ** iz, y, w
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def star_pu(rhoL, uL, pL, rhoR, uR, pR, gamma, tol, max_iter):
     """Star pressure and velocity of the exact ideal-gas Riemann problem.
 
-    Newton iteration on f_L(p) + f_R(p) + (u_R - u_L) = 0 from Toro's adaptive
-    guess, safeguarded by a bracket (f is increasing and concave, f(0) < 0 when
-    no vacuum forms), so every iterate stays positive and finite.
+    When both waves are rarefactions the two-rarefaction value is the exact
+    solution (Toro eq. 4.46): it is returned with its star velocity, without
+    iterating. Otherwise a Newton iteration on f_L(p) + f_R(p) + (u_R - u_L)
+    = 0 starts from Toro's adaptive guess (section 9.5.1: PVRS, else the
+    two-rarefaction, else the two-shock approximation), safeguarded by a
+    bracket (f is increasing and concave, f(0) < 0 when no vacuum forms), so
+    every iterate stays positive and finite.
 
     Parameters
     ----------
@@ -186,26 +196,49 @@ def star_pu(rhoL, uL, pL, rhoR, uR, pR, gamma, tol, max_iter):
     cL = math.sqrt(gamma * pL / rhoL)
     cR = math.sqrt(gamma * pR / rhoR)
     du = uR - uL
-    if 2.0 / (gamma - 1.0) * (cL + cR) <= du:
+    g2 = 2.0 / (gamma - 1.0)
+    if g2 * (cL + cR) <= du:
         return 0.0, 0.5 * (uL + uR)
-
-    p = _guess_pressure(rhoL, uL, pL, cL, rhoR, uR, pR, cR, gamma)
-    if not (p > 0.0) or not math.isfinite(p):
-        p = 0.5 * min(pL, pR)
-    lo = 0.0  # f(lo) < 0
-    hi = math.inf  # f(hi) > 0
     um = 0.5 * (uL + uR)
+    # The waves' constants, formed once per solve (_wave); the two-shock
+    # guess uses A_K and B_K too.
     gp = 1.0 / (gamma + 1.0)
     AL = 2.0 * gp / rhoL
     AR = 2.0 * gp / rhoR
     BL = (gamma - 1.0) * gp * pL
     BR = (gamma - 1.0) * gp * pR
     z = (gamma - 1.0) / (2.0 * gamma)
-    g2 = 2.0 / (gamma - 1.0)
+    ppv = max(0.5 * (pL + pR) - 0.125 * du * (rhoL + rhoR) * (cL + cR), 0.0)
+    left_low = pL < pR
+    pmin, pmax = (pL, pR) if left_low else (pR, pL)
+    p_tr = 0.0
+    if ppv < pmax:
+        # Two rarefactions need u_R > u_L, hence ppv < pmax: only these pairs
+        # can be two rarefactions, and for them the closed form is p* itself.
+        cmin, cmax = (cL, cR) if left_low else (cR, cL)
+        p_tr, y, w = _two_rarefaction(pmin, pmax, cmin, cmax, du, gamma, z)
+        if y <= 0.0:  # p* <= pmin: u* = um + (f_R - f_L)/2 at p*
+            fmin = g2 * cmin * y
+            fmax = g2 * cmax * (y + w + y * w)
+            return p_tr, um + (0.5 * (fmax - fmin) if left_low else 0.5 * (fmin - fmax))
+    # Toro's adaptive choice of the Newton start
+    if pmax <= 2.0 * pmin and pmin <= ppv <= pmax:
+        p = ppv
+    elif ppv < pmin:
+        p = p_tr
+    else:  # two-shock: Toro's g_K(ppv) is _wave's q at ppv
+        qL = math.sqrt(AL / (BL + ppv))
+        qR = math.sqrt(AR / (BR + ppv))
+        p = (qL * pL + qR * pR - du) / (qL + qR)
+    if not (p > 0.0) or not math.isfinite(p):
+        p = 0.5 * min(pL, pR)
+    # The rest of _wave's constants: only an iterated pair needs them.
     ipL = 1.0 / pL
     ipR = 1.0 / pR
     ircL = 1.0 / (rhoL * cL)
     ircR = 1.0 / (rhoR * cR)
+    lo = 0.0  # f(lo) < 0
+    hi = math.inf  # f(hi) > 0
     for _ in range(max_iter):
         fL, dfL = _wave(p, pL, cL, AL, BL, ipL, ircL, z, g2)
         fR, dfR = _wave(p, pR, cR, AR, BR, ipR, ircR, z, g2)
@@ -229,8 +262,7 @@ def star_pu(rhoL, uL, pL, rhoR, uR, pR, gamma, tol, max_iter):
         p = p_new
     fL, _ = _wave(p, pL, cL, AL, BL, ipL, ircL, z, g2)
     fR, _ = _wave(p, pR, cR, AR, BR, ipR, ircR, z, g2)
-    u = 0.5 * (uL + uR) + 0.5 * (fR - fL)
-    return p, u
+    return p, um + 0.5 * (fR - fL)
 
 
 @njit(cache=True)

@@ -525,7 +525,8 @@ def _pair_pass(
     bracket's magnitude along e, <= 0) for left = row particle i, right = j,
     e = (x_j - x_i)/r; kc[k] the ADKE coefficient; states[k] the reconstructed
     (rho_L, u_L, P_L, rho_R, u_R, P_R) (only when ``states`` has rows: the
-    diagnostics' replay); pf is zeroed at every other entry; counts[i] the per-row tallies
+    diagnostics' replay); pf, pfv and kc are written at owner entries only, the
+    only ones the gather reads (``_partners``); counts[i] the per-row tallies
     (pairs, first order, v slopes zeroed, limited, vacuum).
     """
     store = states.shape[0] > 0
@@ -547,9 +548,9 @@ def _pair_pass(
         n_vac = 0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
-            pf[k] = 0.0  # every entry: pf is all zeros but the owners' pairs
             if not _owner(i, j, k, dx, dim):
-                continue
+                continue  # the gather reads only owner entries (its partners)
+            pf[k] = 0.0
             pfv[k] = 0.0
             kc[k] = 0.0
             rij = r[k]
@@ -649,14 +650,46 @@ def _pair_pass(
         counts[i, 4] = n_vac
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def _partners(start, nbr, dx, n_real, dim, out):
     """out[k] = k where row i's entry k owns its pair (``_owner``), else the
-    owner entry in row j (``_partner``; -1 if the list lacks it)."""
-    for i in prange(n_real):  # rows are disjoint
+    owner entry in row j (-1 if the list lacks it).
+
+    One sweep over the rows in order, with a cursor per row: row i asks row
+    j < i for its entry of neighbour i, and as i grows those requests walk
+    row j in its own order (rows are sorted by neighbour index), so each row
+    is read once. A binary search per entry (``_partner``, kept for a
+    periodic self-image, j = i) took 118 ms per list on KH 200^2 (7M
+    entries), serially; this sweep takes 61 ms, and it is serial because row
+    j's cursor moves in row order.
+    """
+    cur = start[:n_real].copy()
+    for i in range(n_real):
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
-            out[k] = k if _owner(i, j, k, dx, dim) else _partner(k, i, j, start, nbr, dx, dim)
+            if _owner(i, j, k, dx, dim):
+                out[k] = k
+                continue
+            if j == i:
+                out[k] = _partner(k, i, j, start, nbr, dx, dim)
+                continue
+            end = start[j + 1]
+            c = cur[j]
+            while c < end and nbr[c] < i:
+                c += 1
+            cur[j] = c
+            found = -1
+            for kk in range(c, end):  # every image of i in row j: match the one with -dx
+                if nbr[kk] != i:
+                    break
+                same = True
+                for d in range(dim):
+                    if dx[kk, d] != -dx[k, d]:
+                        same = False
+                if same:
+                    found = kk
+                    break
+            out[k] = found
 
 
 # --------------------------------------------------------------------------------------
@@ -686,11 +719,11 @@ def _gather(
             rij = r[k]
             if rij <= 0.0 or rij >= kk * max(H[i], H[j]):
                 continue  # the owner stored nothing for this pair
+            inv = 1.0 / rij
             vr = 0.0
             for d in range(dim):
                 vr += (v[i, d] - v[j, d]) * dx[k, d]
-            vr /= rij
-            best = max(best, signal_term(vr, c[i], c[j], beta))
+            best = max(best, signal_term(vr * inv, c[i], c[j], beta))
             kp = partner[k]
             if kp == k:
                 s = -1.0
@@ -700,7 +733,6 @@ def _gather(
                     missing[i] += 1
                     continue
             PF = pf[kp]
-            inv = 1.0 / rij
             mPF = m[j] * PF
             e0 = dx[k, 0] * inv
             a0 -= mPF * e0
@@ -733,14 +765,15 @@ def _gather(
 
 @njit(cache=True, parallel=True)
 def _iterations(states, pf, gamma, tol, max_iter, out):
-    """Iterations star_pu took per pair: the least cap that reproduces its answer."""
+    """Newton iterations star_pu took per pair: the least cap that reproduces
+    its answer (0 for two rarefactions, solved in closed form)."""
     for k in prange(states.shape[0]):
         out[k] = -1
         if pf[k] == 0.0 or not states[k, 0] > 0.0:
             continue
         s = states[k]
         p_ref, u_ref = star_pu(s[0], s[1], s[2], s[3], s[4], s[5], gamma, tol, max_iter)
-        for n in range(1, max_iter + 1):
+        for n in range(max_iter + 1):
             p, u = star_pu(s[0], s[1], s[2], s[3], s[4], s[5], gamma, tol, n)
             if p == p_ref and u == u_ref:
                 out[k] = n
