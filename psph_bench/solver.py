@@ -166,6 +166,19 @@ def _drift(x, v, dt):
 
 
 @njit(cache=True)
+def _wrap_axis(x, wraps, ax, lo, L):
+    """x = lo + mod(x - lo, L) on axis ``ax`` (Python's float mod, numpy's
+    np.mod bit for bit), counting in ``wraps`` the whole box lengths removed:
+    the kept list's image shifts follow them. One pass instead of numpy's
+    four temporaries (1.3 ms a step on KH 200^2, 2 % of an MPM step)."""
+    for i in range(x.shape[0]):
+        old = x[i, ax]
+        new = lo + (old - lo) % L
+        x[i, ax] = new
+        wraps[i, ax] += np.int64(np.rint((old - new) / L))
+
+
+@njit(cache=True)
 def _predict(v, a, e, dedt, half, energy, v_hat, e_hat):
     """The predictor v_hat = v + half a, e_hat = e + half de/dt (e_hat = e without energy)."""
     for i in range(v.shape[0]):
@@ -510,11 +523,8 @@ class Simulation:
     def _wrap(self):
         for ax, per in enumerate(self.periodic):
             if per:
-                L = self.box_hi[ax] - self.box_lo[ax]
-                old = self.x[:, ax].copy()
-                self.x[:, ax] = self.box_lo[ax] + np.mod(self.x[:, ax] - self.box_lo[ax], L)
-                # Whole box lengths removed: the kept list's image shifts follow them.
-                self.wraps[:, ax] += np.rint((old - self.x[:, ax]) / L).astype(np.int64)
+                _wrap_axis(self.x, self.wraps, ax, float(self.box_lo[ax]),
+                           float(self.box_hi[ax] - self.box_lo[ax]))
 
     # --- diagnostics --------------------------------------------------------------
     def energies(self) -> dict:

@@ -177,6 +177,33 @@ def test_decay_rate_from_the_amplitude_series():
     assert m["decay_rate_error"] < 1e-12
 
 
+def test_decay_fit_stops_where_the_amplitude_is_noise():
+    """A vortex lost early: A decays at 30 b until it is 0.5 % of its start,
+    then noise around zero. The fit stops at the first sample below 1 %
+    (AMPLITUDE_FLOOR), so it reports the collapse, 30 b, and the time of the
+    cut, not a slope through the noise's positive samples."""
+    b = taylor_green.decay_rate(RE)
+    t = np.linspace(0, 2, 401)
+    A = np.exp(30 * b * t)
+    lost = A < 0.005
+    A[lost] = 0.004 * np.sin(37.0 * t[lost])  # noise: both signs, |A| < 0.4 %
+    x = square_lattice(16, 16)
+    v = taylor_green.velocity(x, 2.0, Re=RE)
+    m = scenes.taylor_green_metrics(x, v, np.ones(len(x)), 2.0, t, 0.25 * A**2, Re=RE,
+                                    history_amplitude=A)
+    t_cut = t[np.argmax(A < 0.01)]
+    assert m["decay_rate"] == pytest.approx(30 * b, rel=1e-9)
+    assert m["decay_fit_cut_t"] == t_cut and t_cut < 0.2
+    assert m["decay_rate_ke"] == pytest.approx(30 * b, rel=1e-9)
+    # the whole-run fit of the positive samples (the guard's absence) is far off
+    pos = A > 0
+    assert abs(np.polyfit(t[pos], np.log(A[pos]), 1)[0] - 30 * b) > 0.5 * abs(30 * b)
+    # a vortex that never falls to the floor is fitted to the end, uncut
+    A = np.exp(b * t)
+    assert math.isnan(scenes.taylor_green_metrics(
+        x, v, np.ones(len(x)), 2.0, t, 0.25 * A**2, Re=RE, history_amplitude=A)["decay_fit_cut_t"])
+
+
 # --------------------------------------------------------------------- case
 
 

@@ -28,7 +28,8 @@ contract, to be copied into docs/metrics.md:
   square grown by one mean dense spacing.
 * Taylor--Green: ``decay_rate_error`` = |b_fit - b| / |b| with b_fit the
   fitted slope of ln A(t), A the projection of v on the vortex's mode (half
-  the slope of ln E_kin(t) where no amplitude series is given); ``l1_u`` = mean_i |v_i - v_exact(x_i, t)| / (U e^{bt});
+  the slope of ln E_kin(t) where no amplitude series is given), up to where
+  A fell below 1 % of its start (``decay_fit_cut_t``); ``l1_u`` = mean_i |v_i - v_exact(x_i, t)| / (U e^{bt});
   ``max_density_error`` = max_i |rho_i / rho0 - 1|.
 """
 
@@ -37,6 +38,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from psph_bench.exact import gresho as _gresho
 from psph_bench.exact import noh as _noh
@@ -279,16 +281,30 @@ def mode_amplitude(x, v, m, rho, wavelength: float = 0.5) -> float:
 
     M equals A for v_y = A sin(k x) on any lattice that samples x evenly.
     """
-    x = np.asarray(x, dtype=float)
-    V = np.asarray(m, dtype=float) / np.asarray(rho, dtype=float)
     k = 2.0 * math.pi / wavelength
-    y = np.mod(x[:, 1], 1.0)
-    w = np.where(y < 0.5, np.exp(-k * np.abs(y - 0.25)), np.exp(-k * np.abs(1.0 - y - 0.25)))
-    vy = np.asarray(v, dtype=float)[:, 1]
-    s = np.sum(vy * V * w * np.sin(k * x[:, 0]))
-    c = np.sum(vy * V * w * np.cos(k * x[:, 0]))
-    d = np.sum(V * w)
+    s, c, d = _mode_sums(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(v, dtype=float),
+                         np.ascontiguousarray(m, dtype=float),
+                         np.ascontiguousarray(rho, dtype=float), k)
     return float(2.0 * math.hypot(s / d, c / d))
+
+
+@njit(cache=True)
+def _mode_sums(x, v, m, rho, k):
+    """mode_amplitude's sums s, c, d in one pass. The KH runs record M every
+    step, and numpy's version (two exps and a dozen temporaries) was 3 % of
+    an MPM step at 200^2; this is a third of its time."""
+    s = 0.0
+    c = 0.0
+    d = 0.0
+    for i in range(x.shape[0]):
+        y = x[i, 1] % 1.0
+        w = m[i] / rho[i] * math.exp(-k * (abs(y - 0.25) if y < 0.5 else abs(0.75 - y)))
+        th = k * x[i, 0]
+        vw = v[i, 1] * w
+        s += vw * math.sin(th)
+        c += vw * math.cos(th)
+        d += w
+    return s, c, d
 
 
 def fit_growth_rate(t, M, *, t_min: float = 0.2, growth: float = 10.0,
@@ -372,14 +388,47 @@ def square_metrics(x, v, P, dense, *, P0: float = 2.5, side: float = 0.5,
 # ---------------------------------------------------------------------------
 
 
-def fit_decay_rate(t, E_kin, *, t_min: float = 0.0) -> float:
-    """Velocity decay rate b_fit = (1/2) d ln E_kin / dt, least squares over t >= t_min."""
+#: The decay fits stop at the first sample where the amplitude has fallen
+#: below this fraction of its first fitted value. Below it the projection
+#: measures the particles' velocity noise, not the vortex: P-SPH's vortex at
+#: 50^2 fell under 1 % by t = 0.02, and a fit over the noisy rest (its
+#: positive samples) gave a "decay rate" of -1.68 that meant nothing. The
+#: exact vortex keeps 21 % of its amplitude at t = 2.
+AMPLITUDE_FLOOR = 0.01
+
+
+def _log_slope(t, y, t_min: float, floor: float) -> tuple[float, float]:
+    """Least-squares slope of ln y against t over the decay window, and the
+    time the window was cut (NaN when it runs to the last sample).
+
+    The window: samples with t >= t_min and a finite y, from the first one
+    (y0 > 0) up to, not including, the first with y < floor y0 (or y <= 0).
+    """
     t = np.asarray(t, dtype=float)
-    E = np.asarray(E_kin, dtype=float)
-    sel = (t >= t_min) & np.isfinite(E) & (E > 0.0)
-    if sel.sum() < 2:
-        return float("nan")
-    return float(0.5 * np.polyfit(t[sel], np.log(E[sel]), 1)[0])
+    y = np.asarray(y, dtype=float)
+    sel = (t >= t_min) & np.isfinite(y)
+    t, y = t[sel], y[sel]
+    if t.size < 2 or not y[0] > 0.0:
+        return float("nan"), float("nan")
+    low = np.flatnonzero(~(y >= floor * y[0]))
+    cut = int(low[0]) if low.size else t.size
+    if cut < 2:
+        return float("nan"), float(t[cut]) if cut < t.size else float("nan")
+    slope = float(np.polyfit(t[:cut], np.log(y[:cut]), 1)[0])
+    return slope, float(t[cut]) if cut < t.size else float("nan")
+
+
+def fit_amplitude_rate(t, A, *, t_min: float = 0.0, floor: float = AMPLITUDE_FLOOR) -> float:
+    """Decay rate of an amplitude, d ln A / dt, least squares over t >= t_min
+    until A first falls below ``floor`` times its first value there
+    (``AMPLITUDE_FLOOR``; NaN with fewer than 2 samples in that window)."""
+    return _log_slope(t, A, t_min, floor)[0]
+
+
+def fit_decay_rate(t, E_kin, *, t_min: float = 0.0, floor: float = AMPLITUDE_FLOOR) -> float:
+    """Velocity decay rate b_fit = (1/2) d ln E_kin / dt: :func:`fit_amplitude_rate`
+    of E_kin ~ A^2 (its floor squared), halved."""
+    return 0.5 * _log_slope(t, E_kin, t_min, floor * floor)[0]
 
 
 def taylor_green_amplitude(x, v, m) -> float:
@@ -414,7 +463,9 @@ def taylor_green_metrics(x, v, rho, t: float, history_t, history_E_kin, *, U: fl
 
     * ``decay_rate`` = :func:`fit_amplitude_rate` of the amplitude history
       (:func:`taylor_green_amplitude`, A ~ e^{bt}) when it is given, else
-      :func:`fit_decay_rate` of the kinetic-energy history (E_kin ~ e^{2bt});
+      :func:`fit_decay_rate` of the kinetic-energy history (E_kin ~ e^{2bt}),
+      each up to where the amplitude fell below ``AMPLITUDE_FLOOR`` of its
+      start (``decay_fit_cut_t``, that time, NaN if it never did);
       ``decay_rate_error`` = |b_fit - b| / |b|; ``decay_rate_ke`` and
       ``decay_rate_ke_error`` the kinetic-energy fit always;
     * ``l1_u`` = mean_i |v_i - v_exact(x_i, t)| / (U e^{bt}) (the vector
@@ -425,8 +476,11 @@ def taylor_green_metrics(x, v, rho, t: float, history_t, history_E_kin, *, U: fl
     """
     b = _tg.decay_rate(Re)
     b_ke = fit_decay_rate(history_t, history_E_kin, t_min=t_min)
-    b_fit = b_ke if history_amplitude is None else fit_amplitude_rate(
-        history_t, history_amplitude, t_min=t_min)
+    if history_amplitude is None:
+        b_fit = b_ke
+        cut = _log_slope(history_t, history_E_kin, t_min, AMPLITUDE_FLOOR**2)[1]
+    else:
+        b_fit, cut = _log_slope(history_t, history_amplitude, t_min, AMPLITUDE_FLOOR)
     v = np.asarray(v, dtype=float)
     ve = _tg.velocity(x, t, U, Re)
     amp = U * math.exp(b * t)
@@ -434,6 +488,7 @@ def taylor_green_metrics(x, v, rho, t: float, history_t, history_E_kin, *, U: fl
     return {"decay_rate": b_fit, "decay_rate_exact": b,
             "decay_rate_error": abs(b_fit - b) / abs(b),
             "decay_rate_ke": b_ke, "decay_rate_ke_error": abs(b_ke - b) / abs(b),
+            "decay_fit_cut_t": cut,
             "l1_u": float(np.mean(np.hypot(*(v - ve).T)) / amp),
             "l1_speed": float(np.mean(np.abs(speed - np.hypot(*ve.T))) / amp),
             "max_density_error": float(np.max(np.abs(np.asarray(rho, dtype=float) / rho0 - 1.0)))}

@@ -37,7 +37,8 @@ the velocity amplitude A(t), the projection of v on the vortex's mode
 (:func:`psph_bench.analysis.scenes.taylor_green_amplitude`), goes into
 statistics.csv and decay.csv. Metrics
 (:func:`psph_bench.analysis.scenes.taylor_green_metrics`):
-``decay_rate_error`` (slope of ln A over the whole run against b),
+``decay_rate_error`` (slope of ln A against b, over the run or, where A
+fell below 1 % of its start, up to then: ``decay_fit_cut_t``),
 ``l1_u`` (mean |v_i - v_exact(x_i, t_end)| over the exact amplitude),
 ``max_density_error`` (max |rho_i/rho0 - 1| at t_end), and beside them
 ``decay_rate_ke_error`` (from E_kin), ``l1_speed`` (the speed alone),
@@ -55,7 +56,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from psph_bench.analysis.scenes import taylor_green_amplitude, taylor_green_metrics
+from psph_bench.analysis.scenes import (
+    AMPLITUDE_FLOOR,
+    taylor_green_amplitude,
+    taylor_green_metrics,
+)
 from psph_bench.cases.scene_box import (
     BOX,
     SCENE_KEYS,
@@ -177,13 +182,18 @@ def quality(metrics: dict, cfg: dict, history: dict) -> tuple[bool, str]:
     err, drho = metrics.get("decay_rate_error"), metrics.get("max_density_error")
     if err is None or not np.isfinite(err):
         return False, "no decay rate: fewer than 2 recorded amplitudes"
+    cut = metrics.get("decay_fit_cut_t")
+    window = ("" if cut is None or not np.isfinite(cut) else
+              f" (fitted to t = {cut:.3g}, where the amplitude fell below "
+              f"{100 * AMPLITUDE_FLOOR:g} % of its start)")
     if err > GATE_DECAY:
         return False, (f"decay rate off by {100 * err:.3g} % (> {100 * GATE_DECAY:g} %): "
-                       f"{metrics['decay_rate']:.4g} against {metrics['decay_rate_exact']:.4g}")
+                       f"{metrics['decay_rate']:.4g} against {metrics['decay_rate_exact']:.4g}"
+                       + window)
     if not drho <= GATE_DENSITY:
         return False, (f"max |rho/rho0 - 1| = {drho:.3g} > {GATE_DENSITY:g}: "
                        "no longer nearly incompressible")
-    return True, (f"decay rate off by {100 * err:.3g} %, L1(u) = {metrics['l1_u']:.3g}, "
+    return True, (f"decay rate off by {100 * err:.3g} %{window}, L1(u) = {metrics['l1_u']:.3g}, "
                   f"max |rho/rho0 - 1| = {drho:.3g}")
 
 
