@@ -20,7 +20,8 @@ def eta_for_neighbours(n_ngb: float, dim: int) -> float:
 
 @njit(cache=True, inline="always")
 def _sums(i, H, m, start, nbr, r, dim, kid):
-    """rho_sum and d rho_sum / dH at particle i for support H (self included).
+    """rho_sum and d rho_sum / dH at particle i for support H (self included),
+    and the count of list entries inside it (q < 1: the neighbour count).
 
     W = w_q(q)/H^d and dW/dH = -(d w_q + q dw_q)/H^(d+1) (kernels.dWdH): the
     sums are taken over m_j w_q and m_j (d w_q + q dw_q) and scaled once,
@@ -30,20 +31,22 @@ def _sums(i, H, m, start, nbr, r, dim, kid):
     w0 = w_q(0.0, dim, kid)
     sw = m[i] * w0
     sd = m[i] * (dim * w0)  # q dw_q vanishes at q = 0
+    inside = 0
     for k in range(start[i], start[i + 1]):
         q = r[k] * iH
         if q < 1.0:
+            inside += 1
             mj = m[nbr[k]]
             w = w_q(q, dim, kid)
             sw += mj * w
             sd += mj * (dim * w + q * dw_q(q, dim, kid))
     iHd = 1.0 / hpow(H, dim)
-    return sw * iHd, -sd * iHd * iH
+    return sw * iHd, -sd * iHd * iH, inside
 
 
 @njit(cache=True, parallel=True)
 def solve_density(m, H, H_search, H_cover, H_lo, H_hi, start, nbr, r, n_real, dim, kid, eta,
-                  tol, max_iter, rho_out, omega_out, iters_out, flag_out):
+                  tol, max_iter, rho_out, omega_out, iters_out, flag_out, count_out):
     """Newton solve of (rho_i, H_i) for the first n_real particles, in place on H.
 
     H_search bounds the iterates (the step's search radius); the list need
@@ -57,7 +60,10 @@ def solve_density(m, H, H_search, H_cover, H_lo, H_hi, start, nbr, r, n_real, di
 
     flag_out[i]: 0 converged, 1 at an H bound, 2 needs a wider neighbour
     search (H_i reached H_search_i), 3 bisection used, 4 an iterate beyond
-    H_cover_i (H[i] and the outputs of i are then left unset).
+    H_cover_i (H[i] and the outputs of i are then left unset). count_out[i]:
+    the entries inside the final H_i (the run's neighbour count, taken here
+    because this pass reads every entry anyway; a pass of its own was 2 % of
+    an MPM step).
     """
     for i in prange(n_real):
         h = H[i]
@@ -69,6 +75,7 @@ def solve_density(m, H, H_search, H_cover, H_lo, H_hi, start, nbr, r, n_real, di
         converged = False
         rho = 0.0
         drho = 0.0
+        inside = 0
         hn = h
         short = False
         while it < max_iter:
@@ -76,7 +83,7 @@ def solve_density(m, H, H_search, H_cover, H_lo, H_hi, start, nbr, r, n_real, di
             if h > hcov:
                 short = True
                 break
-            rho, drho = _sums(i, h, m, start, nbr, r, dim, kid)
+            rho, drho, inside = _sums(i, h, m, start, nbr, r, dim, kid)
             rho_h = m[i] * (eta / h) ** dim
             f = rho - rho_h
             df = drho + dim * rho_h / h
@@ -101,7 +108,7 @@ def solve_density(m, H, H_search, H_cover, H_lo, H_hi, start, nbr, r, n_real, di
             lo, hi = hmin, hmax
             for _ in range(200):
                 mid = 0.5 * (lo + hi)
-                rho, drho = _sums(i, mid, m, start, nbr, r, dim, kid)
+                rho, drho, inside = _sums(i, mid, m, start, nbr, r, dim, kid)
                 if rho - m[i] * (eta / mid) ** dim > 0.0:
                     hi = mid
                 else:
@@ -112,7 +119,7 @@ def solve_density(m, H, H_search, H_cover, H_lo, H_hi, start, nbr, r, n_real, di
             h = 0.5 * (lo + hi)
             hn = h
             flag = 3
-            rho, drho = _sums(i, h, m, start, nbr, r, dim, kid)
+            rho, drho, inside = _sums(i, h, m, start, nbr, r, dim, kid)
         # Bounds are judged on the step Newton proposed (hn): an h within tol
         # of a bound whose step is clamped there has not found the root.
         if hn >= H_search[i] * (1.0 - 1e-12) and H_search[i] < H_hi[i]:
@@ -124,3 +131,4 @@ def solve_density(m, H, H_search, H_cover, H_lo, H_hi, start, nbr, r, n_real, di
         omega_out[i] = 1.0 + h / (dim * rho) * drho
         iters_out[i] = it
         flag_out[i] = flag
+        count_out[i] = inside

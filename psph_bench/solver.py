@@ -407,11 +407,12 @@ class Simulation:
                 omega = np.empty(self.n)
                 iters = np.empty(self.n, dtype=np.int64)
                 flags = np.empty(self.n, dtype=np.int64)
+                inside = np.empty(self.n, dtype=np.int64)
                 H = self.H.copy()
                 solve_density(m_ext, H, H_search, H_cover, self.H_lo, self.H_hi, nl.start,
                               nl.nbr, nl.r, self.n, self.dim, self.kid, self.eta,
                               self._density_tol, self._density_max_iter, rho, omega, iters,
-                              flags)
+                              flags, inside)
                 t0 = _time.perf_counter()
                 self.phase_s["density"] += t0 - t1
                 n_wider, n_bound, n_iters, n_short = _density_tallies(flags, iters)
@@ -429,6 +430,7 @@ class Simulation:
         self.newton_iters += n_iters
         self.n_at_bound = n_bound
         self.rho, self.omega = rho, omega
+        self.n_inside = inside
         P = np.empty(self.n)
         c = np.empty(self.n)
         self.eos.fill(rho, e_hat, self.gamma, P, c)
@@ -537,7 +539,11 @@ class Simulation:
         return np.sum(self.m[:, None] * self.v, axis=0)
 
     def neighbour_count(self) -> tuple[float, float]:
-        return neighbours.count_inside(self.nl, self.He, self.n)
+        """Mean and spread of the entries inside each H_i (r/H_i < 1), as the
+        last density solve counted them (neighbours.count_inside's numbers)."""
+        c = self.n_inside.astype(np.float64)
+        mean = float(c.mean()) if c.size else 0.0
+        return mean, float(np.sqrt(max(float((c * c).mean()) - mean * mean, 0.0))) if c.size else 0.0
 
     def run(self, t_end: float, outputs: list[float], on_output, on_step=None,
             max_wall_s: float = np.inf, max_steps: int = 10**9, stop=None,

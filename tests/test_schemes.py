@@ -226,3 +226,16 @@ def test_kept_periodic_list_is_bit_identical(scheme):
     assert np.any(kept.wraps != 0)  # particles crossed faces while a list was kept
     for a, b in zip(out[0.5][1], out[0.0][1], strict=True):
         assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("dim,n_side,periodic", [(1, 64, False), (2, 16, True), (2, 16, False)])
+def test_neighbour_count_from_the_density_solve(dim, n_side, periodic):
+    """Simulation.neighbour_count (counted inside the density solve's last
+    sum) is neighbours.count_inside of the run's list and H, after steps too."""
+    from psph_bench import neighbours
+
+    cfg = _cfg(dim, "mpm")
+    sim = Simulation(cfg, SCHEMES["mpm"], _lattice(dim, n_side, seed=5, periodic=periodic))
+    for _ in range(3):
+        assert sim.neighbour_count() == neighbours.count_inside(sim.nl, sim.He, sim.n)
+        sim.step(1.0)

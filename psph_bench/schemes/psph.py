@@ -573,7 +573,7 @@ def _density(scene: _Scene, x: np.ndarray, H_guess: np.ndarray):
         Hs = H.copy()
         solve_density(m_ext, Hs, H_search, H_search, scene.H_lo, scene.H_hi, nl.start, nl.nbr,
                       nl.r, n, scene.dim, scene.kid, scene.eta, scene.tol, 0, rho, omega, iters,
-                      flags)
+                      flags, np.empty(n, np.int64))
         f = rho - scene.m * (scene.eta / Hs) ** scene.dim
         wider = (f < 0.0) & (Hs >= H_search * (1.0 - 2.0 * scene.tol)) & (H_search < scene.H_hi)
         if not np.any(wider):
