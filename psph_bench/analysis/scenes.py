@@ -446,16 +446,6 @@ def taylor_green_amplitude(x, v, m) -> float:
     return float(np.sum(m * np.sum(v * phi, axis=1)) / np.sum(m * np.sum(phi * phi, axis=1)))
 
 
-def fit_amplitude_rate(t, A, *, t_min: float = 0.0) -> float:
-    """Decay rate of an amplitude, d ln A / dt, least squares over t >= t_min (A > 0)."""
-    t = np.asarray(t, dtype=float)
-    A = np.asarray(A, dtype=float)
-    sel = (t >= t_min) & np.isfinite(A) & (A > 0.0)
-    if sel.sum() < 2:
-        return float("nan")
-    return float(np.polyfit(t[sel], np.log(A[sel]), 1)[0])
-
-
 def taylor_green_metrics(x, v, rho, t: float, history_t, history_E_kin, *, U: float = 1.0,
                          Re: float = 100.0, rho0: float = 1.0, t_min: float = 0.0,
                          history_amplitude=None) -> dict:
