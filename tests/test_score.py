@@ -270,7 +270,7 @@ def test_pysph_neighbour_count_of_a_lattice(monkeypatch):
     on a periodic 40^2 lattice at h = 1.2 dx with a Gaussian cut at 3h
     (PySPH's Kelvin-Helmholtz MPM): pi 3.6^2, and the lattice points within
     3.6 spacings less the particle itself."""
-    from psph_bench.peers import driver
+    from psph_bench.peers import paired
     from psph_bench.peers.readers import Snapshot
 
     n = 40
@@ -282,8 +282,8 @@ def test_pysph_neighbour_count_of_a_lattice(monkeypatch):
                     u=None, m=np.full(N, dx * dx), h=np.full(N, 1.2 * dx), kernel_gamma=3.0,
                     H=np.full(N, 3.6 * dx),
                     box=(np.zeros(2), np.ones(2)), code="PySPH")
-    monkeypatch.setattr(driver, "read", lambda path: snap)
-    got = driver.pysph_neighbours(Path("unused"))
+    monkeypatch.setattr(paired, "read", lambda path: snap)
+    got = paired.pysph_neighbours(Path("unused"))
     assert got["volume"] == pytest.approx(np.pi * 3.6**2, rel=1e-12)
     a = np.arange(-4, 5)
     inside = int(np.count_nonzero(a[:, None] ** 2 + a[None, :] ** 2 < 3.6**2)) - 1
