@@ -190,6 +190,27 @@ def test_judge_closer_to_the_exact_value(value, want):
     assert scenes.exact_of(scenes.Metric("r", "r", "closer", 1.0), {}) == 1.0
 
 
+@pytest.mark.parametrize("anchor,half", [(14.6, 0.05), (0.037, 0.0005), (48, 0.5), (0.118, 0.0005),
+                                         (2.08, 0.005), (0.0, 0.5)])
+def test_quoted_half_unit(anchor, half):
+    assert scenes.quoted_half_unit(anchor) == pytest.approx(half, rel=1e-12)
+
+
+def test_a_value_within_the_quoted_precision_is_tied_not_missed():
+    """PySPH's Noh plateau is quoted as 14.6: 14.598 is farther from 16 but the
+    same number at that precision; 14.54 is not, and neither is 0.1252 beside
+    0.118 for a smaller-is-better metric."""
+    plateau = scenes.Metric("plateau_rho", "plateau", "closer", 16.0)
+    assert scenes.judge(plateau, 14.598, 14.6, 16.0) == "tied"
+    assert scenes.judge(plateau, 14.54, 14.6, 16.0) == "missed"
+    assert scenes.judge(plateau, 14.61, 14.6, 16.0) == "met"
+    l1 = scenes.Metric("l1", "L1")
+    assert scenes.judge(l1, 0.1252, 0.118, None) == "missed"
+    assert scenes.judge(l1, 0.11849, 0.118, None) == "tied"
+    text = scenes.verdict_text(plateau, 14.598, 14.6, 16.0, "PySPH MPM")
+    assert text.endswith("the same at the anchor's quoted precision (±0.05)")
+
+
 def test_fit_slope():
     assert scenes.fit_slope([1024, 4096], [0.2, 0.1]) == pytest.approx(-1.0)
     assert scenes.fit_slope([1024, 4096, 16384], [0.1, None, 0.025]) == pytest.approx(-1.0)

@@ -287,32 +287,57 @@ def exact_of(m: Metric, metrics: dict) -> float | None:
     return None if m.exact is None else float(m.exact)
 
 
+def quoted_half_unit(anchor: float) -> float:
+    """Half a unit in the last digit the anchor is quoted to (0.05 for 14.6,
+    0.0005 for 0.037, 0.5 for a count of 48): PySPH's values are quoted, so
+    any value within this of one is the same number at the precision given."""
+    text = repr(float(anchor))
+    if "e" in text or "E" in text:
+        return 0.0  # not a typed decimal: no rounding assumed
+    whole, _, frac = text.partition(".")
+    frac = frac.rstrip("0")
+    return 0.5 * 10.0 ** -len(frac)
+
+
 def judge(m: Metric, value: float | None, anchor: float, exact: float | None) -> str:
     """One metric's verdict against an anchor: ``met`` (at least as accurate),
-    ``missed``, or ``no value``; "as accurate" is measured by ``m.judge``."""
+    ``tied`` (worse only by less than the anchor's quoted precision, so the two
+    cannot be told apart), ``missed``, or ``no value``; "as accurate" is
+    measured by ``m.judge``."""
     if value is None:
         return "no value"
     if m.judge == "smaller":
-        return "met" if value <= anchor else "missed"
-    if exact is None:
+        better = value <= anchor
+    elif exact is None:
         return "no value"
-    return "met" if abs(value - exact) <= abs(anchor - exact) else "missed"
+    else:
+        better = abs(value - exact) <= abs(anchor - exact)
+    if better:
+        return "met"
+    return "tied" if abs(value - anchor) < quoted_half_unit(anchor) else "missed"
+
+
+#: How each verdict reads in the tables; the scene's tally counts these phrases.
+VERDICT_WORDS = {"met": "as accurate or more",
+                 "tied": "the same at the anchor's quoted precision",
+                 "missed": "less accurate"}
 
 
 def verdict_text(m: Metric, value: float | None, anchor: float, exact: float | None,
                  setting: str) -> str:
-    """``L1 v_φ 0.105 ≤ 0.118 (PySPH MPM (α ≥ 1)): met`` and its like, in words."""
+    """``L1 v_φ 0.105 ≤ 0.118 (PySPH MPM (α ≥ 1)): as accurate or more`` and its like."""
     word = judge(m, value, anchor, exact)
     if word == "no value":
         return f"{m.label}: no value to compare with {setting}'s {extra_fmt(anchor)}"
-    if m.judge == "smaller":
-        rel = "≤" if word == "met" else ">"
-        return (f"{m.label} {extra_fmt(value)} {rel} {extra_fmt(anchor)} ({setting}): "
-                f"{'as accurate or more' if word == 'met' else 'less accurate'}")
+    said = VERDICT_WORDS[word]
+    if word == "tied":
+        said += f" (±{extra_fmt(quoted_half_unit(anchor))})"
     rel = "≤" if word == "met" else ">"
+    if m.judge == "smaller":
+        return f"{m.label} {extra_fmt(value)} {rel} {extra_fmt(anchor)} ({setting}): {said}"
     return (f"{m.label} {extra_fmt(value)} is {extra_fmt(abs(value - exact))} from the exact "
             f"{extra_fmt(exact)}, {rel} {setting}'s {extra_fmt(abs(anchor - exact))} "
-            f"({extra_fmt(anchor)}): {'as accurate or more' if word == 'met' else 'less accurate'}")
+            f"({extra_fmt(anchor)}): {said}")
 
 
 def _lattice(n: int) -> str:
@@ -486,11 +511,13 @@ def build_scene(sc: Scene, b: Build) -> None:
                  "black line).")
     full_counts = ", ".join(_lattice(n) for n in dict.fromkeys((*sc.full_n, *sc.ladder))
                             if n != sc.default_n)
-    met = sum(ln.count(": as accurate or more") for ln in lines)
-    missed = sum(ln.count(": less accurate") for ln in lines)
-    verdict = (f"Against PySPH's quoted anchors: {met} metric(s) as accurate or more, {missed} "
-               "less accurate, judged only where the run's particle count is the anchor's."
-               if met + missed else
+    tally = {w: sum(ln.count(f": {VERDICT_WORDS[w]}") for ln in lines) for w in VERDICT_WORDS}
+    met, tied, missed = tally["met"], tally["tied"], tally["missed"]
+    verdict = (f"Against PySPH's quoted anchors: {met} metric(s) as accurate or more, "
+               + (f"{tied} the same at the anchor's quoted precision, " if tied else "")
+               + f"{missed} less accurate, judged only where the run's particle count is the "
+               "anchor's."
+               if met + tied + missed else
                "No run of this build is at an anchor's particle count: no verdict against "
                f"PySPH (the full build runs {full_counts}).")
     notes = [f"**Verdict.** {verdict}",
