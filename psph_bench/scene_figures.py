@@ -214,7 +214,7 @@ def fig_kelvin_helmholtz(panels: list[dict], info: dict, title: str) -> Figure:
     """Kelvin-Helmholtz: each run's density map at the end, and the mode
     amplitude M(t) of every run against the linear theory's growth rate."""
     with style():
-        fig, axes = _scene_axes(1, len(panels), width=3.4, height=3.3, extra=1)
+        fig, axes = _scene_axes(1, len(panels), width=3.4, height=3.9, extra=1)
         lines = []
         for p in panels:
             rate = (p.get("metrics") or {}).get("growth_rate")
@@ -244,8 +244,9 @@ def fig_kelvin_helmholtz(panels: list[dict], info: dict, title: str) -> Figure:
         ax.set_xlabel("t")
         ax.set_ylabel("mode amplitude M")
         ax.set_title("McNally et al.'s mode amplitude\n(fitted rate in the legend)", fontsize=9)
-        if ax.lines:
-            ax.legend(fontsize=7.5, loc="lower right")
+        if ax.lines:  # below the axes: inside, it hid the curves and the axis label
+            ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.16),
+                      frameon=False)
         fig.suptitle(f"{title}: density at t = {info['t']:g} and mode growth")
     return fig
 

@@ -50,7 +50,8 @@ def _write(spec, root: Path, metrics: dict, status: str = "stable", reason: str 
 
 
 #: Made-up L1(v_phi) per variant: c N^(-0.3), so the ladder's slope against sqrt(N) is -0.6.
-L1_C = {"mpm": 2.2, "mpm_mm": 1.0, "mpm_cd": 1.1, "gsph": 1.0, "gsph_hllc": 1.6, "psph": 3.0}
+L1_C = {"mpm": 2.2, "mpm_mm": 1.0, "mpm_cd": 1.1, "mpm_mm_gauss": 0.9, "gsph": 1.0, "gsph_hllc": 1.6,
+        "psph": 3.0}
 
 
 def _gresho_metrics(variant: str, n: int) -> dict:
@@ -83,10 +84,13 @@ def _tree(root: Path, full: bool) -> Plan:
 def test_missing_scene_runs_are_listed_with_their_commands(tmp_path):
     plan = Plan(_runs("gresho"))
     g = gather(plan, tmp_path, full=False)
-    n_variants = len(scenes.VARIANTS)
+    n_variants = len(scenes.SCENES["gresho"].variants)  # VARIANTS and the Gaussian switch
+    assert n_variants == len(scenes.VARIANTS) + 1
     assert len(g.missing) == n_variants  # the default build's: 32^2, every variant
+    # a smooth scene's switches start at alpha_min, as PySPH's runs start theirs
     assert any(m.startswith("psph run configs/gresho.yaml --scheme mpm --set "
-                            "mpm.switch=morris_monaghan") for m in g.missing)
+                            "mpm.switch=morris_monaghan --set mpm.switch_start=min")
+               for m in g.missing)
     assert any("--scheme gsph --set gsph.riemann=hllc" in m for m in g.missing)
     assert not any("particles.n" in m for m in g.missing)  # the preset's own count
     g = gather(plan, tmp_path, full=True)  # the full build adds 64^2 and 128^2

@@ -41,6 +41,7 @@ class Variant:
     scheme: str
     label: str
     overrides: tuple[str, ...] = ()
+    short: str = ""  # a figure panel's title, where the label is too long for one
 
 
 #: Each scheme's default and its main variants (configs/defaults.yaml's keys):
@@ -58,7 +59,14 @@ VARIANTS = (
 #: physical viscosity alone, where the flow has one (Taylor-Green), to
 #: separate the artificial viscosity's dissipation from the rest.
 MPM_NO_AV = Variant("mpm_a0", "mpm", "MPM, α = 0 (physical viscosity only)", ("mpm.alpha=0",))
-VARIANT = {v.key: v for v in (*VARIANTS, MPM_NO_AV)}
+#: Another (Gresho, Kelvin-Helmholtz): the Morris-Monaghan switch with the
+#: kernel PySPH's MPM runs use (a Gaussian cut at 3h), at the same neighbour
+#: count, so a gap to PySPH's "alpha >= 0.1" anchor can be split into the
+#: kernel's share and the rest.
+MPM_MM_GAUSSIAN = Variant("mpm_mm_gauss", "mpm", "MPM, Morris–Monaghan switch, Gaussian kernel "
+                          "(PySPH's)", ("mpm.switch=morris_monaghan", "kernel=gaussian"),
+                          short="MPM, M–M switch, Gaussian")
+VARIANT = {v.key: v for v in (*VARIANTS, MPM_NO_AV, MPM_MM_GAUSSIAN)}
 #: The variant drawn for each scheme in a scene's figure.
 DEFAULTS = ("mpm", "gsph", "psph")
 
@@ -109,6 +117,11 @@ class Scene:
     ladder_anchors: dict[str, dict[int, float]] = field(default_factory=dict)
     counts_note: str = ""       # how a count maps to the lattice, where not n = side²
     extra_variants: tuple[Variant, ...] = ()  # run beside VARIANTS in this scene only
+    #: Where MPM's switches start (mpm.switch_start): ``max`` where a shock is
+    #: there at t = 0 (Noh, Sedov), ``min`` in a smooth flow, as PySPH's own
+    #: runs start theirs (its alpha1 particle property starts at 0 and relaxes
+    #: up to its floor, so its "alpha >= 0.1" runs never see alpha = 1).
+    switch_start: str = "max"
 
     @property
     def variants(self) -> tuple[Variant, ...]:
@@ -126,11 +139,14 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
         (Metric("l1_vphi", "L1 v_φ"), Metric("l1_vphi_core", "L1 v_φ (r < 0.4)"),
          Metric("max_vr", "max |v_r|")),
         default_n=1024, full_n=(4096,),
+        switch_start="min",
+        extra_variants=(MPM_MM_GAUSSIAN,),
         anchors=(
             Anchor("PySPH MPM (α ≥ 1)", ("mpm",), 1024, {"l1_vphi": 0.167}),
             Anchor("PySPH MPM (α ≥ 1)", ("mpm",), 4096, {"l1_vphi": 0.118}),
             Anchor("PySPH MPM (α ≥ 1)", ("mpm",), 16384, {"l1_vphi": 0.074}),
-            Anchor("PySPH MPM (α ≥ 0.1)", ("mpm_mm", "mpm_cd"), 4096, {"l1_vphi": 0.049}),
+            Anchor("PySPH MPM (α ≥ 0.1)", ("mpm_mm", "mpm_cd", "mpm_mm_gauss"), 4096,
+                   {"l1_vphi": 0.049}),
             Anchor("PySPH GSPH", ("gsph", "gsph_hllc"), 1024, {"l1_vphi": 0.144}),
             Anchor("PySPH GSPH", ("gsph", "gsph_hllc"), 4096, {"l1_vphi": 0.077}),
         ),
@@ -146,6 +162,7 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
         (Metric("v_rms", "v_rms"), Metric("l1_p", "L1 (P − 2.5)"),
          Metric("escaped", "escaped")),
         default_n=448, full_n=(7168,),
+        switch_start="min",
         counts_note="Equal masses on two lattices: N = (7/4) n_out², so N = 448 is 16² outside "
                     "and 7168 is 64² outside (the anchors').",
         anchors=(
@@ -163,9 +180,12 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
         (Metric("growth_rate", "growth rate", "closer", "growth_rate_linear"),
          Metric("growth_rate_ratio", "rate / linear theory", "closer", 1.0)),
         default_n=1024, full_n=(10000,),
+        switch_start="min",
+        extra_variants=(MPM_MM_GAUSSIAN,),
         anchors=(
             Anchor("PySPH MPM (α ≥ 1)", ("mpm",), 10000, {"growth_rate": 0.40}),
-            Anchor("PySPH MPM (α ≥ 0.1)", ("mpm_mm", "mpm_cd"), 10000, {"growth_rate": 2.08}),
+            Anchor("PySPH MPM (α ≥ 0.1)", ("mpm_mm", "mpm_cd", "mpm_mm_gauss"), 10000,
+                   {"growth_rate": 2.08}),
         ),
     ),
     Scene(
@@ -200,6 +220,7 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
          Metric("l1_u", "L1 u (relative)"),
          Metric("max_density_error", "max |ρ/ρ0 − 1|")),
         default_n=1024, full_n=(2500,), extra_variants=(MPM_NO_AV,),
+        switch_start="min",
         anchors=(
             Anchor("PySPH EDAC (another scheme: no suite counterpart)",
                    ("mpm", "mpm_a0", "mpm_mm", "mpm_cd", "gsph", "gsph_hllc", "psph"), 2500,
@@ -261,8 +282,11 @@ def scene_runs(sc: Scene) -> list[RunSpec]:
         if n != sc.default_n:
             sets += (f"run.max_wall_s={FULL_WALL_S}",)
         for v in sc.variants:
+            start = (f"mpm.switch_start={sc.switch_start}",) if (
+                sc.switch_start != "max" and any(o.startswith("mpm.switch=") for o in v.overrides)
+            ) else ()
             out.append(RunSpec(f"scene_{sc.name}_{v.key}_{n}", sc.config, v.scheme,
-                               sets + v.overrides, label=v.label,
+                               sets + v.overrides + start, label=v.label,
                                side=SceneRun(sc.name, v.key, n),
                                full_only=n != sc.default_n))
     return out
@@ -482,7 +506,8 @@ def scene_figure(sc: Scene, g: Gathered):
             continue
         spec, e = got
         cfg = cfg or e.cfg
-        title = VARIANT[key].label if key in extra else scheme_label(spec.scheme)
+        title = (VARIANT[key].short or VARIANT[key].label) if key in extra else scheme_label(
+            spec.scheme)
         panel = scene_panel(e.summary, e.run_dir, e.cfg, title,
                             _lattice(e.summary.get("n_particles") or spec.side.n),
                             snapshots=not e.committed)
@@ -505,7 +530,8 @@ def build_scene(sc: Scene, b: Build) -> None:
     fig_name = f"scene_{sc.name}.png"
     fig = scene_figure(sc, g)
     if fig is not None:
-        also = "".join(f"; dotted: {v.label}" for v in sc.extra_variants)
+        also = "".join(f"; also {v.label} (dotted where runs are drawn as lines)"
+                       for v in sc.extra_variants)
         b.figure(fig_name, fig, f"{sc.title}: each scheme's default at the highest particle "
                  f"count this build ran{also} (particles as points; exact answer as the "
                  "black line).")
@@ -530,7 +556,10 @@ def build_scene(sc: Scene, b: Build) -> None:
              "solver loop of the run (compile excluded)." + (f" {sc.counts_note}"
                                                              if sc.counts_note else ""),
              "Settings: MPM's switches vary α between mpm.alpha_min and mpm.alpha "
-             f"({_alpha_range()}); GSPH's solvers are gsph.riemann = exact | hllc; P-SPH at its "
+             f"({_alpha_range()}), starting at "
+             + ("α_min (a smooth start; PySPH's runs start theirs at 0)"
+                if sc.switch_start == "min" else "α_max (a shock at t = 0)")
+             + "; GSPH's solvers are gsph.riemann = exact | hllc; P-SPH at its "
              "preset neighbour count (the preset's `neighbours`)."]
     b.extra(Extra(f"scene_{sc.name}", f"Scene: {sc.title}", pd.DataFrame.from_records(recs),
                   notes, figure=fig_name if fig is not None else None, intro=sc.measured,
