@@ -152,6 +152,7 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
         ),
         ladder=(1024, 4096, 16384), ladder_metric=GRESHO_L1,
         ladder_anchors={"PySPH MPM (α ≥ 1)": {1024: 0.167, 4096: 0.118, 16384: 0.074},
+                        "PySPH MPM (α ≥ 0.1)": {4096: 0.049},
                         "PySPH GSPH": {1024: 0.144, 4096: 0.077}},
     ),
     Scene(
