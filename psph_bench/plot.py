@@ -175,6 +175,13 @@ def _scene_figure(runs: list[Run], diffs: list[str], case: str):
         res = f"{side}²" if side and side * side == n else f"N = {n}"
         panels.append(scene_panel(r.summary, r.path, r.cfg, figures.label(r.scheme),
                                   ", ".join(filter(None, [res, sub.replace(chr(10), ' ')]))))
+    from psph_bench.cases import CASES
+
+    # The case's own name ("Gresho-Chan vortex"), not the config's file stem.
+    title = CASES[case].DESCRIPTION.split(",")[0].split(" (")[0]
+    title = title[:1].upper() + title[1:]
     name = runs[0].summary.get("config", case)
+    if name != case:
+        title += f" ({name})"
     return scene_figures.SCENE_FIGURES[case](panels, scene_figures.scene_info(runs[0].cfg),
-                                             name)
+                                             title)
