@@ -206,3 +206,16 @@ def test_quiet_progress_prints_nothing(capsys):
     assert capsys.readouterr().err == ""
     assert json.dumps(progress.detail({"metrics": {"r2_rho": float("nan")}})) == \
         '"r2 rho undefined"'
+
+
+def test_a_long_reason_is_cut_at_a_word_and_marked():
+    """The progress line shortens a run's reason at a word with a mark, not mid-number."""
+    from psph_bench.sweeps import progress
+
+    reason = ("lattice neighbour inside the hard core: q = 0.3817 <= 0.9 eps = 0.4050 "
+              "(N_ngb = 25, 2D lattice, H = 2.6201 spacings) " + "and more words " * 10)
+    note = progress.detail({"status": "infeasible", "total_s": 0.0, "status_reason": reason})
+    assert note.endswith(" …") and len(note) < 140
+    assert "H = 2.6201 spacings)" in note  # the number whole
+    short = progress.detail({"status": "unstable", "status_reason": "dt collapse"})
+    assert short == "dt collapse"

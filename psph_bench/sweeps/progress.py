@@ -11,6 +11,7 @@ shown as ``undefined``, never formatted as a number.
 from __future__ import annotations
 
 import sys
+import textwrap
 import time
 
 from psph_bench.sweeps.stability import finite
@@ -38,7 +39,8 @@ def detail(summary: dict) -> str:
     if finite(summary.get("total_s")):
         bits.append(f"{summary['total_s']:.1f} s")
     if summary.get("status") != "stable" and summary.get("status_reason"):
-        bits.append(str(summary["status_reason"])[:100])
+        # Cut at a word, marked: a cut mid-number ("H = )") read as a broken message.
+        bits.append(textwrap.shorten(str(summary["status_reason"]), 120, placeholder=" …"))
     return ", ".join(bits)
 
 
