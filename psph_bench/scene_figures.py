@@ -111,12 +111,14 @@ def fig_gresho(panels: list[dict], info: dict, title: str,
     return fig
 
 
-def _radial_density(panels: list[dict], info: dict, suptitle: str, exact: tuple,
-                    shock_radius: float, r_max: float, y_max: float, exact_label: str,
+def _radial_density(panels: list[dict], info: dict, suptitle: str, exact,
+                    shock_radius, r_max: float, y_max: float, exact_label: str,
                     line) -> Figure:
     """rho(r) about the origin of every run's particles against an exact profile
-    ``exact`` = (r, rho), the exact shock radius dashed; ``line(metrics)`` is the
-    panel's one-line summary (Sedov's and Noh's drawings)."""
+    ``exact(t)`` = (r, rho), the exact shock radius ``shock_radius(t)`` dashed;
+    ``line(metrics)`` is the panel's one-line summary (Sedov's and Noh's
+    drawings). A run that stopped early is drawn against the answer at its
+    last snapshot's time, not at t_end."""
     t = info["t"]
     with style():
         fig, axes = _scene_axes(1, len(panels), height=3.2)
@@ -127,8 +129,10 @@ def _radial_density(panels: list[dict], info: dict, suptitle: str, exact: tuple,
                 _points(ax, r, p["rho"], p["scheme"], p.get("n"))
             else:
                 _missing(ax, p)
-            ax.plot(*exact, color=EXACT_COLOUR, lw=1.1, zorder=3)
-            ax.axvline(shock_radius, color="#555555", lw=0.8, ls=(0, (2, 2)), zorder=1)
+            tp = p.get("time")
+            tp = tp if tp is not None and 0.0 < tp < t else t
+            ax.plot(*exact(tp), color=EXACT_COLOUR, lw=1.1, zorder=3)
+            ax.axvline(shock_radius(tp), color="#555555", lw=0.8, ls=(0, (2, 2)), zorder=1)
             ax.set_xlim(0.0, r_max)
             ax.set_ylim(0.0, y_max)
             ax.set_title(_panel_head(p, line(p.get("metrics") or {}), t), fontsize=9)
@@ -137,7 +141,7 @@ def _radial_density(panels: list[dict], info: dict, suptitle: str, exact: tuple,
                 ax.set_ylabel("density ρ")
         handles = [Line2D([], [], color=EXACT_COLOUR, lw=1.2, label=exact_label),
                    Line2D([], [], color="#555555", lw=0.8, ls=(0, (2, 2)),
-                          label=f"exact shock radius {shock_radius:.3f}")]
+                          label=f"exact shock radius ({shock_radius(t):.3f} at t = {t:g})")]
         handles += [Line2D([], [], ls="none", marker=".", ms=8, color=colour(s),
                            label=f"{label(s)} particles")
                     for s in dict.fromkeys(p["scheme"] for p in panels if p.get("x") is not None)]
@@ -162,8 +166,8 @@ def fig_sedov(panels: list[dict], info: dict, title: str) -> Figure:
                 if r_pk is not None and ratio is not None else "")
 
     return _radial_density(panels, info, f"{title} at t = {t:g} (γ = {info['gamma']:.4g})",
-                           (re, sol.profile(re, t)[0]), sol.shock_radius(t), 0.5, 1.12 * post,
-                           "self-similar solution", line)
+                           lambda tp: (re, sol.profile(re, tp)[0]), sol.shock_radius, 0.5,
+                           1.12 * post, "self-similar solution", line)
 
 
 def _density_maps(fig, axes, panels: list[dict], t_end: float, box=(1.0, 1.0),
@@ -304,8 +308,8 @@ def fig_noh(panels: list[dict], info: dict, title: str) -> Figure:
                 if pl is not None and r_s is not None else "")
 
     return _radial_density(panels, info, f"{title} at t = {t:g} (γ = {gamma:.4g})",
-                           (re, exact_noh.profile(re, t, gamma)[0]),
-                           exact_noh.shock_radius(t, gamma), 0.8, 1.15 * post,
+                           lambda tp: (re, exact_noh.profile(re, tp, gamma)[0]),
+                           lambda tp: exact_noh.shock_radius(tp, gamma), 0.8, 1.15 * post,
                            "exact (closed form)", line)
 
 
