@@ -166,6 +166,7 @@ def figure(runs: list[Run]):
 def _scene_figure(runs: list[Run], diffs: list[str], case: str):
     """A scene's drawing (``scene_figures.SCENE_FIGURES``), one panel per run."""
     from psph_bench import figures, scene_figures
+    from psph_bench.cases import CASES
     from psph_bench.report.panels import scene_panel
 
     panels = []
@@ -175,8 +176,6 @@ def _scene_figure(runs: list[Run], diffs: list[str], case: str):
         res = f"{side}²" if side and side * side == n else f"N = {n}"
         panels.append(scene_panel(r.summary, r.path, r.cfg, figures.label(r.scheme),
                                   ", ".join(filter(None, [res, sub.replace(chr(10), ' ')]))))
-    from psph_bench.cases import CASES
-
     # The case's own name ("Gresho-Chan vortex"), not the config's file stem.
     title = CASES[case].DESCRIPTION.split(",")[0].split(" (")[0]
     title = title[:1].upper() + title[1:]

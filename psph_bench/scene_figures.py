@@ -111,7 +111,7 @@ def fig_gresho(panels: list[dict], info: dict, title: str,
     return fig
 
 
-def _radial_density(panels: list[dict], info: dict, suptitle: str, exact,
+def _radial_density(panels: list[dict], info: dict, title: str, exact,
                     shock_radius, r_max: float, y_max: float, exact_label: str,
                     line) -> Figure:
     """rho(r) about the origin of every run's particles against an exact profile
@@ -147,7 +147,7 @@ def _radial_density(panels: list[dict], info: dict, suptitle: str, exact,
                     for s in dict.fromkeys(p["scheme"] for p in panels if p.get("x") is not None)]
         fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8.5)
         fig.get_layout_engine().set(rect=(0, 0.08, 1, 0.9))
-        fig.suptitle(suptitle)
+        fig.suptitle(f"{title} at t = {t:g} (γ = {info['gamma']:.4g})")
     return fig
 
 
@@ -165,9 +165,8 @@ def fig_sedov(panels: list[dict], info: dict, title: str) -> Figure:
         return (f"peak at r = {r_pk:.3f}, peak/{post:g} = {ratio:.3f}"
                 if r_pk is not None and ratio is not None else "")
 
-    return _radial_density(panels, info, f"{title} at t = {t:g} (γ = {info['gamma']:.4g})",
-                           lambda tp: (re, sol.profile(re, tp)[0]), sol.shock_radius, 0.5,
-                           1.12 * post, "self-similar solution", line)
+    return _radial_density(panels, info, title, lambda tp: (re, sol.profile(re, tp)[0]),
+                           sol.shock_radius, 0.5, 1.12 * post, "self-similar solution", line)
 
 
 def _density_maps(fig, axes, panels: list[dict], t_end: float, box=(1.0, 1.0),
@@ -293,12 +292,11 @@ def fig_ladder(points: dict, ladder, title: str, ylabel: str) -> Figure:
     return fig
 
 
-#: The drawing of each scene case (``psph plot`` and the report's scene studies).
 def fig_noh(panels: list[dict], info: dict, title: str) -> Figure:
     """Noh: rho(r) of every particle against the closed form at t."""
     from psph_bench.exact import noh as exact_noh  # lazy: as the other scene drawings
 
-    t, gamma = info["t"], info["gamma"]
+    gamma = info["gamma"]
     re = np.linspace(1e-3, 0.8, 1600)
     post = exact_noh.post_shock(gamma)["rho"]
 
@@ -307,7 +305,7 @@ def fig_noh(panels: list[dict], info: dict, title: str) -> Figure:
         return (f"plateau {pl:.3g}, shock at r = {r_s:.3f}"
                 if pl is not None and r_s is not None else "")
 
-    return _radial_density(panels, info, f"{title} at t = {t:g} (γ = {gamma:.4g})",
+    return _radial_density(panels, info, title,
                            lambda tp: (re, exact_noh.profile(re, tp, gamma)[0]),
                            lambda tp: exact_noh.shock_radius(tp, gamma), 0.8, 1.15 * post,
                            "exact (closed form)", line)
@@ -353,6 +351,7 @@ def fig_taylor_green(panels: list[dict], info: dict, title: str) -> Figure:
     return fig
 
 
+#: The drawing of each scene case (``psph plot`` and the report's scene studies).
 SCENE_FIGURES = {"gresho": fig_gresho, "sedov": fig_sedov, "square": fig_square,
                  "kelvin_helmholtz": fig_kelvin_helmholtz, "noh": fig_noh,
                  "taylor_green": fig_taylor_green}

@@ -283,6 +283,8 @@ def scene_runs(sc: Scene) -> list[RunSpec]:
         if n != sc.default_n:
             sets += (f"run.max_wall_s={FULL_WALL_S}",)
         for v in sc.variants:
+            # Only a start other than the config's default (max) is spelt out:
+            # naming the default would re-key runs that already use it.
             start = (f"mpm.switch_start={sc.switch_start}",) if (
                 sc.switch_start != "max" and any(o.startswith("mpm.switch=") for o in v.overrides)
             ) else ()
@@ -319,9 +321,8 @@ def quoted_half_unit(anchor: float) -> float:
     text = repr(float(anchor))
     if "e" in text or "E" in text:
         return 0.0  # not a typed decimal: no rounding assumed
-    whole, _, frac = text.partition(".")
-    frac = frac.rstrip("0")
-    return 0.5 * 10.0 ** -len(frac)
+    digits = text.partition(".")[2].rstrip("0")
+    return 0.5 * 10.0 ** -len(digits)
 
 
 def judge(m: Metric, value: float | None, anchor: float, exact: float | None) -> str:
