@@ -58,13 +58,20 @@ _CELLS_PER_SUPPORT = 1
 _MARGIN = 1e-6
 
 
+#: The neighbour index's type: 4 bytes, not 8, because every pair loop
+#: streams this array (each step's list refresh, density, force and gather
+#: passes read it whole) and a list is millions of entries; 2^31 particles is
+#: far beyond what the suite runs (``build`` refuses more).
+NBR = np.int32
+
+
 class NeighbourList(NamedTuple):
     """CSR neighbour list; row i is ``slice(start[i], start[i + 1])``.
 
     Attributes
     ----------
     start : (n_query + 1,) int64
-    nbr : (npairs,) int64, neighbour index j (into all N particles)
+    nbr : (npairs,) int32 (``NBR``), neighbour index j (into all N particles)
     dx : (npairs, dim) float64, x_i - x_j with the periodic image applied
     r : (npairs,) float64, |dx|
     """
@@ -434,12 +441,12 @@ def _brute_row(i, xw, H, kappa, Lsh, per, off, nbr, dx, r, fill):
 @njit(cache=True)
 def _brute(n_query, xw, H, kappa, Lsh, per, dim):
     start = np.zeros(n_query + 1, np.int64)
-    nbr = np.empty(0, np.int64)
+    nbr = np.empty(0, NBR)
     dx = np.empty((0, dim))
     r = np.empty(0)
     for i in range(n_query):
         start[i + 1] = start[i] + _brute_row(i, xw, H, kappa, Lsh, per, 0, nbr, dx, r, False)
-    nbr = np.empty(start[-1], np.int64)
+    nbr = np.empty(start[-1], NBR)
     dx = np.empty((start[-1], dim))
     r = np.empty(start[-1])
     for i in range(n_query):
@@ -519,7 +526,7 @@ def _sorted_build(x, H, kappa, n_query, cap):
         rank[order[k]] = k
     bmax, right, left = _sorted_prep(xs, Hs)
     start = np.zeros(n_query + 1, np.int64)
-    nbr = np.empty(cap, np.int64)
+    nbr = np.empty(cap, NBR)
     dx = np.empty((cap, 1))
     r = np.empty(cap)
     tj = np.empty(n, np.int64)
@@ -595,7 +602,7 @@ class ListBuffers:
     """
 
     def __init__(self) -> None:
-        self.nbr = np.empty(0, np.int64)
+        self.nbr = np.empty(0, NBR)
         self.dx = np.empty((0, 1))
         self.r = np.empty(0)
 
@@ -603,7 +610,7 @@ class ListBuffers:
         """Views of npairs entries (C-contiguous, as fresh arrays would be)."""
         if self.nbr.size < npairs or self.dx.shape[1] != dim:
             cap = npairs + npairs // 4 + 64
-            self.nbr = np.empty(cap, np.int64)
+            self.nbr = np.empty(cap, NBR)
             self.dx = np.empty((cap, dim))
             self.r = np.empty(cap)
         return self.nbr[:npairs], self.dx[:npairs], self.r[:npairs]
@@ -746,11 +753,12 @@ def build(
     N = xw.shape[0]
     if n_query == 0:
         return NeighbourList(
-            np.zeros(1, np.int64), np.empty(0, np.int64), np.empty((0, dim)), np.empty(0)
+            np.zeros(1, np.int64), np.empty(0, NBR), np.empty((0, dim)), np.empty(0)
         )
     nc, m, tc, tk, shimg, bits = _grid(N, kappa * float(H.max()), dim, Lbox, Lsh, per)
-    if (N << (3 * bits)) >= 2**62:
-        raise ValueError("too many particles or periodic images for the neighbour key")
+    if (N << (3 * bits)) >= 2**62 or N >= 2**31:
+        raise ValueError("too many particles or periodic images for the neighbour key "
+                         "and index (NBR)")
     xs, Hs, cstart, order = _bin_sort(xw, H, lo, Lbox, nc)
     maxc = _max_candidates(cstart, nc, m, tc)
     nchunk = min(cstart.size - 1, 16 * numba.get_num_threads())
@@ -760,7 +768,7 @@ def build(
     np.cumsum(counts, out=start[1:])
     npairs = int(start[-1])
     if out is None:
-        nbr, dx, r = np.empty(npairs, np.int64), np.empty((npairs, dim)), np.empty(npairs)
+        nbr, dx, r = np.empty(npairs, NBR), np.empty((npairs, dim)), np.empty(npairs)
     else:
         nbr, dx, r = out.take(npairs, dim)
     _fill(n_query, *args, start, nbr, dx, r)

@@ -98,6 +98,7 @@ from psph_bench.dissipation import signal_term
 from psph_bench.errors import Infeasible
 from psph_bench.exact.riemann import hllc_pu, star_isothermal, star_pu
 from psph_bench.kernels import KERNEL_GAMMA, dw_q
+from psph_bench.neighbours import NBR
 
 NAME = "gsph"
 LABEL = "GSPH"
@@ -275,7 +276,15 @@ def _partner(k, i, j, start, nbr, dx, dim):
             lo = mid + 1
         else:
             hi = mid
-    for kk in range(lo, start[j + 1]):
+    return _match_image(lo, start[j + 1], i, k, nbr, dx, dim)
+
+
+@njit(cache=True, inline="always")
+def _match_image(lo, end, i, k, nbr, dx, dim):
+    """The entry in [lo, end) of neighbour i whose dx is exactly -dx[k] (-1 if
+    none): lo is a row's first entry of neighbour i, and every image of i
+    follows it (rows are sorted by neighbour index)."""
+    for kk in range(lo, end):
         if nbr[kk] != i:
             break
         same = True
@@ -513,19 +522,17 @@ def _pair_pass(
     adke,
     c_iso,
     rho_ref,
-    pf,
-    pfv,
-    kc,
+    flux,
     states,
     counts,
 ):
     """Pair quantities at the owner entry k of each unordered pair.
 
-    pf[k] = P* F, pfv[k] = P* F v* with F = V2(H_R) W'_R + V2(H_L) W'_L (the
+    flux[k] = (pf, pfv, kc): pf = P* F, pfv = P* F v* with F = V2(H_R) W'_R + V2(H_L) W'_L (the
     bracket's magnitude along e, <= 0) for left = row particle i, right = j,
-    e = (x_j - x_i)/r; kc[k] the ADKE coefficient; states[k] the reconstructed
+    e = (x_j - x_i)/r; kc the ADKE coefficient; states[k] the reconstructed
     (rho_L, u_L, P_L, rho_R, u_R, P_R) (only when ``states`` has rows: the
-    diagnostics' replay); pf, pfv and kc are written at owner entries only, the
+    diagnostics' replay); flux is written at owner entries only, the
     only ones the gather reads (``_partners``); counts[i] the per-row tallies
     (pairs, first order, v slopes zeroed, limited, vacuum).
     """
@@ -550,9 +557,9 @@ def _pair_pass(
             j = nbr[k]
             if not _owner(i, j, k, dx, dim):
                 continue  # the gather reads only owner entries (its partners)
-            pf[k] = 0.0
-            pfv[k] = 0.0
-            kc[k] = 0.0
+            flux[k, 0] = 0.0
+            flux[k, 1] = 0.0
+            flux[k, 2] = 0.0
             rij = r[k]
             HL = H[i]
             HR = H[j]
@@ -635,14 +642,14 @@ def _pair_pass(
                 V2L = _v2(v2, hg_factor * HL, VL, VR, VpL, VpR, rij)
             F = (V2R * dw_q(rij * isk[j], dim, kid) * iskp[j]
                  + V2L * dw_q(rij * isk[i], dim, kid) * iskp[i])
-            pf[k] = ps * F
-            pfv[k] = ps * F * us
+            flux[k, 0] = ps * F
+            flux[k, 1] = ps * F * us
             if adke:
                 Fbar = 0.5 * (
                     dw_q(rij / HL, dim, kid) / HL ** (dim + 1)
                     + dw_q(rij / HR, dim, kid) / HR ** (dim + 1)
                 )
-                kc[k] = (dcond[i] + dcond[j]) * Fbar / (0.5 * (rho[i] + rho[j]) * rij)
+                flux[k, 2] = (dcond[i] + dcond[j]) * Fbar / (0.5 * (rho[i] + rho[j]) * rij)
         counts[i, 0] = n_pair
         counts[i, 1] = n_first
         counts[i, 2] = n_vzero
@@ -678,18 +685,7 @@ def _partners(start, nbr, dx, n_real, dim, out):
             while c < end and nbr[c] < i:
                 c += 1
             cur[j] = c
-            found = -1
-            for kk in range(c, end):  # every image of i in row j: match the one with -dx
-                if nbr[kk] != i:
-                    break
-                same = True
-                for d in range(dim):
-                    if dx[kk, d] != -dx[k, d]:
-                        same = False
-                if same:
-                    found = kk
-                    break
-            out[k] = found
+            out[k] = _match_image(c, end, i, k, nbr, dx, dim)  # every image of i in row j
 
 
 # --------------------------------------------------------------------------------------
@@ -699,7 +695,7 @@ def _partners(start, nbr, dx, n_real, dim, out):
 
 @njit(cache=True, parallel=True)
 def _gather(
-    v, m, e, H, c, start, nbr, dx, r, n_real, dim, kk, beta, pf, pfv, kc, partner, adke, energy,
+    v, m, e, H, c, start, nbr, dx, r, n_real, dim, kk, beta, flux, partner, adke, energy,
     a, dedt, missing, vsig,
 ):
     """a_i = -sum_j m_j P* F e_ij; de_i/dt = -sum_j m_j P* F (s_i v* - v_i . e_ij) (+ ADKE).
@@ -732,7 +728,7 @@ def _gather(
                 if kp < 0:
                     missing[i] += 1
                     continue
-            PF = pf[kp]
+            PF = flux[kp, 0]
             mPF = m[j] * PF
             e0 = dx[k, 0] * inv
             a0 -= mPF * e0
@@ -746,9 +742,9 @@ def _gather(
                 a2 -= mPF * e2
                 vie += v[i, 2] * e2
             if energy:
-                du -= m[j] * (s * pfv[kp] - PF * vie)
+                du -= m[j] * (s * flux[kp, 1] - PF * vie)
                 if adke:
-                    du += m[j] * kc[kp] * (e[i] - e[j])
+                    du += m[j] * flux[kp, 2] * (e[i] - e[j])
         a[i, 0] = a0
         if dim > 1:
             a[i, 1] = a1
@@ -839,7 +835,7 @@ def forces(sim, nl, params: Params, a, dedt, vsig) -> float:
         dcond_e = np.zeros(1)
     st = params.state
     bufs = _list_buffers(st, nl, n, dim)
-    pf, pfv, kc, partner = bufs
+    flux, partner = bufs
     counts = np.zeros((n, 5), dtype=np.int64)
     # The pair pass's inputs: kept so that diagnostics can replay this pass
     # with its states stored (the run itself does not store them).
@@ -847,7 +843,7 @@ def forces(sim, nl, params: Params, a, dedt, vsig) -> float:
               nl.start, nl.nbr, nl.dx, nl.r, n, dim, sim.kid, params.gamma, params.rsolver,
               params.tol, params.max_iter, params.v2, params.hg_factor, params.kk,
               params.order, params.adke, params.c_iso, params.rho_ref)
-    _pair_pass(*inputs, pf, pfv, kc, _NO_STATES, counts)
+    _pair_pass(*inputs, flux, _NO_STATES, counts)
     missing = np.zeros(n, dtype=np.int64)
     _gather(
         sim.ve,
@@ -863,9 +859,7 @@ def forces(sim, nl, params: Params, a, dedt, vsig) -> float:
         dim,
         params.kk,
         params.beta,
-        pf,
-        pfv,
-        kc,
+        flux,
         partner,
         params.adke,
         sim.energy,
@@ -887,7 +881,7 @@ def forces(sim, nl, params: Params, a, dedt, vsig) -> float:
     st["vacuum"] += int(tot[4])
     st["evaluations"] += 1
     st["last_inputs"] = inputs
-    st["last_pf"] = pf
+    st["last_pf"] = flux[:, 0]
     return np.inf
 
 
@@ -896,7 +890,7 @@ _NO_STATES = np.empty((0, 6))
 
 
 def _list_buffers(st: dict, nl, n: int, dim: int):
-    """(pf, pfv, kc, partner) for this neighbour list, kept while the list is.
+    """(flux, partner) for this neighbour list, kept while the list is.
 
     A kept list (Verlet skin) is the same object with the same entries: the
     per-entry buffers are reused instead of allocated (fresh pages, touched
@@ -910,14 +904,18 @@ def _list_buffers(st: dict, nl, n: int, dim: int):
         # Storage kept across lists too, grown by a quarter when short: fresh
         # arrays of this size (4 x 3 MB on Gresho 64^2) cost a page fault per
         # 4 kB at their first write, as neighbours.ListBuffers explains.
+        # flux holds an entry's (pf, pfv, kc) side by side: the gather reads
+        # them at the partner's entry, a far row for half the pairs, and one
+        # cache line there instead of three made that pass (and GSPH's step)
+        # faster on KH 200^2.
         store = st.get("store")
         if store is None or store[0].shape[0] < npairs:
             cap = npairs + npairs // 4 + 64
-            store = (np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap, np.int64))
+            store = (np.empty((cap, 3)), np.empty(cap, NBR))  # entry indices < 2^31 too
             st["store"] = store
-        pf, pfv, kc, partner = (b[:npairs] for b in store)
+        flux, partner = (b[:npairs] for b in store)
         _partners(nl.start, nl.nbr, nl.dx, n, dim, partner)
-        st["buffers"] = (pf, pfv, kc, partner)
+        st["buffers"] = (flux, partner)
         st["buffers_nl"] = nl
     return st["buffers"]
 
@@ -956,9 +954,10 @@ def diagnostics(sim, params: Params) -> dict:
     if params.rsolver == 0 and "last_inputs" in st:
         inputs = st["last_inputs"]
         npairs = inputs[11].shape[0]
-        pf = np.zeros(npairs)  # _iterations skips entries with pf == 0
+        flux = np.zeros((npairs, 3))  # _iterations skips entries with pf == 0
         states = np.empty((npairs, 6))
-        _pair_pass(*inputs, pf, np.empty(npairs), np.empty(npairs), states,
+        pf = flux[:, 0]
+        _pair_pass(*inputs, flux, states,
                    np.zeros((inputs[14], 5), dtype=np.int64))
         it = np.empty(npairs, dtype=np.int64)
         _iterations(states, pf, params.gamma, params.tol, params.max_iter, it)

@@ -163,25 +163,37 @@ def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
     # 1/rho_bar, against twelve before: on Gresho 64^2 the divisions were
     # about half of this loop's time).
     ntot = H.shape[0]
-    iH = np.empty(ntot)
-    iHp1 = np.empty(ntot)
-    iom = np.empty(ntot)
-    A = np.empty(ntot)
+    # ... and every j-side value the pair loop reads, side by side in one row
+    # per particle (an array of structs, as SWIFT keeps its particles): the
+    # loop's loads of j then touch one or two cache lines, not one in each
+    # of twelve arrays.
+    PH, PIH, PIHP, PIOM, PA, PC, PRHO, PM, PE, PP, PAL, PV = range(12)
+    pk = np.empty((ntot, PV + nv))
     for j in prange(ntot):
-        iH[j] = 1.0 / H[j]
-        iHp1[j] = 1.0 / H[j] ** (dim + 1)
-        iom[j] = 1.0 / omega[j]
-        A[j] = P[j] / (omega[j] * rho[j] * rho[j])
+        pk[j, PH] = H[j]
+        pk[j, PIH] = 1.0 / H[j]
+        pk[j, PIHP] = 1.0 / H[j] ** (dim + 1)
+        pk[j, PIOM] = 1.0 / omega[j]
+        pk[j, PA] = P[j] / (omega[j] * rho[j] * rho[j])
+        pk[j, PC] = c[j]
+        pk[j, PRHO] = rho[j]
+        pk[j, PM] = m[j]
+        pk[j, PE] = e[j]
+        pk[j, PP] = P[j]
+        pk[j, PAL] = alpha_e[j] if switch else 0.0
+        for d in range(nv):
+            pk[j, PV + d] = v[j, d]
     for i in prange(n_real):
-        Ai = A[i]
+        Ai = pk[i, PA]
         Hi = H[i]
-        iHi = iH[i]
-        iHi1 = iHp1[i]
-        iomi = iom[i]
+        iHi = pk[i, PIH]
+        iHi1 = pk[i, PIHP]
+        iomi = pk[i, PIOM]
         ci = c[i]
         rhoi = rho[i]
         ei = e[i]
         Pi = P[i]
+        ali = pk[i, PAL]
         vi0 = v[i, 0]
         vi1 = v[i, 1] if nv > 1 else 0.0
         vi2 = v[i, 2] if nv > 2 else 0.0
@@ -197,37 +209,38 @@ def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             rij = r[k]
-            Hj = H[j]
+            q = pk[j]
+            Hj = q[PH]
             if rij <= 0.0 or rij >= max(Hi, Hj):
                 continue
             ir = 1.0 / rij
             Fi = dw_q(rij * iHi, dim, kid) * iHi1
-            Fj = dw_q(rij * iH[j], dim, kid) * iHp1[j]
+            Fj = dw_q(rij * q[PIH], dim, kid) * q[PIHP]
             dx0 = dx[k, 0]
-            vr = (vi0 - v[j, 0]) * dx0
+            vr = (vi0 - q[PV]) * dx0
             if nv > 1:
                 dx1 = dx[k, 1]
-                vr += (vi1 - v[j, 1]) * dx1
+                vr += (vi1 - q[PV + 1]) * dx1
             if nv > 2:
                 dx2 = dx[k, 2]
-                vr += (vi2 - v[j, 2]) * dx2
+                vr += (vi2 - q[PV + 2]) * dx2
             vr *= ir
-            cj = c[j]
+            cj = q[PC]
             best = max(best, signal_term(vr, ci, cj, beta))
             if hbar:
                 Hb = 0.5 * (Hi + Hj)
                 Fbar = dw_q(rij / Hb, dim, kid) / Hb ** (dim + 1) if rij < Hb else 0.0
             else:
-                Fbar = 0.5 * (Fi * iomi + Fj * iom[j])
-            irho_bar = 2.0 / (rhoi + rho[j])
+                Fbar = 0.5 * (Fi * iomi + Fj * q[PIOM])
+            irho_bar = 2.0 / (rhoi + q[PRHO])
             if switch:
-                aij = 0.5 * (alpha_e[i] + alpha_e[j])
-                dv += m[j] * vr * Fi
+                aij = 0.5 * (ali + q[PAL])
+                dv += q[PM] * vr * Fi
             else:
                 aij = alpha
             acc, heat = viscosity(vr, ci, cj, irho_bar, aij, beta, Fbar)
-            mj = m[j]
-            s = (mj * (acc - (Ai * Fi + A[j] * Fj))) * ir
+            mj = q[PM]
+            s = (mj * (acc - (Ai * Fi + q[PA] * Fj))) * ir
             a0 += s * dx0
             if nv > 1:
                 a1 += s * dx1
@@ -235,7 +248,7 @@ def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
                 a2 += s * dx2
             if energy:
                 du += mj * (Ai * vr * Fi + heat
-                            + conduction(ei, e[j], Pi, P[j], irho_bar, alpha_u, Fbar))
+                            + conduction(ei, q[PE], Pi, q[PP], irho_bar, alpha_u, Fbar))
         a[i, 0] = a0
         if nv > 1:
             a[i, 1] = a1
