@@ -343,7 +343,7 @@ def judge(m: Metric, value: float | None, anchor: float, exact: float | None) ->
     return "tied" if abs(value - anchor) < quoted_half_unit(anchor) else "missed"
 
 
-#: How each verdict reads in the tables; the scene's tally counts these phrases.
+#: How each verdict reads in the tables.
 VERDICT_WORDS = {"met": "as accurate or more",
                  "tied": "the same at the anchor's quoted precision",
                  "missed": "less accurate"}
@@ -377,8 +377,11 @@ def anchors_for(sc: Scene, variant: str, n: int | None) -> list[Anchor]:
 
 
 def scene_rows(sc: Scene, g: Gathered) -> tuple[list[dict], list[str]]:
-    """The table's records (one per planned run, anchors beside) and the verdict lines."""
+    """The table's records (one per planned run, anchors beside), the verdict
+    lines and the tally of the verdicts in them ({"met": n, "tied": n,
+    "missed": n}, counted from ``judge`` as each is given)."""
     recs, lines = [], []
+    tally = dict.fromkeys(VERDICT_WORDS, 0)
     for spec in g.plan.runs:
         side = spec.side
         if not isinstance(side, SceneRun) or side.scene != sc.name:
@@ -398,7 +401,7 @@ def scene_rows(sc: Scene, g: Gathered) -> tuple[list[dict], list[str]]:
         # Matched by the count asked for (the plan's particles.n, which the scene
         # sets to the anchor's): a lattice cut to a disc (Noh) uses a few more.
         here = anchors_for(sc, side.variant, side.n)
-        quoted, said = [], []
+        quoted, said, words = [], [], []
         for a in here:
             quoted.append(f"{a.setting}: " + (a.quoted or ", ".join(
                 f"{mt.label} {extra_fmt(a.values[mt.key])}" for mt in sc.metrics
@@ -407,6 +410,7 @@ def scene_rows(sc: Scene, g: Gathered) -> tuple[list[dict], list[str]]:
                 if mt.key in a.values and s is not None:
                     said.append(verdict_text(mt, rec[mt.label], a.values[mt.key],
                                              exact_of(mt, m), a.setting))
+                    words.append(judge(mt, rec[mt.label], a.values[mt.key], exact_of(mt, m)))
         if not here:
             elsewhere = sorted({_lattice(a.n) for a in sc.anchors if side.variant in a.variants})
             why = (f"anchor at {', '.join(elsewhere)} only" if elsewhere else
@@ -422,7 +426,10 @@ def scene_rows(sc: Scene, g: Gathered) -> tuple[list[dict], list[str]]:
         recs.append(rec)
         if here and said and s is not None:
             lines.append(f"{spec.label} at {_lattice(n_used)}: " + "; ".join(said) + ".")
-    return recs, lines
+            for w in words:
+                if w in tally:  # "no value" is not counted
+                    tally[w] += 1
+    return recs, lines, tally
 
 
 def psph_line(sc: Scene, g: Gathered) -> str:
@@ -526,7 +533,7 @@ def build_scene(sc: Scene, b: Build) -> None:
     g = b.g
     if not any(isinstance(s.side, SceneRun) and s.side.scene == sc.name for s in g.plan.runs):
         return
-    recs, lines = scene_rows(sc, g)
+    recs, lines, tally = scene_rows(sc, g)
     if not recs:
         return
     fig_name = f"scene_{sc.name}.png"
@@ -539,7 +546,6 @@ def build_scene(sc: Scene, b: Build) -> None:
                  "black line).")
     full_counts = ", ".join(_lattice(n) for n in dict.fromkeys((*sc.full_n, *sc.ladder))
                             if n != sc.default_n)
-    tally = {w: sum(ln.count(f": {VERDICT_WORDS[w]}") for ln in lines) for w in VERDICT_WORDS}
     met, tied, missed = tally["met"], tally["tied"], tally["missed"]
     verdict = (f"Against PySPH's quoted anchors: {met} metric(s) as accurate or more, "
                + (f"{tied} the same at the anchor's quoted precision, " if tied else "")
