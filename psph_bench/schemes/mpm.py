@@ -209,38 +209,37 @@ def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             rij = r[k]
-            q = pk[j]
-            Hj = q[PH]
+            Hj = pk[j, PH]
             if rij <= 0.0 or rij >= max(Hi, Hj):
                 continue
             ir = 1.0 / rij
             Fi = dw_q(rij * iHi, dim, kid) * iHi1
-            Fj = dw_q(rij * q[PIH], dim, kid) * q[PIHP]
+            Fj = dw_q(rij * pk[j, PIH], dim, kid) * pk[j, PIHP]
             dx0 = dx[k, 0]
-            vr = (vi0 - q[PV]) * dx0
+            vr = (vi0 - pk[j, PV]) * dx0
             if nv > 1:
                 dx1 = dx[k, 1]
-                vr += (vi1 - q[PV + 1]) * dx1
+                vr += (vi1 - pk[j, PV + 1]) * dx1
             if nv > 2:
                 dx2 = dx[k, 2]
-                vr += (vi2 - q[PV + 2]) * dx2
+                vr += (vi2 - pk[j, PV + 2]) * dx2
             vr *= ir
-            cj = q[PC]
+            cj = pk[j, PC]
             best = max(best, signal_term(vr, ci, cj, beta))
             if hbar:
                 Hb = 0.5 * (Hi + Hj)
                 Fbar = dw_q(rij / Hb, dim, kid) / Hb ** (dim + 1) if rij < Hb else 0.0
             else:
-                Fbar = 0.5 * (Fi * iomi + Fj * q[PIOM])
-            irho_bar = 2.0 / (rhoi + q[PRHO])
+                Fbar = 0.5 * (Fi * iomi + Fj * pk[j, PIOM])
+            irho_bar = 2.0 / (rhoi + pk[j, PRHO])
             if switch:
-                aij = 0.5 * (ali + q[PAL])
-                dv += q[PM] * vr * Fi
+                aij = 0.5 * (ali + pk[j, PAL])
+                dv += pk[j, PM] * vr * Fi
             else:
                 aij = alpha
             acc, heat = viscosity(vr, ci, cj, irho_bar, aij, beta, Fbar)
-            mj = q[PM]
-            s = (mj * (acc - (Ai * Fi + q[PA] * Fj))) * ir
+            mj = pk[j, PM]
+            s = (mj * (acc - (Ai * Fi + pk[j, PA] * Fj))) * ir
             a0 += s * dx0
             if nv > 1:
                 a1 += s * dx1
@@ -248,7 +247,7 @@ def _gather(x, v, m, e, H, rho, omega, P, c, start, nbr, dx, r, n_real, dim, kid
                 a2 += s * dx2
             if energy:
                 du += mj * (Ai * vr * Fi + heat
-                            + conduction(ei, q[PE], Pi, q[PP], irho_bar, alpha_u, Fbar))
+                            + conduction(ei, pk[j, PE], Pi, pk[j, PP], irho_bar, alpha_u, Fbar))
         a[i, 0] = a0
         if nv > 1:
             a[i, 1] = a1
