@@ -64,3 +64,35 @@ def test_2d_throughput_table_from_the_pairs_or_says_how_to_get_it(tmp_path):
     (base / "DONE").unlink()  # unfinished: not shown
     empty = parity_pysph.extra_peer_throughput_2d(SimpleNamespace(root=root))
     assert "make peers" in empty.notes[0] and empty.df.iloc[0].isna().all()
+
+
+def _peer_run(root, case, setting, status="done", metrics=None, reason=None):
+    rd = root / "peers" / "pysph" / case / setting
+    rd.mkdir(parents=True)
+    rec = {"code": "pysph", "case": case, "scheme": setting.split("_")[0], "setting": setting,
+           "status": status, "metrics": metrics, "n_particles": 10000, "wall_s": 83.0}
+    if reason:
+        rec["reason"] = reason
+    (rd / "score.json").write_text(json.dumps(rec))
+    (rd / "DONE").write_text("{}")
+
+
+def test_scene_rows_of_pysph_runs_beside_the_quoted_anchor(tmp_path):
+    """Noh's study shows PySPH's own example as scored rows (a failed run says
+    why) and puts the measured values beside the quoted anchor they repeat."""
+    from psph_bench.report.studies import scenes
+
+    root = tmp_path / "results"
+    m = {"plateau_rho": 14.21, "centre_min_rho": 7.70, "l1_rho_preshock": 0.025,
+         "shock_radius": 0.215}
+    _peer_run(root, "noh", "mpm_dt1e-3", metrics=m)
+    _peer_run(root, "noh", "gsph", status="failed", reason="nan in rho")
+    recs, lines = scenes.peer_rows(scenes.SCENES["noh"], SimpleNamespace(root=root))
+    by = {r["setting"]: r for r in recs}
+    mpm = next(r for k, r in by.items() if k.startswith("PySPH MPM"))
+    assert mpm["plateau ρ"] == 14.21 and mpm["N"] == 10000 and mpm["status"] == "peer run"
+    gsph = next(r for k, r in by.items() if k.startswith("PySPH GSPH"))
+    assert gsph["status"] == "peer run failed" and "nan in rho" in gsph["verdict"]
+    (line,) = lines
+    assert "plateau ρ 14.21 (quoted 14.6)" in line and "make peers" in line
+    assert scenes.peer_rows(scenes.SCENES["noh"], SimpleNamespace(root=tmp_path / "no")) == ([], [])

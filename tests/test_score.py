@@ -288,3 +288,70 @@ def test_pysph_neighbour_count_of_a_lattice(monkeypatch):
     a = np.arange(-4, 5)
     inside = int(np.count_nonzero(a[:, None] ** 2 + a[None, :] ** 2 < 3.6**2)) - 1
     assert got["within"] == pytest.approx(inside, abs=1e-9)
+
+
+# --- the centred scenes: Noh and Sedov (issue #15's peers, PySPH's own examples) ---
+
+NOH = REPO / "configs" / "noh.yaml"
+SEDOV = REPO / "configs" / "sedov.yaml"
+
+
+@pytest.mark.parametrize("config, sets", [
+    (NOH, ("particles.n=1200", "t_end=0.1")),
+    (SEDOV, ("particles.n=256", "t_end=0.02")),
+])
+def test_scores_a_centred_scene_run_exactly(cli, tmp_path, config, sets):
+    """A Noh or Sedov run's final snapshot scores to that run's own metrics,
+    less the suite start's description (lattice, glass, Noh's disc edge)."""
+    from psph_bench.peers.score import SUITE_START_KEYS
+
+    over = [a for s in sets for a in ("--set", s)]
+    res = cli("run", config, "--scheme", "mpm", *over, "--results", tmp_path, "--json", "--quiet")
+    assert res.exit_code == 0, res.output
+    summary = json.loads(res.stdout.strip().splitlines()[-1])
+    final = Path(summary["run_dir"]) / summary["snapshots"][-1]
+    (score,) = _scores(cli("score", final, "--case", config, *over, "--json"))
+    want = {k: v for k, v in summary["metrics"].items() if k not in SUITE_START_KEYS}
+    assert score["metrics"] == want and score["notes"] == []
+
+
+def _noh_lattice(half: float, nx: int, t: float):
+    """PySPH's Noh lattice on [-half, half]^2 with Noh's exact density at t."""
+    from psph_bench.exact import noh as exact_noh
+    from psph_bench.peers.readers import Snapshot
+
+    dx = 2 * half / nx
+    g = np.arange(-half + dx / 2, half, dx)
+    x = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
+    r = np.hypot(x[:, 0], x[:, 1])
+    rho = exact_noh.profile(r, t, 5 / 3)[0]
+    n = x.shape[0]
+    return Snapshot(time=t, dim=2, pos=x, vel=np.zeros((n, 2)), rho=rho, p=np.full(n, 1e-6),
+                    u=None, m=np.full(n, dx * dx), h=np.full(n, 1.2 * dx), kernel_gamma=2.0,
+                    H=np.full(n, 2.4 * dx), box=None, code="test", reader="test")
+
+
+def test_noh_exact_profile_scores_its_plateau_and_radius():
+    """Noh's exact density on a lattice about the origin: the plateau is 16 and
+    the binned shock within a bin of r_s = 0.2; no box is required of a centred
+    scene, and a file filling r < 1 covers the metrics' 0.6 without a note."""
+    from psph_bench.peers.score import load_case, score_snapshot
+
+    cfg = load_case(NOH)
+    out = score_snapshot(_noh_lattice(1.0, 100, 0.6), cfg, "noh.hdf5")
+    m = out["metrics"]
+    assert m["plateau_rho"] == pytest.approx(16.0) and m["l1_rho_preshock"] < 1e-12
+    assert abs(m["shock_radius"] - 0.2) <= 0.02
+    assert not any("fill" in n for n in out["notes"]) and "clean_radius" not in m
+
+
+def test_centred_scene_reach_note_and_refusal():
+    """A file whose free edge lies inside the metrics' outer radius is scored
+    with a note saying so; one that does not surround the shock is refused."""
+    from psph_bench.peers.score import load_case, score_snapshot
+
+    cfg = load_case(NOH)
+    out = score_snapshot(_noh_lattice(0.5, 50, 0.6), cfg, "small.hdf5")
+    assert any("fill r < 0.4" in n for n in out["notes"])
+    with pytest.raises(ConfigError, match="centred on the origin"):
+        score_snapshot(_noh_lattice(0.15, 20, 0.6), cfg, "tiny.hdf5")

@@ -25,7 +25,9 @@ PEERS_DIR = "peers"
 #: PySPH's examples, by case.
 EXAMPLES = {"sod": "pysph.examples.gas_dynamics.sod_shocktube",
             "blast": "pysph.examples.gas_dynamics.blastwave",
-            "kh": "pysph.examples.gas_dynamics.kelvin_helmholtz_instability"}
+            "kh": "pysph.examples.gas_dynamics.kelvin_helmholtz_instability",
+            "noh": "pysph.examples.gas_dynamics.noh",
+            "sedov": "pysph.examples.gas_dynamics.sedov"}
 #: A PySPH output every this many steps would only cost disk: the final one counts.
 PFREQ = 10**7
 #: JAX-SPH's Taylor--Green set-up, run by JAX-SPH's interpreter (not imported here).
@@ -36,7 +38,7 @@ JAXSPH_SCRIPT = Path(__file__).with_name("jaxsph_tgv.py")
 class PeerRun:
     """One peer configuration: a code's own set-up with its scheme and options."""
 
-    case: str                 # sod | blast | tg
+    case: str                 # sod | blast | noh | sedov | tg
     scheme: str               # the example's --scheme (JAX-SPH: its solver)
     setting: str              # directory name: the scheme, and what departs from the example
     dt: float | None          # the fixed time step (None: the code's own)

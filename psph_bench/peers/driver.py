@@ -5,7 +5,7 @@
                                [--no-throughput]
 
 The codes (``CODES``): PySPH 1.0b2's gas-dynamics examples (Sod, the blast
-wave) and JAX-SPH 0.1.0's weakly compressible SPH on the suite's
+wave, and the 2D Noh implosion and Sedov blast of the scene battery) and JAX-SPH 0.1.0's weakly compressible SPH on the suite's
 Taylor--Green vortex (``psph_bench/peers/jaxsph_tgv.py``). A code whose
 interpreter is missing is skipped with a message; the others still run.
 ``make peers`` runs PySPH's (``--code pysph``), ``make peers-jaxsph``
@@ -40,6 +40,7 @@ import argparse
 import json
 import math
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -64,9 +65,12 @@ from psph_bench.peers.score import score_files
 #: JAX-SPH's Taylor--Green set-up is the suite's preset).
 CASE_FILES = {"sod": CONFIG_DIR / "peers" / "pysph_sod.yaml",
               "blast": CONFIG_DIR / "peers" / "pysph_blast.yaml",
+              "noh": CONFIG_DIR / "noh.yaml",
+              "sedov": CONFIG_DIR / "sedov.yaml",
               "tg": CONFIG_DIR / "taylor_green.yaml"}
 #: The metric a run's log line quotes, by case.
-HEADLINE = {"sod": "l1_rho", "blast": "l1_rho", "tg": "l1_u"}
+HEADLINE = {"sod": "l1_rho", "blast": "l1_rho", "noh": "plateau_rho",
+            "sedov": "shock_radius_front", "tg": "l1_u"}
 #: The runs of ``make peers``: PySPH's MPM and GSPH as they ship (Sod's fixed
 #: dt = 1e-4), MPM at the parity table's refined steps, and the blast wave's
 #: GSPH as the example ships it; JAX-SPH's standard and transport-velocity
@@ -80,6 +84,16 @@ RUNS = (
     # PySPH 1.0b2's blastwave example offers adke, gsph, psph, tsph and
     # magma2: no MPM (its GasDScheme is commented out there).
     PeerRun("blast", "gsph", "gsph", 1e-6, label="GSPH as it ships (dt = 1e-6)"),
+    # The 2D scenes PySPH ships (issue #15's anchors; it has no Gresho vortex
+    # and its hydrostatic box is not the pressure-equilibrium square). Noh's
+    # MPM asks for an adaptive step, which at its P = 1e-12 start takes
+    # t = 0.6 in one step (its signal speed omits the approach speed), so it
+    # runs at the dt = 1e-3 the example fixes for its other schemes.
+    PeerRun("noh", "mpm", "mpm_dt1e-3", 1e-3, ("--no-adaptive-timestep", "--timestep", "1e-3"),
+            label="MPM (alpha1 = 1, alpha2 = 0.1), fixed dt = 1e-3"),
+    PeerRun("noh", "gsph", "gsph", 1e-3, label="GSPH as it ships (dt = 1e-3)"),
+    PeerRun("sedov", "mpm", "mpm", 1e-4,
+            label="MPM as it ships (alpha1 = 10, alpha2 = 1, dt = 1e-4, ndspmhd's start)"),
     PeerRun("tg", "SPH", "sph", None, ("--solver", "SPH", "--tvf", "0", "--dx", "0.02"),
             label="standard SPH, 50^2 (Adami et al. 2012)", code="jaxsph"),
     PeerRun("tg", "SPH", "tvf", None, ("--solver", "SPH", "--tvf", "1", "--dx", "0.02"),
@@ -123,8 +137,7 @@ def run_one(run: PeerRun, env: Env, root: Path, log=print) -> dict:
                                         .replace(str(REPO_ROOT) + "/", ""),
               "total_s": total_s, "returncode": proc.returncode}
     if proc.returncode != 0:
-        tail = (proc.stderr or proc.stdout).strip().splitlines()[-3:]
-        record.update(status="failed", reason=" | ".join(tail))
+        record.update(status="failed", reason=_failure(proc))
         log(f"[peers] {run.name}: {code.label} failed ({record['reason']})")
     else:
         final = code.final_output(out_dir)
@@ -142,6 +155,21 @@ def run_one(run: PeerRun, env: Env, root: Path, log=print) -> dict:
     io.atomic_write_text(rd / "score.json", json.dumps(record, indent=1))
     io.atomic_write_text(rd / "DONE", json.dumps({"spec": spec}) + "\n")
     return record
+
+
+def _failure(proc: subprocess.CompletedProcess) -> str:
+    """Why a peer run failed: the signal that killed it (PySPH's GSPH Noh
+    segfaults), and its last output lines that are not warnings."""
+    lines = [ln for ln in (proc.stderr or proc.stdout).strip().splitlines()
+             if ln.strip() and "Warning" not in ln and not ln.startswith("  ")]
+    said = []
+    if proc.returncode < 0:
+        try:
+            name = signal.Signals(-proc.returncode).name
+        except ValueError:
+            name = f"signal {-proc.returncode}"
+        said.append(f"killed by {name}")
+    return " | ".join(said + lines[-3:]) or f"exit status {proc.returncode}"
 
 
 def _relative_paths(score: dict, rd: Path) -> None:

@@ -23,6 +23,7 @@ from psph_bench.cases import CASES
 from psph_bench.cases.scene_box import BOX
 from psph_bench.config import ConfigError
 from psph_bench.errors import Infeasible
+from psph_bench.exact import noh as exact_noh
 from psph_bench.exact import taylor_green as exact_tg
 from psph_bench.peers.readers import Snapshot, read
 
@@ -35,8 +36,36 @@ BOX_TOL = 1e-6
 #: The riemann metrics in table order (summary.json's ``metrics`` keys).
 #: The cases psph score knows, and the rows its table prints for each (the
 #: riemann rows in table order: summary.json's ``metrics`` keys).
-SCORED = ("riemann", "settling", "taylor_green")
+SCORED = ("riemann", "settling", "taylor_green", "noh", "sedov")
 TG_ROWS = ("decay_rate", "decay_rate_exact", "decay_rate_error", "l1_u", "max_density_error")
+NOH_ROWS = ("plateau_rho", "plateau_rho_exact", "plateau_rho_error", "centre_min_rho",
+            "centre_mean_rho", "l1_rho_preshock", "shock_radius", "shock_radius_exact",
+            "shock_radius_error")
+SEDOV_ROWS = ("shock_radius", "shock_radius_front", "shock_radius_exact", "shock_radius_error",
+              "shock_radius_front_error", "peak_rho_ratio", "l1_rho")
+#: The start's description a scene's analysis adds from the case file (its
+#: lattice or glass, the suite's disc edge): true of a suite run, not of a
+#: peer's snapshot, so a score leaves it out.
+SUITE_START_KEYS = ("lattice", "glass", "clean_radius")
+
+
+def _noh_radii(cfg: dict, t: float) -> tuple[float, float]:
+    gamma = float(cfg["gamma"])
+    return (exact_noh.shock_radius(t, gamma, CASES["noh"].U0),
+            CASES["noh"].preshock_window(t, gamma)[1])
+
+
+def _sedov_radii(cfg: dict, t: float) -> tuple[float, float]:
+    rs = float(CASES["sedov"].exact(cfg).shock_radius(t))
+    return rs, 1.2 * rs
+
+
+#: The scenes centred on the origin: (exact shock radius, outermost radius
+#: the metrics read) at time t. A peer's own domain may differ from the
+#: case's (PySPH's Noh fills [-1, 1]^2 with a free edge, its Sedov the
+#: ndspmhd lattice on about [-0.51, 0.52]^2), so the check is that the
+#: snapshot surrounds the origin out to the shock, not that it lies in a box.
+CENTRED = {"noh": _noh_radii, "sedov": _sedov_radii}
 RIEMANN_ROWS = ("l1_rho", "l1_u", "l1_p", "l1_e", "r2_rho", "r2_u", "w_rt_rho", "w_cd_rho",
                 "w_sw_rho", "w_rt_u", "w_cd_u", "w_sw_u", "precursor", "entropy_error")
 
@@ -81,6 +110,8 @@ def _check_match(snap: Snapshot, cfg: dict, path: str) -> list[str]:
     src = cfg["_source"]
     if snap.dim != dim:
         raise ConfigError(path, None, f"a {snap.dim}D snapshot, but the case {src} is {dim}D")
+    if cfg["case"] in CENTRED:
+        return notes + _check_centred(snap, cfg, path)
     if cfg["case"] == "riemann":
         lo, hi = (np.array([v], dtype=float) for v in cfg["domain"])
         what = f"the case's domain [{cfg['domain'][0]:g}, {cfg['domain'][1]:g}]"
@@ -101,6 +132,50 @@ def _check_match(snap: Snapshot, cfg: dict, path: str) -> list[str]:
         raise ConfigError(path, None, f"particles lie outside {what} (they span "
                           f"[{float(x.min()):.4g}, {float(x.max()):.4g}])")
     return notes
+
+
+def _snapshot_time(snap: Snapshot, cfg: dict, path: str) -> float:
+    """The snapshot's time (> 0), the case's t_end where it matches to T_MATCH."""
+    t = snap.time
+    if not (t is not None and t > 0):
+        raise ConfigError(path, None, f"snapshot at t = {t}: the initial state has "
+                          "nothing to score")
+    t_end = float(cfg["t_end"])
+    return t_end if abs(t - t_end) <= T_MATCH * t_end else float(t)
+
+
+def _check_centred(snap: Snapshot, cfg: dict, path: str) -> list[str]:
+    """A centred scene's snapshot must surround the origin beyond the exact
+    shock (ConfigError if not); short of the metrics' outer radius it is
+    scored with a note (PySPH's Noh: its free edge is at 0.4 on the axes by
+    t = 0.6, inside the pre-shock window's 0.6)."""
+    t = _snapshot_time(snap, cfg, path)
+    rs, r_out = CENTRED[cfg["case"]](cfg, t)
+    reach = _reach(snap.pos)
+    if not reach > rs:
+        raise ConfigError(path, None, f"the particles fill only r < {reach:.4g} about the "
+                          f"origin in every direction, inside the exact shock radius {rs:.4g} "
+                          f"at t = {t:g}: the case '{cfg['case']}' is centred on the origin")
+    if reach < r_out:
+        return [f"the particles fill r < {reach:.4g} about the origin in every direction "
+                f"(the file's free edge), inside the metrics' outer radius {r_out:.4g}: the "
+                "annuli beyond hold the particles of some directions only"]
+    return []
+
+
+#: Sectors of the angle in which the reach of a centred snapshot is taken.
+REACH_SECTORS = 36
+
+
+def _reach(x: np.ndarray) -> float:
+    """The radius about the origin that the particles fill in every direction:
+    the least, over REACH_SECTORS sectors of the angle, of the farthest
+    particle in the sector (0 where a sector is empty)."""
+    r = np.hypot(x[:, 0], x[:, 1])
+    k = ((np.arctan2(x[:, 1], x[:, 0]) + np.pi) / (2.0 * np.pi) * REACH_SECTORS).astype(int)
+    far = np.zeros(REACH_SECTORS)
+    np.maximum.at(far, np.clip(k, 0, REACH_SECTORS - 1), r)
+    return float(far.min())
 
 
 def _thermo(snap: Snapshot, gamma: float, path: str) -> tuple[np.ndarray, np.ndarray, list]:
@@ -147,6 +222,9 @@ def score_snapshot(snap: Snapshot, cfg: dict, path: str) -> dict:
     elif cfg["case"] == "taylor_green":
         metrics, more = _score_taylor_green(snap, cfg, path)
         notes += more
+    elif cfg["case"] in CENTRED:
+        metrics, more = _score_centred(snap, cfg, path)
+        notes += more
     else:
         v2 = np.sum(snap.vel**2, axis=1)
         ke = float(0.5 * np.sum(snap.m * v2))
@@ -162,6 +240,25 @@ def score_snapshot(snap: Snapshot, cfg: dict, path: str) -> dict:
     out["metrics"] = metrics
     out["notes"] = notes
     return _jsonable(out)
+
+
+def _score_centred(snap: Snapshot, cfg: dict, path: str) -> tuple[dict, list[str]]:
+    """Noh's or Sedov's metrics at the snapshot's time (the case's own analysis)."""
+    t = _snapshot_time(snap, cfg, path)
+    p, u, notes = _thermo(snap, float(cfg["gamma"]), path)
+    final = {"x": snap.pos, "v": snap.vel, "rho": snap.rho, "P": p, "e": u, "m": snap.m,
+             "H": snap.H, "t": t}
+    # Noh's analysis reads its lattice spacing from the masses, sqrt(m / rho0).
+    metrics = CASES[cfg["case"]].analyse(final, {"m": snap.m}, cfg, {})
+    for key in SUITE_START_KEYS:
+        metrics.pop(key, None)
+    if cfg["case"] == "sedov":
+        dr = 1.0 / math.sqrt(snap.n)
+        own = math.sqrt(float(np.median(snap.m)) / CASES["sedov"].RHO0)
+        if abs(own - dr) > 1e-6 * dr:
+            notes.append(f"radial bins 1/sqrt(N) = {dr:.4g} wide, as for the case's unit box "
+                         f"(this file's spacing sqrt(m/rho0) is {own:.4g})")
+    return metrics, notes
 
 
 def _score_taylor_green(snap: Snapshot, cfg: dict, path: str) -> tuple[dict, list[str]]:
@@ -212,15 +309,17 @@ def _fmt(v) -> str:
     return str(v)
 
 
+#: The rows of each case with one metric per row (settling's are nested).
+ROWS = {"riemann": RIEMANN_ROWS, "taylor_green": TG_ROWS, "noh": NOH_ROWS, "sedov": SEDOV_ROWS}
+
+
 def format_table(results: list[dict]) -> str:
     """Metrics as rows, one column per file."""
     if not results:
         return ""
     case = results[0]["case"]
-    if case == "riemann":
-        rows = [(k, [r["metrics"].get(k) for r in results]) for k in RIEMANN_ROWS]
-    elif case == "taylor_green":
-        rows = [(k, [r["metrics"].get(k) for r in results]) for k in TG_ROWS]
+    if case in ROWS:
+        rows = [(k, [r["metrics"].get(k) for r in results]) for k in ROWS[case]]
     else:
         rows = [("order_parameter", [r["metrics"]["order_parameter"]["final"] for r in results]),
                 ("order_floor", [r["metrics"]["order_parameter"]["floor"] for r in results]),

@@ -2,9 +2,11 @@
 
 A scene is data (:class:`Scene`): its preset, the particle counts of the
 default and the full build, the metrics it reads from its runs' summaries
-(each with how it is judged), PySPH 1.0b2's anchors (quoted from
-docs/scenes.md's record of runs made outside the project, never run here)
-and, optionally, a convergence ladder. :func:`study` turns an entry into a
+(each with how it is judged), PySPH 1.0b2's anchors (quoted from issue
+#15 and docs/scenes.md; where ``make peers`` runs PySPH's own example of the
+scene, Noh's and Sedov's, its scored values stand beside them as rows of the
+table, and the suite's runs are judged against those too) and, optionally,
+a convergence ladder. :func:`study` turns an entry into a
 :class:`~psph_bench.report.study.Study`: every scheme's default and its main
 variants (:data:`VARIANTS`) at each count, one table of the metrics beside
 the anchors with a verdict per metric, one figure (the scene's drawing in
@@ -18,14 +20,16 @@ line in ``report.studies.STUDIES`` and its drawing in
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from psph_bench import config as config_mod
-from psph_bench import scene_figures
+from psph_bench import peers, scene_figures
 from psph_bench.report.gathering import Entry, Gathered, summary_relpath
 from psph_bench.report.model import Extra, extra_fmt, scheme_label
 from psph_bench.report.panels import scene_panel
@@ -96,6 +100,18 @@ class Anchor:
     n: int                      # the particles.n that meets PySPH's resolution
     values: dict[str, float]    # metric key -> value (in the suite metric's units)
     quoted: str = ""            # how docs/scenes.md states it, where it differs
+    #: The ``make peers`` run (its case/setting) that repeats this measurement
+    #: here, if any: its scored values stand beside the quoted ones.
+    peer: str = ""
+
+
+@dataclass(frozen=True)
+class PeerRow:
+    """A ``make peers`` run of PySPH's own example of the scene, shown as a
+    row of the scene's table (scored by ``psph score``, not judged)."""
+
+    run: str                    # case/setting under results/peers/pysph/
+    label: str
 
 
 @dataclass(frozen=True)
@@ -122,6 +138,7 @@ class Scene:
     #: runs start theirs (its alpha1 particle property starts at 0 and relaxes
     #: up to its floor, so its "alpha >= 0.1" runs never see alpha = 1).
     switch_start: str = "max"
+    peers: tuple[PeerRow, ...] = ()  # PySPH's example run by make peers
 
     @property
     def variants(self) -> tuple[Variant, ...]:
@@ -206,8 +223,11 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
         anchors=(
             Anchor("PySPH MPM (α ≥ 1, fixed dt 1e-3)", ("mpm",), 17671,
                    {"plateau_rho": 14.6, "centre_min_rho": 7.7, "l1_rho_preshock": 0.007},
-                   "plateau 14.6, centre minimum 7.7, pre-shock L1 0.7 % (its windows unstated)"),
+                   "plateau 14.6, centre minimum 7.7, pre-shock L1 0.7 % (its windows unstated)",
+                   peer="noh/mpm_dt1e-3"),
         ),
+        peers=(PeerRow("noh/mpm_dt1e-3", "PySPH MPM (α ≥ 1, fixed dt 1e-3), make peers"),
+               PeerRow("noh/gsph", "PySPH GSPH (as it ships, dt 1e-3), make peers")),
     ),
     Scene(
         "taylor_green", "Taylor–Green vortex (viscous, weakly compressible)", "taylor_green.yaml",
@@ -241,8 +261,10 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
         anchors=(
             Anchor("PySPH MPM (α ≥ 1; its ndspmhd start)", ("mpm",), 10816,
                    {"shock_radius": 0.355, "peak_rho_ratio": 2.85 / 4.0, "l1_rho": 0.26},
-                   "peak 2.85 at r = 0.355, L1 0.26"),
+                   "peak 2.85 at r = 0.355, L1 0.26", peer="sedov/mpm"),
         ),
+        peers=(PeerRow("sedov/mpm", "PySPH MPM (as it ships: α ≥ 10, α_u ≥ 1; ndspmhd's "
+                                    "start), make peers"),),
     ),
 )}
 
@@ -432,6 +454,94 @@ def scene_rows(sc: Scene, g: Gathered) -> tuple[list[dict], list[str]]:
     return recs, lines, tally
 
 
+def _peer_results(g) -> dict[str, dict]:
+    """PySPH's ``make peers`` runs under the build's root, by case/setting."""
+    return {f"{r['case']}/{r['setting']}": r for r in peers.results(g.root)
+            if r["code"] == "pysph"}
+
+
+def peer_rows(sc: Scene, g: Gathered) -> tuple[list[dict], list[str]]:
+    """The rows of PySPH's own example run by ``make peers`` (scored by
+    ``psph score`` with the case's analysis), and a line per anchor that such
+    a run repeats: its measured values beside the quoted."""
+    done = _peer_results(g)
+    recs, lines = [], []
+    for row in sc.peers:
+        r = done.get(row.run)
+        if r is None:
+            continue
+        m = r.get("metrics") or {}
+        # A failed run has no count; "—" keeps the column integral (a None
+        # would make pandas print every count as a float).
+        rec = {"setting": row.label, "N": r.get("n_particles") or "—",
+               "status": "peer run" if r["status"] == "done" else f"peer run {r['status']}"}
+        for mt in sc.metrics:
+            rec[mt.label] = _value(m.get(mt.key))
+        rec["wall s"] = r.get("wall_s")
+        rec["PySPH anchor (quoted)"] = None
+        rec["verdict"] = ("PySPH's own example, measured here" if r["status"] == "done" else
+                          f"PySPH's example failed here: {_reason(r)}")
+        rec["summary"] = _rel(r["score_file"], g.root)
+        recs.append(rec)
+    for a in sc.anchors:
+        r = done.get(a.peer) if a.peer else None
+        if r is None or r["status"] != "done":
+            continue
+        m = r.get("metrics") or {}
+        pairs = [f"{mt.label} {extra_fmt(_value(m.get(mt.key)))} (quoted "
+                 f"{extra_fmt(a.values[mt.key])})" for mt in sc.metrics if mt.key in a.values]
+        lines.append(f"{a.setting}, its example run here by `make peers` and scored by "
+                     f"`psph score` ({_rel(r['score_file'], g.root)}): " + "; ".join(pairs)
+                     + ". The verdicts above are against the quoted values, as issue #15 "
+                     "states them.")
+    return recs, lines
+
+
+def peer_verdict_lines(sc: Scene, g: Gathered) -> list[str]:
+    """The suite's runs at an anchor's count judged against the values PySPH's
+    example gave when run here (``make peers``), metric by metric, as the
+    quoted anchors judge them (these verdicts are not in the tally)."""
+    done = _peer_results(g)
+    lines = []
+    for a in sc.anchors:
+        r = done.get(a.peer) if a.peer else None
+        if r is None or r["status"] != "done":
+            continue
+        pm = r.get("metrics") or {}
+        for spec in g.plan.runs:
+            side = spec.side
+            if not (isinstance(side, SceneRun) and side.scene == sc.name and side.n == a.n
+                    and side.variant in a.variants):
+                continue
+            s = g.entries[spec.id].summary
+            if s is None or s["status"] in NO_RESULT:
+                continue
+            m = _metrics(g.entries[spec.id])
+            said = [verdict_text(mt, _value(m.get(mt.key)), _value(pm.get(mt.key)),
+                                 exact_of(mt, m), "the measured PySPH")
+                    for mt in sc.metrics if mt.key in a.values and _value(pm.get(mt.key))
+                    is not None]
+            if said:
+                lines.append(f"{spec.label} at {_lattice(s.get('n_particles') or side.n)} "
+                             f"against PySPH's example as run here: " + "; ".join(said) + ".")
+    return lines
+
+
+def _reason(r: dict) -> str:
+    try:
+        rec = json.loads(Path(r["score_file"]).read_text())
+    except (OSError, ValueError):
+        return "see its log.txt"
+    return rec.get("reason") or "see its log.txt"
+
+
+def _rel(path, root) -> str | None:
+    try:
+        return str(Path(path).resolve().relative_to(Path(root).resolve()))
+    except (TypeError, ValueError):
+        return None if path is None else str(path)
+
+
 def psph_line(sc: Scene, g: Gathered) -> str:
     """P-SPH's classification in this scene, from its runs (PySPH has no P-SPH anchor)."""
     parts = []
@@ -536,6 +646,8 @@ def build_scene(sc: Scene, b: Build) -> None:
     recs, lines, tally = scene_rows(sc, g)
     if not recs:
         return
+    p_recs, p_lines = peer_rows(sc, g)
+    recs += p_recs
     fig_name = f"scene_{sc.name}.png"
     fig = scene_figure(sc, g)
     if fig is not None:
@@ -556,11 +668,16 @@ def build_scene(sc: Scene, b: Build) -> None:
                f"PySPH (the full build runs {full_counts}).")
     notes = [f"**Verdict.** {verdict}",
              *lines,
+             *p_lines,
+             *peer_verdict_lines(sc, g),
              psph_line(sc, g),
              f"Default build: {_lattice(sc.default_n)}; the full build "
              f"(`make report-full`) adds {full_counts}. The PySPH anchors are quoted from "
-             "docs/scenes.md (PySPH 1.0b2 runs made outside this project, one thread), not suite "
-             "runs; a verdict is given only at the anchor's particle count. `wall s` is the "
+             "issue #15 (PySPH 1.0b2 runs made outside this project, one thread), not suite "
+             "runs; a verdict is given only at the anchor's particle count. Rows marked "
+             "'make peers' are PySPH's own example of the scene run in this results tree "
+             "(results/peers/pysph/) and scored by `psph score` with the case's analysis; "
+             "their `wall s` is PySPH's own solver time. `wall s` is the "
              "solver loop of the run (compile excluded)." + (f" {sc.counts_note}"
                                                              if sc.counts_note else ""),
              "Settings: MPM's switches vary α between mpm.alpha_min and mpm.alpha "
