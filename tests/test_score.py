@@ -182,7 +182,9 @@ def test_peer_runs_go_two_at_a_time_and_keep_their_order(monkeypatch, tmp_path):
     assert max(len(s) for s in seen) == 2  # two at once
     assert all(s.count("jaxsph") == len(s) == 1 for s in seen if "jaxsph" in s)
     pysph = [r for r in started if r.code == "pysph"]
-    assert pysph[0].dt == min(r.dt for r in pysph)  # the smallest dt starts first
+    # the smallest fixed dt starts first; adaptive runs (dt None: KH's) last
+    assert pysph[0].dt == min(r.dt for r in pysph if r.dt is not None)
+    assert all(r.dt is None for r in pysph[len(pysph) - sum(r.dt is None for r in pysph):])
     driver.run_all(list(driver.RUNS), envs, tmp_path, jobs=1)
     assert max(len(s) for s in seen[len(driver.RUNS):]) == 1
 
@@ -355,3 +357,39 @@ def test_centred_scene_reach_note_and_refusal():
     assert any("fill r < 0.4" in n for n in out["notes"])
     with pytest.raises(ConfigError, match="centred on the origin"):
         score_snapshot(_noh_lattice(0.15, 20, 0.6), cfg, "tiny.hdf5")
+
+
+def _kh_series(rate: float, times, nx: int = 32):
+    """Snapshots of the unit box whose v_y is the seeded mode grown as e^(rate t)."""
+    from psph_bench.peers.readers import Snapshot
+
+    g = (np.arange(nx) + 0.5) / nx
+    x = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
+    n = x.shape[0]
+    out = []
+    for t in times:
+        v = np.zeros((n, 2))
+        v[:, 1] = 0.01 * np.exp(rate * t) * np.sin(4 * np.pi * x[:, 0])
+        out.append((f"kh_{t:.2f}.hdf5", Snapshot(
+            time=float(t), dim=2, pos=x, vel=v, rho=np.ones(n), p=np.full(n, 2.5), u=None,
+            m=np.full(n, 1.0 / n), h=np.full(n, 1.2 / nx), kernel_gamma=2.0,
+            H=np.full(n, 2.4 / nx), box=(np.zeros(2), np.ones(2)), code="test", reader="test")))
+    return out
+
+
+def test_kh_series_scores_its_growth_rate():
+    """A series of snapshots whose mode grows as e^(2t) scores a growth rate
+    of 2 (McNally's amplitude is exact for the mode on a lattice); outputs
+    after the case's t_end are left out with a note, and one file is refused."""
+    from psph_bench.peers.score import load_case, score_series
+
+    cfg = load_case(REPO / "configs" / "kelvin_helmholtz.yaml")
+    times = np.arange(0.0, 1.61, 0.05)
+    out = score_series(_kh_series(2.0, times), cfg)
+    m = out["metrics"]
+    assert m["growth_rate"] == pytest.approx(2.0, rel=1e-9)
+    assert m["growth_rate_ratio"] == pytest.approx(2.0 / m["growth_rate_linear"])
+    assert out["time"] == pytest.approx(1.5) and len(out["files"]) == 31
+    assert any("after t_end" in n for n in out["notes"]) and "lattice" not in m
+    with pytest.raises(ConfigError, match="needs a series"):
+        score_series(_kh_series(2.0, [1.0]), cfg)

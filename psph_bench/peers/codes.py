@@ -28,7 +28,11 @@ EXAMPLES = {"sod": "pysph.examples.gas_dynamics.sod_shocktube",
             "kh": "pysph.examples.gas_dynamics.kelvin_helmholtz_instability",
             "noh": "pysph.examples.gas_dynamics.noh",
             "sedov": "pysph.examples.gas_dynamics.sedov"}
-#: A PySPH output every this many steps would only cost disk: the final one counts.
+#: PySPH's examples that run through a wrapper of ours (the example's set-up
+#: at another resolution: its KH example fixes 200^2), by case.
+SCRIPTS = {"kh": Path(__file__).with_name("pysph_kh.py")}
+#: A PySPH output every this many steps would only cost disk: the final one
+#: counts (a run that needs a series, KH's, asks for its own --pfreq).
 PFREQ = 10**7
 #: JAX-SPH's Taylor--Green set-up, run by JAX-SPH's interpreter (not imported here).
 JAXSPH_SCRIPT = Path(__file__).with_name("jaxsph_tgv.py")
@@ -38,7 +42,7 @@ JAXSPH_SCRIPT = Path(__file__).with_name("jaxsph_tgv.py")
 class PeerRun:
     """One peer configuration: a code's own set-up with its scheme and options."""
 
-    case: str                 # sod | blast | noh | sedov | tg
+    case: str                 # sod | blast | noh | sedov | kh | tg
     scheme: str               # the example's --scheme (JAX-SPH: its solver)
     setting: str              # directory name: the scheme, and what departs from the example
     dt: float | None          # the fixed time step (None: the code's own)
@@ -89,6 +93,13 @@ def pysph_final_output(out_dir: Path) -> Path:
     return max(files, key=lambda p: int(re.search(r"_(\d+)$", p.stem).group(1)))
 
 
+def pysph_outputs(out_dir: Path) -> list[Path]:
+    """Every PySPH dump in ``out_dir``, in iteration order (a series' snapshots)."""
+    files = [p for p in out_dir.glob("*_*.*") if p.suffix in (".hdf5", ".npz")
+             and re.search(r"_(\d+)$", p.stem)]
+    return sorted(files, key=lambda p: int(re.search(r"_(\d+)$", p.stem).group(1)))
+
+
 def pysph_wall(out_dir: Path, log: str = "") -> float | None:
     """PySPH's own solver wall time: its .info ``cpu_time``, else its log's 'Run took'."""
     for info in out_dir.glob("*.info"):
@@ -122,12 +133,16 @@ def pysph_steps_and_n(final: Path) -> tuple[int, int]:
 
 
 def _pysph_command(run: PeerRun, env: Env, out_dir: Path) -> list[str]:
-    return [env.python, "-m", EXAMPLES[run.case], "--scheme", run.scheme, "-d", str(out_dir),
+    how = [str(SCRIPTS[run.case])] if run.case in SCRIPTS else ["-m", EXAMPLES[run.case]]
+    return [env.python, *how, "--scheme", run.scheme, "-d", str(out_dir),
             "--pfreq", str(PFREQ), *run.args]
 
 
 def _pysph_spec(run: PeerRun, env: Env) -> dict:
-    return {"pysph_version": env.version, "example": EXAMPLES[run.case]}
+    spec = {"pysph_version": env.version, "example": EXAMPLES[run.case]}
+    if run.case in SCRIPTS:
+        spec["script_sha256"] = hashlib.sha256(SCRIPTS[run.case].read_bytes()).hexdigest()
+    return spec
 
 
 # --- JAX-SPH: jaxsph_tgv.py, output <dir>/traj_<k>.h5 and config.yaml ------
@@ -179,11 +194,14 @@ class PeerCode:
     wall: Callable[[Path, str], float | None]          # its own solver time (out dir, log)
     steps_and_n: Callable[[Path], tuple[int, int]]
     single_threaded: bool = True  # its runs may share the machine (--jobs at once)
+    #: Every output of a run in time order (a series scored as one, KH's);
+    #: None: the code writes only what final_output finds.
+    outputs: Callable[[Path], list[Path]] | None = None
 
 
 CODES = {c.name: c for c in (
     PeerCode("pysph", "PySPH", ".venv-peers", _pysph_version, _pysph_command, _pysph_spec,
-             pysph_final_output, pysph_wall, pysph_steps_and_n),
+             pysph_final_output, pysph_wall, pysph_steps_and_n, outputs=pysph_outputs),
     PeerCode("jaxsph", "JAX-SPH", ".venv-peers-jaxsph", _jaxsph_version, _jaxsph_command,
              _jaxsph_spec, _jaxsph_final, _jaxsph_wall, _jaxsph_steps_and_n,
              single_threaded=False),

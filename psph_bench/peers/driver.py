@@ -67,10 +67,14 @@ CASE_FILES = {"sod": CONFIG_DIR / "peers" / "pysph_sod.yaml",
               "blast": CONFIG_DIR / "peers" / "pysph_blast.yaml",
               "noh": CONFIG_DIR / "noh.yaml",
               "sedov": CONFIG_DIR / "sedov.yaml",
+              "kh": CONFIG_DIR / "kelvin_helmholtz.yaml",
               "tg": CONFIG_DIR / "taylor_green.yaml"}
 #: The metric a run's log line quotes, by case.
 HEADLINE = {"sod": "l1_rho", "blast": "l1_rho", "noh": "plateau_rho",
-            "sedov": "shock_radius_front", "tg": "l1_u"}
+            "sedov": "shock_radius_front", "kh": "growth_rate", "tg": "l1_u"}
+#: The cases scored from a run's whole series of outputs (the growth rate is
+#: a fit over time), not from its final output.
+SERIES = {"kh"}
 #: The runs of ``make peers``: PySPH's MPM and GSPH as they ship (Sod's fixed
 #: dt = 1e-4), MPM at the parity table's refined steps, and the blast wave's
 #: GSPH as the example ships it; JAX-SPH's standard and transport-velocity
@@ -94,6 +98,15 @@ RUNS = (
     PeerRun("noh", "gsph", "gsph", 1e-3, label="GSPH as it ships (dt = 1e-3)"),
     PeerRun("sedov", "mpm", "mpm", 1e-4,
             label="MPM as it ships (alpha1 = 10, alpha2 = 1, dt = 1e-4, ndspmhd's start)"),
+    # Kelvin-Helmholtz at issue #15's 100^2 (PySPH's example fixes 200^2:
+    # peers/pysph_kh.py is the example at --nx), MPM with its switches'
+    # floors as it ships (alpha1 = 1) and at alpha1 = 0.1, to the suite's
+    # t_end = 1.5, an output every 10 steps for the mode's series.
+    PeerRun("kh", "mpm", "mpm_nx100", None, ("--nx", "100", "--tf", "1.5", "--pfreq", "10"),
+            label="MPM as it ships (alpha1 >= 1, alpha2 >= 0.1), 100^2"),
+    PeerRun("kh", "mpm", "mpm_a0.1_nx100", None,
+            ("--nx", "100", "--tf", "1.5", "--pfreq", "10", "--alpha1", "0.1"),
+            label="MPM at alpha1 >= 0.1, 100^2"),
     PeerRun("tg", "SPH", "sph", None, ("--solver", "SPH", "--tvf", "0", "--dx", "0.02"),
             label="standard SPH, 50^2 (Adami et al. 2012)", code="jaxsph"),
     PeerRun("tg", "SPH", "tvf", None, ("--solver", "SPH", "--tvf", "1", "--dx", "0.02"),
@@ -143,7 +156,8 @@ def run_one(run: PeerRun, env: Env, root: Path, log=print) -> dict:
         final = code.final_output(out_dir)
         steps, n = code.steps_and_n(final)
         wall = code.wall(out_dir, proc.stdout + "\n" + proc.stderr)
-        (score,) = score_files([final], CASE_FILES[run.case])
+        files = code.outputs(out_dir) if run.case in SERIES and code.outputs else [final]
+        (score,) = score_files(files, CASE_FILES[run.case])
         _relative_paths(score, rd)
         record.update(status="done", final_output=str(final.relative_to(rd)), steps=steps,
                       n_particles=n, wall_s=wall,

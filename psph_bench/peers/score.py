@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from psph_bench import config as config_mod
-from psph_bench.analysis.scenes import taylor_green_amplitude
+from psph_bench.analysis.scenes import mode_amplitude, taylor_green_amplitude
 from psph_bench.cases import CASES
 from psph_bench.cases.scene_box import BOX
 from psph_bench.config import ConfigError
@@ -36,7 +36,12 @@ BOX_TOL = 1e-6
 #: The riemann metrics in table order (summary.json's ``metrics`` keys).
 #: The cases psph score knows, and the rows its table prints for each (the
 #: riemann rows in table order: summary.json's ``metrics`` keys).
-SCORED = ("riemann", "settling", "taylor_green", "noh", "sedov")
+SCORED = ("riemann", "settling", "taylor_green", "noh", "sedov", "kelvin_helmholtz")
+#: The cases whose metrics are fits over time: their files are one run's
+#: snapshots, scored together as one series (one result for all of them).
+SERIES = ("kelvin_helmholtz",)
+KH_ROWS = ("growth_rate", "growth_rate_linear", "growth_rate_ratio", "fit_window",
+           "mode_amplitude_initial", "mode_amplitude_final")
 TG_ROWS = ("decay_rate", "decay_rate_exact", "decay_rate_error", "l1_u", "max_density_error")
 NOH_ROWS = ("plateau_rho", "plateau_rho_exact", "plateau_rho_error", "centre_min_rho",
             "centre_mean_rho", "l1_rho_preshock", "shock_radius", "shock_radius_exact",
@@ -287,9 +292,43 @@ def _score_taylor_green(snap: Snapshot, cfg: dict, path: str) -> tuple[dict, lis
                      "and this state's amplitude"]
 
 
+def score_series(snaps: list[tuple[str, Snapshot]], cfg: dict) -> dict:
+    """One run's snapshots scored as one series (Kelvin--Helmholtz: the mode
+    amplitude of each, McNally et al.'s M, and the case's own fit of its
+    growth over the linear phase). Snapshots after the case's t_end are left
+    out, as a suite run stops there; the result names every file used."""
+    t_end = float(cfg["t_end"])
+    snaps = sorted(snaps, key=lambda ps: ps[1].time)
+    used = [(p, s) for p, s in snaps if s.time <= t_end * (1.0 + T_MATCH)]
+    if len(used) < 3:
+        raise ConfigError(snaps[-1][0], None, f"{len(used)} snapshot(s) at t <= t_end = "
+                          f"{t_end:g}: a growth rate needs a series (give every output of the run)")
+    for p, s in used:
+        if s.rho is None:
+            raise ConfigError(p, None, "snapshot has no densities")
+    history = {"t": [s.time for _, s in used],
+               "mode_amplitude": [mode_amplitude(s.pos, s.vel, s.m, s.rho) for _, s in used]}
+    path, last = used[-1]
+    metrics = CASES[cfg["case"]].analyse({"x": last.pos, "t": last.time}, None, cfg, history)
+    for key in SUITE_START_KEYS:
+        metrics.pop(key, None)
+    notes = list(last.notes) + _check_match(last, cfg, path)
+    notes.append(f"a series of {len(used)} snapshots, t = {used[0][1].time:g} to "
+                 f"{last.time:g}: the growth rate is fitted to their mode amplitudes (a "
+                 "suite run fits one per step)")
+    if len(used) < len(snaps):
+        notes.append(f"{len(snaps) - len(used)} snapshot(s) after t_end = {t_end:g} left out")
+    return _jsonable({"file": path, "files": [p for p, _ in used], "reader": last.reader,
+                      "code": last.code, "time": last.time, "dimension": last.dim,
+                      "n_particles": last.n, "config": cfg["_name"],
+                      "case_file": cfg["_source"], "case": cfg["case"], "metrics": metrics,
+                      "notes": notes})
+
+
 def score_files(files: list[str | Path], case: str | Path,
                 overrides: list[str] | None = None) -> list[dict]:
-    """Score every file against the case; every input is checked before any is scored."""
+    """Score every file against the case; every input is checked before any is
+    scored. A series case (SERIES) scores all the files together: one result."""
     if not files:
         raise ConfigError("FILE", None, "give at least one snapshot file")
     cfg = load_case(case, overrides)
@@ -298,6 +337,8 @@ def score_files(files: list[str | Path], case: str | Path,
         _check_match(snap, cfg, path)
         if cfg["case"] == "riemann":
             _thermo(snap, float(cfg["gamma"]), path)
+    if cfg["case"] in SERIES:
+        return [score_series(snaps, cfg)]
     return [score_snapshot(snap, cfg, path) for path, snap in snaps]
 
 
@@ -306,11 +347,14 @@ def _fmt(v) -> str:
         return "-"
     if isinstance(v, float):
         return f"{v:.4g}"
+    if isinstance(v, list):
+        return "[" + ", ".join(_fmt(x) for x in v) + "]"
     return str(v)
 
 
 #: The rows of each case with one metric per row (settling's are nested).
-ROWS = {"riemann": RIEMANN_ROWS, "taylor_green": TG_ROWS, "noh": NOH_ROWS, "sedov": SEDOV_ROWS}
+ROWS = {"riemann": RIEMANN_ROWS, "taylor_green": TG_ROWS, "noh": NOH_ROWS, "sedov": SEDOV_ROWS,
+        "kelvin_helmholtz": KH_ROWS}
 
 
 def format_table(results: list[dict]) -> str:

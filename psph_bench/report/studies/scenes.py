@@ -4,8 +4,8 @@ A scene is data (:class:`Scene`): its preset, the particle counts of the
 default and the full build, the metrics it reads from its runs' summaries
 (each with how it is judged), PySPH 1.0b2's anchors (quoted from issue
 #15 and docs/scenes.md; where ``make peers`` runs PySPH's own example of the
-scene, Noh's and Sedov's, its scored values stand beside them as rows of the
-table, and the suite's runs are judged against those too) and, optionally,
+scene, Noh's, Sedov's and Kelvin-Helmholtz's, its scored values stand beside
+them as rows of the table, and the suite's runs are judged against those too) and, optionally,
 a convergence ladder. :func:`study` turns an entry into a
 :class:`~psph_bench.report.study.Study`: every scheme's default and its main
 variants (:data:`VARIANTS`) at each count, one table of the metrics beside
@@ -201,10 +201,13 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
         switch_start="min",
         extra_variants=(MPM_MM_GAUSSIAN,),
         anchors=(
-            Anchor("PySPH MPM (α ≥ 1)", ("mpm",), 10000, {"growth_rate": 0.40}),
+            Anchor("PySPH MPM (α ≥ 1)", ("mpm",), 10000, {"growth_rate": 0.40},
+                   peer="kh/mpm_nx100"),
             Anchor("PySPH MPM (α ≥ 0.1)", ("mpm_mm", "mpm_cd", "mpm_mm_gauss"), 10000,
-                   {"growth_rate": 2.08}),
+                   {"growth_rate": 2.08}, peer="kh/mpm_a0.1_nx100"),
         ),
+        peers=(PeerRow("kh/mpm_nx100", "PySPH MPM (α ≥ 1), 100², make peers"),
+               PeerRow("kh/mpm_a0.1_nx100", "PySPH MPM (α ≥ 0.1), 100², make peers")),
     ),
     Scene(
         "noh", "Noh implosion (2D)", "noh.yaml",
