@@ -263,8 +263,8 @@ def test_jaxsph_taylor_green_score(cli):
 
 
 def test_score_refuses_a_scene_it_cannot_score(cli):
-    res = cli("score", JAXSPH, "--case", REPO / "configs" / "gresho.yaml")
-    _bad(res, "cannot score", "gresho")
+    res = cli("score", JAXSPH, "--case", REPO / "configs" / "square.yaml")
+    _bad(res, "cannot score", "square")
 
 
 def test_pysph_neighbour_count_of_a_lattice(monkeypatch):
@@ -393,3 +393,30 @@ def test_kh_series_scores_its_growth_rate():
     assert any("after t_end" in n for n in out["notes"]) and "lattice" not in m
     with pytest.raises(ConfigError, match="needs a series"):
         score_series(_kh_series(2.0, [1.0]), cfg)
+
+
+def test_gresho_start_for_pysph_and_its_score(tmp_path):
+    """make peers' Gresho start (ic.npz, the suite's own 64^2 lattice with
+    the exact vortex) holds the suite's positions, velocities and pressure
+    balance; scored as a snapshot, that exact state has L1(v_phi) = 0 and no
+    radial speed, and the suite start's l1_vphi_initial is left out."""
+    from psph_bench.exact import gresho as exact_gresho
+    from psph_bench.peers import driver
+    from psph_bench.peers.readers import Snapshot
+    from psph_bench.peers.score import load_case, score_snapshot
+
+    run = next(r for r in driver.RUNS if r.case == "gresho")
+    driver.write_start(run, tmp_path / "ic.npz")
+    d = np.load(tmp_path / "ic.npz")
+    x = np.stack([d["x"], d["y"]], axis=1)
+    assert x.shape == (4096, 2) and np.allclose(d["rho"], 1.0) and np.allclose(d["m"], 1 / 4096)
+    v, P = exact_gresho.fields(x, (0.5, 0.5), 1.0, box=(1.0, 1.0))
+    np.testing.assert_allclose(np.stack([d["u"], d["v"]], axis=1), v, atol=1e-14)
+    np.testing.assert_allclose(d["p"], P, rtol=1e-12)
+    n = x.shape[0]
+    snap = Snapshot(time=1.0, dim=2, pos=x, vel=v, rho=d["rho"], p=d["p"], u=d["e"], m=d["m"],
+                    h=d["h"], kernel_gamma=2.0, H=2 * d["h"], box=(np.zeros(2), np.ones(2)),
+                    code="test", reader="test")
+    m = score_snapshot(snap, load_case(REPO / "configs" / "gresho.yaml"), "g.hdf5")["metrics"]
+    assert m["l1_vphi"] < 1e-12 and m["max_vr"] < 1e-12 and n == 4096
+    assert "l1_vphi_initial" not in m and m["l1_vphi_rest"] > 0.2

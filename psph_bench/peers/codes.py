@@ -27,10 +27,13 @@ EXAMPLES = {"sod": "pysph.examples.gas_dynamics.sod_shocktube",
             "blast": "pysph.examples.gas_dynamics.blastwave",
             "kh": "pysph.examples.gas_dynamics.kelvin_helmholtz_instability",
             "noh": "pysph.examples.gas_dynamics.noh",
-            "sedov": "pysph.examples.gas_dynamics.sedov"}
+            "sedov": "pysph.examples.gas_dynamics.sedov",
+            # no Gresho example: the KH example's schemes and box, the suite's start
+            "gresho": "pysph.examples.gas_dynamics.kelvin_helmholtz_instability"}
 #: PySPH's examples that run through a wrapper of ours (the example's set-up
 #: at another resolution: its KH example fixes 200^2), by case.
-SCRIPTS = {"kh": Path(__file__).with_name("pysph_kh.py")}
+SCRIPTS = {"kh": Path(__file__).with_name("pysph_kh.py"),
+           "gresho": Path(__file__).with_name("pysph_kh.py")}
 #: A PySPH output every this many steps would only cost disk: the final one
 #: counts (a run that needs a series, KH's, asks for its own --pfreq).
 PFREQ = 10**7
@@ -42,13 +45,17 @@ JAXSPH_SCRIPT = Path(__file__).with_name("jaxsph_tgv.py")
 class PeerRun:
     """One peer configuration: a code's own set-up with its scheme and options."""
 
-    case: str                 # sod | blast | noh | sedov | kh | tg
+    case: str                 # sod | blast | noh | sedov | kh | gresho | tg
     scheme: str               # the example's --scheme (JAX-SPH: its solver)
     setting: str              # directory name: the scheme, and what departs from the example
     dt: float | None          # the fixed time step (None: the code's own)
     args: tuple[str, ...] = ()
     label: str = ""
     code: str = "pysph"
+    #: Overrides of the suite's case file whose start the run begins from
+    #: (written to ic.npz in the run directory; its args name it): a scene
+    #: the code does not ship, Gresho's. Empty: the code's own set-up.
+    start: tuple[str, ...] = ()
 
     @property
     def name(self) -> str:

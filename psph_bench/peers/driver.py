@@ -5,7 +5,9 @@
                                [--no-throughput]
 
 The codes (``CODES``): PySPH 1.0b2's gas-dynamics examples (Sod, the blast
-wave, and the 2D Noh implosion and Sedov blast of the scene battery) and JAX-SPH 0.1.0's weakly compressible SPH on the suite's
+wave, and the scene battery's 2D Noh implosion, Sedov blast and
+Kelvin--Helmholtz instability; the Gresho vortex, which PySPH does not ship,
+as its KH example's schemes from the suite's own start, ``ic.npz``) and JAX-SPH 0.1.0's weakly compressible SPH on the suite's
 Taylor--Green vortex (``psph_bench/peers/jaxsph_tgv.py``). A code whose
 interpreter is missing is skipped with a message; the others still run.
 ``make peers`` runs PySPH's (``--code pysph``), ``make peers-jaxsph``
@@ -17,6 +19,7 @@ built for); JAX-SPH's runs, which thread themselves, run one at a time.
 Each configuration runs in a directory of its own,
 
     <results>/peers/<code>/<case>/<setting>/
+      ic.npz          the suite's start, for a run that begins from one (git-ignored)
       out/            PySPH's output (git-ignored)
       log.txt         PySPH's stdout and stderr
       score.json      the run (version, command, steps, wall time, updates/s)
@@ -48,7 +51,11 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict
 from pathlib import Path
 
+import numpy as np
+
+from psph_bench import config as config_mod
 from psph_bench import io
+from psph_bench.cases import CASES
 from psph_bench.config import CONFIG_DIR, REPO_ROOT
 from psph_bench.peers.codes import CODES, PEERS_DIR, Env, PeerRun, command
 from psph_bench.peers.paired import (
@@ -68,10 +75,12 @@ CASE_FILES = {"sod": CONFIG_DIR / "peers" / "pysph_sod.yaml",
               "noh": CONFIG_DIR / "noh.yaml",
               "sedov": CONFIG_DIR / "sedov.yaml",
               "kh": CONFIG_DIR / "kelvin_helmholtz.yaml",
+              "gresho": CONFIG_DIR / "gresho.yaml",
               "tg": CONFIG_DIR / "taylor_green.yaml"}
 #: The metric a run's log line quotes, by case.
 HEADLINE = {"sod": "l1_rho", "blast": "l1_rho", "noh": "plateau_rho",
-            "sedov": "shock_radius_front", "kh": "growth_rate", "tg": "l1_u"}
+            "sedov": "shock_radius_front", "kh": "growth_rate", "gresho": "l1_vphi",
+            "tg": "l1_u"}
 #: The cases scored from a run's whole series of outputs (the growth rate is
 #: a fit over time), not from its final output.
 SERIES = {"kh"}
@@ -107,6 +116,16 @@ RUNS = (
     PeerRun("kh", "mpm", "mpm_a0.1_nx100", None,
             ("--nx", "100", "--tf", "1.5", "--pfreq", "10", "--alpha1", "0.1"),
             label="MPM at alpha1 >= 0.1, 100^2"),
+    # Gresho: PySPH ships no example, so its KH example's periodic box and
+    # schemes (their constants as they ship) start from the suite's own 64^2
+    # lattice (ic.npz), to t = 1; MPM's switch floors alpha1 = 1 and 0.1.
+    PeerRun("gresho", "mpm", "mpm_64", None, ("--ic", "ic.npz", "--tf", "1"),
+            label="MPM (alpha1 >= 1, alpha2 >= 0.1), 64^2", start=("particles.n=4096",)),
+    PeerRun("gresho", "mpm", "mpm_a0.1_64", None, ("--ic", "ic.npz", "--tf", "1",
+                                                   "--alpha1", "0.1"),
+            label="MPM at alpha1 >= 0.1, 64^2", start=("particles.n=4096",)),
+    PeerRun("gresho", "gsph", "gsph_64", 1e-3, ("--ic", "ic.npz", "--tf", "1"),
+            label="GSPH (the KH example's, dt = 1e-3), 64^2", start=("particles.n=4096",)),
     PeerRun("tg", "SPH", "sph", None, ("--solver", "SPH", "--tvf", "0", "--dx", "0.02"),
             label="standard SPH, 50^2 (Adami et al. 2012)", code="jaxsph"),
     PeerRun("tg", "SPH", "tvf", None, ("--solver", "SPH", "--tvf", "1", "--dx", "0.02"),
@@ -137,6 +156,8 @@ def run_one(run: PeerRun, env: Env, root: Path, log=print) -> dict:
         shutil.rmtree(rd)
     out_dir = rd / "out"
     out_dir.mkdir(parents=True)
+    if run.start:
+        write_start(run, rd / "ic.npz")
     cmd = command(run, env, out_dir)
     log(f"[peers] {run.name}: {' '.join(cmd[1:])}")
     t0 = time.perf_counter()
@@ -169,6 +190,22 @@ def run_one(run: PeerRun, env: Env, root: Path, log=print) -> dict:
     io.atomic_write_text(rd / "score.json", json.dumps(record, indent=1))
     io.atomic_write_text(rd / "DONE", json.dumps({"spec": spec}) + "\n")
     return record
+
+
+#: PySPH's initial smoothing length over the spacing, as its KH example sets
+#: it (its scheme then adapts h to its own kernel_factor).
+START_HDX = 1.5
+
+
+def write_start(run: PeerRun, path: Path) -> None:
+    """The suite's own start of ``run``'s case (its case file with
+    ``run.start``'s overrides) as the npz pysph_kh.py --ic reads."""
+    cfg = config_mod.load(CASE_FILES[run.case], list(run.start))
+    p = CASES[cfg["case"]].setup(cfg, "mpm")
+    rho = p.m / p.spacing ** p.dim
+    e = np.asarray(p.e, dtype=float)
+    np.savez(path, x=p.x[:, 0], y=p.x[:, 1], u=p.v[:, 0], v=p.v[:, 1], rho=rho,
+             p=(float(cfg["gamma"]) - 1.0) * rho * e, e=e, m=p.m, h=START_HDX * p.spacing)
 
 
 def _failure(proc: subprocess.CompletedProcess) -> str:

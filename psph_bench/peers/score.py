@@ -36,10 +36,11 @@ BOX_TOL = 1e-6
 #: The riemann metrics in table order (summary.json's ``metrics`` keys).
 #: The cases psph score knows, and the rows its table prints for each (the
 #: riemann rows in table order: summary.json's ``metrics`` keys).
-SCORED = ("riemann", "settling", "taylor_green", "noh", "sedov", "kelvin_helmholtz")
+SCORED = ("riemann", "settling", "taylor_green", "noh", "sedov", "kelvin_helmholtz", "gresho")
 #: The cases whose metrics are fits over time: their files are one run's
 #: snapshots, scored together as one series (one result for all of them).
 SERIES = ("kelvin_helmholtz",)
+GRESHO_ROWS = ("l1_vphi", "l1_vphi_core", "max_vr", "l1_vphi_rest")
 KH_ROWS = ("growth_rate", "growth_rate_linear", "growth_rate_ratio", "fit_window",
            "mode_amplitude_initial", "mode_amplitude_final")
 TG_ROWS = ("decay_rate", "decay_rate_exact", "decay_rate_error", "l1_u", "max_density_error")
@@ -51,7 +52,7 @@ SEDOV_ROWS = ("shock_radius", "shock_radius_front", "shock_radius_exact", "shock
 #: The start's description a scene's analysis adds from the case file (its
 #: lattice or glass, the suite's disc edge): true of a suite run, not of a
 #: peer's snapshot, so a score leaves it out.
-SUITE_START_KEYS = ("lattice", "glass", "clean_radius")
+SUITE_START_KEYS = ("lattice", "glass", "clean_radius", "l1_vphi_initial")
 
 
 def _noh_radii(cfg: dict, t: float) -> tuple[float, float]:
@@ -230,6 +231,14 @@ def score_snapshot(snap: Snapshot, cfg: dict, path: str) -> dict:
     elif cfg["case"] in CENTRED:
         metrics, more = _score_centred(snap, cfg, path)
         notes += more
+    elif cfg["case"] == "gresho":
+        _snapshot_time(snap, cfg, path)
+        # The vortex is steady: its metrics read the state alone (the run's
+        # own start, l1_vphi_initial, is not in the file and is left out).
+        state = {"x": snap.pos, "v": snap.vel}
+        metrics = CASES["gresho"].analyse(state, state, cfg, {})
+        for key in SUITE_START_KEYS:
+            metrics.pop(key, None)
     else:
         v2 = np.sum(snap.vel**2, axis=1)
         ke = float(0.5 * np.sum(snap.m * v2))
@@ -354,7 +363,7 @@ def _fmt(v) -> str:
 
 #: The rows of each case with one metric per row (settling's are nested).
 ROWS = {"riemann": RIEMANN_ROWS, "taylor_green": TG_ROWS, "noh": NOH_ROWS, "sedov": SEDOV_ROWS,
-        "kelvin_helmholtz": KH_ROWS}
+        "kelvin_helmholtz": KH_ROWS, "gresho": GRESHO_ROWS}
 
 
 def format_table(results: list[dict]) -> str:

@@ -4,7 +4,8 @@ A scene is data (:class:`Scene`): its preset, the particle counts of the
 default and the full build, the metrics it reads from its runs' summaries
 (each with how it is judged), PySPH 1.0b2's anchors (quoted from issue
 #15 and docs/scenes.md; where ``make peers`` runs PySPH's own example of the
-scene, Noh's, Sedov's and Kelvin-Helmholtz's, its scored values stand beside
+scene (Noh's, Sedov's and Kelvin-Helmholtz's; for Gresho, which PySPH does
+not ship, its KH example's schemes on the suite's start), its scored values stand beside
 them as rows of the table, and the suite's runs are judged against those too) and, optionally,
 a convergence ladder. :func:`study` turns an entry into a
 :class:`~psph_bench.report.study.Study`: every scheme's default and its main
@@ -160,13 +161,22 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
         extra_variants=(MPM_MM_GAUSSIAN,),
         anchors=(
             Anchor("PySPH MPM (α ≥ 1)", ("mpm",), 1024, {"l1_vphi": 0.167}),
-            Anchor("PySPH MPM (α ≥ 1)", ("mpm",), 4096, {"l1_vphi": 0.118}),
+            Anchor("PySPH MPM (α ≥ 1)", ("mpm",), 4096, {"l1_vphi": 0.118},
+                   peer="gresho/mpm_64"),
             Anchor("PySPH MPM (α ≥ 1)", ("mpm",), 16384, {"l1_vphi": 0.074}),
             Anchor("PySPH MPM (α ≥ 0.1)", ("mpm_mm", "mpm_cd", "mpm_mm_gauss"), 4096,
-                   {"l1_vphi": 0.049}),
+                   {"l1_vphi": 0.049}, peer="gresho/mpm_a0.1_64"),
             Anchor("PySPH GSPH", ("gsph", "gsph_hllc"), 1024, {"l1_vphi": 0.144}),
-            Anchor("PySPH GSPH", ("gsph", "gsph_hllc"), 4096, {"l1_vphi": 0.077}),
+            Anchor("PySPH GSPH", ("gsph", "gsph_hllc"), 4096, {"l1_vphi": 0.077},
+                   peer="gresho/gsph_64"),
         ),
+        # PySPH ships no Gresho example: its KH example's box and schemes, the
+        # suite's 64^2 start (peers/pysph_kh.py --ic).
+        peers=(PeerRow("gresho/mpm_64", "PySPH MPM (α ≥ 1), its KH example's scheme on the "
+                                        "suite's 64² start, make peers"),
+               PeerRow("gresho/mpm_a0.1_64", "PySPH MPM (α ≥ 0.1), the same, make peers"),
+               PeerRow("gresho/gsph_64", "PySPH GSPH (its KH example's), the same, "
+                                         "make peers")),
         ladder=(1024, 4096, 16384), ladder_metric=GRESHO_L1,
         ladder_anchors={"PySPH MPM (α ≥ 1)": {1024: 0.167, 4096: 0.118, 16384: 0.074},
                         "PySPH MPM (α ≥ 0.1)": {4096: 0.049},
@@ -482,8 +492,8 @@ def peer_rows(sc: Scene, g: Gathered) -> tuple[list[dict], list[str]]:
             rec[mt.label] = _value(m.get(mt.key))
         rec["wall s"] = r.get("wall_s")
         rec["PySPH anchor (quoted)"] = None
-        rec["verdict"] = ("PySPH's own example, measured here" if r["status"] == "done" else
-                          f"PySPH's example failed here: {_reason(r)}")
+        rec["verdict"] = ("PySPH 1.0b2, run here (not judged)" if r["status"] == "done" else
+                          f"PySPH failed here: {_reason(r)}")
         rec["summary"] = _rel(r["score_file"], g.root)
         recs.append(rec)
     for a in sc.anchors:
@@ -493,7 +503,7 @@ def peer_rows(sc: Scene, g: Gathered) -> tuple[list[dict], list[str]]:
         m = r.get("metrics") or {}
         pairs = [f"{mt.label} {extra_fmt(_value(m.get(mt.key)))} (quoted "
                  f"{extra_fmt(a.values[mt.key])})" for mt in sc.metrics if mt.key in a.values]
-        lines.append(f"{a.setting}, its example run here by `make peers` and scored by "
+        lines.append(f"{a.setting}, run here by `make peers` and scored by "
                      f"`psph score` ({_rel(r['score_file'], g.root)}): " + "; ".join(pairs)
                      + ". The verdicts above are against the quoted values, as issue #15 "
                      "states them.")
@@ -526,7 +536,7 @@ def peer_verdict_lines(sc: Scene, g: Gathered) -> list[str]:
                     is not None]
             if said:
                 lines.append(f"{spec.label} at {_lattice(s.get('n_particles') or side.n)} "
-                             f"against PySPH's example as run here: " + "; ".join(said) + ".")
+                             f"against PySPH as run here: " + "; ".join(said) + ".")
     return lines
 
 
@@ -678,8 +688,10 @@ def build_scene(sc: Scene, b: Build) -> None:
              f"(`make report-full`) adds {full_counts}. The PySPH anchors are quoted from "
              "issue #15 (PySPH 1.0b2 runs made outside this project, one thread), not suite "
              "runs; a verdict is given only at the anchor's particle count. Rows marked "
-             "'make peers' are PySPH's own example of the scene run in this results tree "
-             "(results/peers/pysph/) and scored by `psph score` with the case's analysis; "
+             "'make peers' are PySPH 1.0b2 run in this results tree (results/peers/pysph/: its "
+             "own example of the scene, or for Gresho, which it does not ship, its KH "
+             "example's schemes on the suite's start) and scored by `psph score` with the "
+             "case's analysis; "
              "their `wall s` is PySPH's own solver time. `wall s` is the "
              "solver loop of the run (compile excluded)." + (f" {sc.counts_note}"
                                                              if sc.counts_note else ""),
