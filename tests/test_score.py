@@ -262,9 +262,16 @@ def test_jaxsph_taylor_green_score(cli):
     assert m["decay_rate_error"] < 0.05 and m["l1_u"] < 0.1 and m["max_density_error"] < 0.05
 
 
-def test_score_refuses_a_scene_it_cannot_score(cli):
-    res = cli("score", JAXSPH, "--case", REPO / "configs" / "square.yaml")
-    _bad(res, "cannot score", "square")
+def test_score_refuses_a_case_it_cannot_score(cli, monkeypatch):
+    """Every case the suite has is scored today; a case psph score does not
+    know (one added later) is refused with exit 2 and one message."""
+    from psph_bench.cases import CASES
+    from psph_bench.peers import score
+
+    assert set(score.SCORED) == set(CASES)
+    monkeypatch.setattr(score, "SCORED", tuple(c for c in score.SCORED if c != "taylor_green"))
+    res = cli("score", JAXSPH, "--case", REPO / "configs" / "taylor_green.yaml")
+    _bad(res, "cannot score", "taylor_green")
 
 
 def test_pysph_neighbour_count_of_a_lattice(monkeypatch):
@@ -301,10 +308,13 @@ SEDOV = REPO / "configs" / "sedov.yaml"
 @pytest.mark.parametrize("config, sets", [
     (NOH, ("particles.n=1200", "t_end=0.1")),
     (SEDOV, ("particles.n=256", "t_end=0.02")),
+    (REPO / "configs" / "gresho.yaml", ("particles.n=256", "t_end=0.05")),
+    (REPO / "configs" / "square.yaml", ("particles.n=448", "t_end=0.05")),
 ])
-def test_scores_a_centred_scene_run_exactly(cli, tmp_path, config, sets):
-    """A Noh or Sedov run's final snapshot scores to that run's own metrics,
-    less the suite start's description (lattice, glass, Noh's disc edge)."""
+def test_scores_a_scene_run_exactly(cli, tmp_path, config, sets):
+    """A Noh, Sedov, Gresho or square run's final snapshot scores to that
+    run's own metrics, less the suite start's description (lattice, glass,
+    Noh's disc edge, Gresho's initial L1)."""
     from psph_bench.peers.score import SUITE_START_KEYS
 
     over = [a for s in sets for a in ("--set", s)]
@@ -314,7 +324,8 @@ def test_scores_a_centred_scene_run_exactly(cli, tmp_path, config, sets):
     final = Path(summary["run_dir"]) / summary["snapshots"][-1]
     (score,) = _scores(cli("score", final, "--case", config, *over, "--json"))
     want = {k: v for k, v in summary["metrics"].items() if k not in SUITE_START_KEYS}
-    assert score["metrics"] == want and score["notes"] == []
+    assert score["metrics"] == want
+    assert all("order" in n for n in score["notes"])  # the square's: dense by order
 
 
 def _noh_lattice(half: float, nx: int, t: float):
@@ -420,3 +431,26 @@ def test_gresho_start_for_pysph_and_its_score(tmp_path):
     m = score_snapshot(snap, load_case(REPO / "configs" / "gresho.yaml"), "g.hdf5")["metrics"]
     assert m["l1_vphi"] < 1e-12 and m["max_vr"] < 1e-12 and n == 4096
     assert "l1_vphi_initial" not in m and m["l1_vphi_rest"] > 0.2
+
+
+def test_square_needs_the_cases_start_in_order():
+    """The square's dense particles are known by their order in the case's
+    start, so a file with another particle count is refused."""
+    from psph_bench.peers.score import load_case, score_snapshot
+
+    ((_, snap),) = _kh_series(0.0, [1.0], nx=10)  # 100 particles in the unit box
+    with pytest.raises(ConfigError, match="dense particles are known by their order"):
+        score_snapshot(snap, load_case(REPO / "configs" / "square.yaml"), "s.hdf5")
+
+
+def test_every_peer_run_has_its_case_file_and_headline():
+    """Each make peers run names a case the driver scores against and a metric
+    its log line quotes, and a run that starts from the suite's start names
+    the script that reads it."""
+    from psph_bench.peers import codes, driver
+
+    for r in driver.RUNS:
+        assert r.case in driver.CASE_FILES and driver.CASE_FILES[r.case].exists(), r.name
+        assert r.case in driver.HEADLINE, r.name
+        if r.start:
+            assert r.case in codes.SCRIPTS and "--ic" in r.args, r.name

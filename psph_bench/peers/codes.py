@@ -29,11 +29,13 @@ EXAMPLES = {"sod": "pysph.examples.gas_dynamics.sod_shocktube",
             "noh": "pysph.examples.gas_dynamics.noh",
             "sedov": "pysph.examples.gas_dynamics.sedov",
             # no Gresho example: the KH example's schemes and box, the suite's start
-            "gresho": "pysph.examples.gas_dynamics.kelvin_helmholtz_instability"}
+            "gresho": "pysph.examples.gas_dynamics.kelvin_helmholtz_instability",
+            # the hydrostatic box's schemes (MPM without viscosity), the suite's start
+            "square": "pysph.examples.gas_dynamics.hydrostatic_box"}
 #: PySPH's examples that run through a wrapper of ours (the example's set-up
 #: at another resolution: its KH example fixes 200^2), by case.
-SCRIPTS = {"kh": Path(__file__).with_name("pysph_kh.py"),
-           "gresho": Path(__file__).with_name("pysph_kh.py")}
+SCRIPT = Path(__file__).with_name("pysph_example.py")
+SCRIPTS = {"kh": SCRIPT, "gresho": SCRIPT, "square": SCRIPT}
 #: A PySPH output every this many steps would only cost disk: the final one
 #: counts (a run that needs a series, KH's, asks for its own --pfreq).
 PFREQ = 10**7
@@ -45,7 +47,7 @@ JAXSPH_SCRIPT = Path(__file__).with_name("jaxsph_tgv.py")
 class PeerRun:
     """One peer configuration: a code's own set-up with its scheme and options."""
 
-    case: str                 # sod | blast | noh | sedov | kh | gresho | tg
+    case: str                 # sod | blast | noh | sedov | kh | gresho | square | tg
     scheme: str               # the example's --scheme (JAX-SPH: its solver)
     setting: str              # directory name: the scheme, and what departs from the example
     dt: float | None          # the fixed time step (None: the code's own)
@@ -140,7 +142,8 @@ def pysph_steps_and_n(final: Path) -> tuple[int, int]:
 
 
 def _pysph_command(run: PeerRun, env: Env, out_dir: Path) -> list[str]:
-    how = [str(SCRIPTS[run.case])] if run.case in SCRIPTS else ["-m", EXAMPLES[run.case]]
+    how = ([str(SCRIPTS[run.case]), "--example", EXAMPLES[run.case]] if run.case in SCRIPTS
+           else ["-m", EXAMPLES[run.case]])
     return [env.python, *how, "--scheme", run.scheme, "-d", str(out_dir),
             "--pfreq", str(PFREQ), *run.args]
 

@@ -76,11 +76,12 @@ CASE_FILES = {"sod": CONFIG_DIR / "peers" / "pysph_sod.yaml",
               "sedov": CONFIG_DIR / "sedov.yaml",
               "kh": CONFIG_DIR / "kelvin_helmholtz.yaml",
               "gresho": CONFIG_DIR / "gresho.yaml",
+              "square": CONFIG_DIR / "square.yaml",
               "tg": CONFIG_DIR / "taylor_green.yaml"}
 #: The metric a run's log line quotes, by case.
 HEADLINE = {"sod": "l1_rho", "blast": "l1_rho", "noh": "plateau_rho",
             "sedov": "shock_radius_front", "kh": "growth_rate", "gresho": "l1_vphi",
-            "tg": "l1_u"}
+            "square": "v_rms", "tg": "l1_u"}
 #: The cases scored from a run's whole series of outputs (the growth rate is
 #: a fit over time), not from its final output.
 SERIES = {"kh"}
@@ -108,7 +109,7 @@ RUNS = (
     PeerRun("sedov", "mpm", "mpm", 1e-4,
             label="MPM as it ships (alpha1 = 10, alpha2 = 1, dt = 1e-4, ndspmhd's start)"),
     # Kelvin-Helmholtz at issue #15's 100^2 (PySPH's example fixes 200^2:
-    # peers/pysph_kh.py is the example at --nx), MPM with its switches'
+    # peers/pysph_example.py is the example at --nx), MPM with its switches'
     # floors as it ships (alpha1 = 1) and at alpha1 = 0.1, to the suite's
     # t_end = 1.5, an output every 10 steps for the mode's series.
     PeerRun("kh", "mpm", "mpm_nx100", None, ("--nx", "100", "--tf", "1.5", "--pfreq", "10"),
@@ -126,6 +127,14 @@ RUNS = (
             label="MPM at alpha1 >= 0.1, 64^2", start=("particles.n=4096",)),
     PeerRun("gresho", "gsph", "gsph_64", 1e-3, ("--ic", "ic.npz", "--tf", "1"),
             label="GSPH (the KH example's, dt = 1e-3), 64^2", start=("particles.n=4096",)),
+    # The pressure-equilibrium square: PySPH's hydrostatic box is another
+    # set-up (gamma 1.5, P = 1, unequal masses), so its schemes (MPM without
+    # viscosity, GSPH) start from the suite's own 7168-particle square, to t = 3.
+    PeerRun("square", "mpm", "mpm_7168", None, ("--ic", "ic.npz", "--tf", "3"),
+            label="MPM of the hydrostatic-box example (alpha = 0), 7168",
+            start=("particles.n=7168",)),
+    PeerRun("square", "gsph", "gsph_7168", None, ("--ic", "ic.npz", "--tf", "3"),
+            label="GSPH of the hydrostatic-box example, 7168", start=("particles.n=7168",)),
     PeerRun("tg", "SPH", "sph", None, ("--solver", "SPH", "--tvf", "0", "--dx", "0.02"),
             label="standard SPH, 50^2 (Adami et al. 2012)", code="jaxsph"),
     PeerRun("tg", "SPH", "tvf", None, ("--solver", "SPH", "--tvf", "1", "--dx", "0.02"),
@@ -178,7 +187,9 @@ def run_one(run: PeerRun, env: Env, root: Path, log=print) -> dict:
         steps, n = code.steps_and_n(final)
         wall = code.wall(out_dir, proc.stdout + "\n" + proc.stderr)
         files = code.outputs(out_dir) if run.case in SERIES and code.outputs else [final]
-        (score,) = score_files(files, CASE_FILES[run.case])
+        # Scored against the case as the run's start was made (its overrides:
+        # the square knows its dense particles by their order in that start).
+        (score,) = score_files(files, CASE_FILES[run.case], list(run.start))
         _relative_paths(score, rd)
         record.update(status="done", final_output=str(final.relative_to(rd)), steps=steps,
                       n_particles=n, wall_s=wall,
@@ -199,13 +210,14 @@ START_HDX = 1.5
 
 def write_start(run: PeerRun, path: Path) -> None:
     """The suite's own start of ``run``'s case (its case file with
-    ``run.start``'s overrides) as the npz pysph_kh.py --ic reads."""
+    ``run.start``'s overrides) as the npz pysph_example.py --ic reads."""
     cfg = config_mod.load(CASE_FILES[run.case], list(run.start))
     p = CASES[cfg["case"]].setup(cfg, "mpm")
     rho = p.m / p.spacing ** p.dim
     e = np.asarray(p.e, dtype=float)
+    gamma = float(cfg["gamma"])
     np.savez(path, x=p.x[:, 0], y=p.x[:, 1], u=p.v[:, 0], v=p.v[:, 1], rho=rho,
-             p=(float(cfg["gamma"]) - 1.0) * rho * e, e=e, m=p.m, h=START_HDX * p.spacing)
+             p=(gamma - 1.0) * rho * e, e=e, m=p.m, h=START_HDX * p.spacing, gamma=gamma)
 
 
 def _failure(proc: subprocess.CompletedProcess) -> str:

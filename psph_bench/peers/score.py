@@ -36,11 +36,13 @@ BOX_TOL = 1e-6
 #: The riemann metrics in table order (summary.json's ``metrics`` keys).
 #: The cases psph score knows, and the rows its table prints for each (the
 #: riemann rows in table order: summary.json's ``metrics`` keys).
-SCORED = ("riemann", "settling", "taylor_green", "noh", "sedov", "kelvin_helmholtz", "gresho")
+SCORED = ("riemann", "settling", "taylor_green", "noh", "sedov", "kelvin_helmholtz", "gresho",
+          "square")
 #: The cases whose metrics are fits over time: their files are one run's
 #: snapshots, scored together as one series (one result for all of them).
 SERIES = ("kelvin_helmholtz",)
 GRESHO_ROWS = ("l1_vphi", "l1_vphi_core", "max_vr", "l1_vphi_rest")
+SQUARE_ROWS = ("v_rms", "l1_p", "escaped", "n_dense")
 KH_ROWS = ("growth_rate", "growth_rate_linear", "growth_rate_ratio", "fit_window",
            "mode_amplitude_initial", "mode_amplitude_final")
 TG_ROWS = ("decay_rate", "decay_rate_exact", "decay_rate_error", "l1_u", "max_density_error")
@@ -231,6 +233,9 @@ def score_snapshot(snap: Snapshot, cfg: dict, path: str) -> dict:
     elif cfg["case"] in CENTRED:
         metrics, more = _score_centred(snap, cfg, path)
         notes += more
+    elif cfg["case"] == "square":
+        metrics, more = _score_square(snap, cfg, path)
+        notes += more
     elif cfg["case"] == "gresho":
         _snapshot_time(snap, cfg, path)
         # The vortex is steady: its metrics read the state alone (the run's
@@ -272,6 +277,26 @@ def _score_centred(snap: Snapshot, cfg: dict, path: str) -> tuple[dict, list[str
         if abs(own - dr) > 1e-6 * dr:
             notes.append(f"radial bins 1/sqrt(N) = {dr:.4g} wide, as for the case's unit box "
                          f"(this file's spacing sqrt(m/rho0) is {own:.4g})")
+    return metrics, notes
+
+
+def _score_square(snap: Snapshot, cfg: dict, path: str) -> tuple[dict, list[str]]:
+    """The square's metrics (the case's own analysis). Which particles are the
+    dense ones is known only by their order: the file must hold the case's
+    start, particle for particle in its order (make peers starts PySPH from
+    it, and PySPH keeps the order it is given)."""
+    _snapshot_time(snap, cfg, path)
+    n_start = CASES["square"].positions(cfg)[0].shape[0]
+    if snap.n != n_start:
+        raise ConfigError(path, None, f"{snap.n} particles, but the case's start has "
+                          f"{n_start}: the square's dense particles are known by their order "
+                          "in that start (--set particles.n=N for the start the file holds)")
+    p, u, notes = _thermo(snap, float(cfg["gamma"]), path)
+    metrics = CASES["square"].analyse({"x": snap.pos, "v": snap.vel, "P": p}, None, cfg, {})
+    for key in SUITE_START_KEYS:
+        metrics.pop(key, None)
+    notes.append("dense particles taken by their order: the file's particles must be the "
+                 "case's start in its order")
     return metrics, notes
 
 
@@ -363,7 +388,7 @@ def _fmt(v) -> str:
 
 #: The rows of each case with one metric per row (settling's are nested).
 ROWS = {"riemann": RIEMANN_ROWS, "taylor_green": TG_ROWS, "noh": NOH_ROWS, "sedov": SEDOV_ROWS,
-        "kelvin_helmholtz": KH_ROWS, "gresho": GRESHO_ROWS}
+        "kelvin_helmholtz": KH_ROWS, "gresho": GRESHO_ROWS, "square": SQUARE_ROWS}
 
 
 def format_table(results: list[dict]) -> str:

@@ -5,7 +5,8 @@ default and the full build, the metrics it reads from its runs' summaries
 (each with how it is judged), PySPH 1.0b2's anchors (quoted from issue
 #15 and docs/scenes.md; where ``make peers`` runs PySPH's own example of the
 scene (Noh's, Sedov's and Kelvin-Helmholtz's; for Gresho, which PySPH does
-not ship, its KH example's schemes on the suite's start), its scored values stand beside
+not ship, its KH example's schemes on the suite's start, and for the square its
+hydrostatic box's), its scored values stand beside
 them as rows of the table, and the suite's runs are judged against those too) and, optionally,
 a convergence ladder. :func:`study` turns an entry into a
 :class:`~psph_bench.report.study.Study`: every scheme's default and its main
@@ -171,7 +172,7 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
                    peer="gresho/gsph_64"),
         ),
         # PySPH ships no Gresho example: its KH example's box and schemes, the
-        # suite's 64^2 start (peers/pysph_kh.py --ic).
+        # suite's 64^2 start (peers/pysph_example.py --ic).
         peers=(PeerRow("gresho/mpm_64", "PySPH MPM (α ≥ 1), its KH example's scheme on the "
                                         "suite's 64² start, make peers"),
                PeerRow("gresho/mpm_a0.1_64", "PySPH MPM (α ≥ 0.1), the same, make peers"),
@@ -195,10 +196,16 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
                     "and 7168 is 64² outside (the anchors').",
         anchors=(
             Anchor("PySPH MPM (its hydrostatic_box: α floors 0)", ("mpm", "mpm_mm", "mpm_cd"),
-                   7168, {"v_rms": 0.022, "l1_p": 0.037, "escaped": 48}),
+                   7168, {"v_rms": 0.022, "l1_p": 0.037, "escaped": 48}, peer="square/mpm_7168"),
             Anchor("PySPH GSPH", ("gsph", "gsph_hllc"), 7168,
-                   {"v_rms": 0.016, "l1_p": 0.052, "escaped": 0}),
+                   {"v_rms": 0.016, "l1_p": 0.052, "escaped": 0}, peer="square/gsph_7168"),
         ),
+        # PySPH's hydrostatic box is another set-up (γ 1.5, P = 1, unequal
+        # masses): its schemes start from the suite's square (peers/pysph_example.py --ic).
+        peers=(PeerRow("square/mpm_7168", "PySPH MPM (its hydrostatic box's, α = 0) on the "
+                                          "suite's start, make peers"),
+               PeerRow("square/gsph_7168", "PySPH GSPH (its hydrostatic box's) on the suite's "
+                                           "start, make peers")),
     ),
     Scene(
         "kelvin_helmholtz", "Kelvin–Helmholtz (McNally et al. 2012)", "kelvin_helmholtz.yaml",
@@ -612,6 +619,19 @@ def ladder_table(sc: Scene, g: Gathered) -> tuple[pd.DataFrame, dict]:
                      **{_lattice(n): vals.get(n) for n in sc.ladder},
                      "slope": fit_slope(ns, [vals[n] for n in ns])})
         points[label] = ("pysph", dict(vals))
+    done = _peer_results(g)
+    # The figure's legend names a run by the anchor it repeats (short).
+    short = {a.peer: a.setting for a in sc.anchors if a.peer}
+    for row in sc.peers:  # PySPH run here (make peers), at the counts it ran
+        r = done.get(row.run)
+        v = _value(((r or {}).get("metrics") or {}).get(sc.ladder_metric))
+        n = (r or {}).get("n_particles")
+        if r is None or r["status"] != "done" or v is None or n not in sc.ladder:
+            continue
+        recs.append({"setting": row.label, "source": "PySPH 1.0b2, run here (make peers)",
+                     **{_lattice(k): (v if k == n else None) for k in sc.ladder},
+                     "slope": None})
+        points[f"{short.get(row.run, row.label)}, run here"] = ("pysph_run", {n: v})
     return pd.DataFrame.from_records(recs), points
 
 
@@ -689,8 +709,9 @@ def build_scene(sc: Scene, b: Build) -> None:
              "issue #15 (PySPH 1.0b2 runs made outside this project, one thread), not suite "
              "runs; a verdict is given only at the anchor's particle count. Rows marked "
              "'make peers' are PySPH 1.0b2 run in this results tree (results/peers/pysph/: its "
-             "own example of the scene, or for Gresho, which it does not ship, its KH "
-             "example's schemes on the suite's start) and scored by `psph score` with the "
+             "own example of the scene, or for Gresho and the square, which it does not ship, "
+             "the schemes of its KH or hydrostatic-box example on the suite's start) and "
+             "scored by `psph score` with the "
              "case's analysis; "
              "their `wall s` is PySPH's own solver time. `wall s` is the "
              "solver loop of the run (compile excluded)." + (f" {sc.counts_note}"
@@ -715,16 +736,18 @@ def _alpha_range() -> str:
 
 def build_ladder(sc: Scene, b: Build) -> None:
     df, points = ladder_table(sc, b.g)
-    have = [lab for lab, (sch, pts) in points.items() if sch != "pysph" and len(pts) >= 2]
+    have = [lab for lab, (sch, pts) in points.items()
+            if sch not in ("pysph", "pysph_run") and len(pts) >= 2]
     name = f"scene_{sc.name}_ladder.png"
     label = next(m.label for m in sc.metrics if m.key == sc.ladder_metric)
     fig = scene_figures.fig_ladder(points, sc.ladder, f"{sc.title}: convergence of {label}", label)
     b.figure(name, fig, f"{sc.title}: {label} against the linear resolution √N, "
-             "suite runs (filled) and PySPH 1.0b2's quoted values (open), log-log.")
+             "suite runs (coloured), PySPH 1.0b2's quoted values (open) and its runs here by "
+             "`make peers` (black), log-log.")
     counts = ", ".join(_lattice(n) for n in sc.ladder)
     notes = [f"The convergence ladder ({counts}), the full build's: slope = least-squares "
              f"d ln ({label}) / d ln √N over the counts with a value (PySPH's quoted "
-             "ladders fitted the same way)."
+             "ladders fitted the same way; its runs here by `make peers` are at one count)."
              + ("" if have else " No suite setting has two counts in this build: no slope.")]
     b.extra(Extra(f"scene_{sc.name}_ladder", f"Scene: {sc.title}, convergence ladder", df,
                   notes, figure=name))
