@@ -31,11 +31,16 @@ EXAMPLES = {"sod": "pysph.examples.gas_dynamics.sod_shocktube",
             # no Gresho example: the KH example's schemes and box, the suite's start
             "gresho": "pysph.examples.gas_dynamics.kelvin_helmholtz_instability",
             # the hydrostatic box's schemes (MPM without viscosity), the suite's start
-            "square": "pysph.examples.gas_dynamics.hydrostatic_box"}
+            "square": "pysph.examples.gas_dynamics.hydrostatic_box",
+            # its weakly compressible Taylor-Green (Re = 100, c0 = 10 U: the suite's set-up)
+            "tg": "pysph.examples.taylor_green"}
 #: PySPH's examples that run through a wrapper of ours (the example's set-up
 #: at another resolution: its KH example fixes 200^2), by case.
 SCRIPT = Path(__file__).with_name("pysph_example.py")
-SCRIPTS = {"kh": SCRIPT, "gresho": SCRIPT, "square": SCRIPT}
+#: ... and the one whose example post-processes with matplotlib, which
+#: PySPH's environment lacks: solved as it ships, without that.
+SOLVE_ONLY = Path(__file__).with_name("pysph_solve_only.py")
+SCRIPTS = {"kh": SCRIPT, "gresho": SCRIPT, "square": SCRIPT, "tg": SOLVE_ONLY}
 #: A PySPH output every this many steps would only cost disk: the final one
 #: counts (a run that needs a series, KH's, asks for its own --pfreq).
 PFREQ = 10**7

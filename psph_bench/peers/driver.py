@@ -135,6 +135,9 @@ RUNS = (
             start=("particles.n=7168",)),
     PeerRun("square", "gsph", "gsph_7168", None, ("--ic", "ic.npz", "--tf", "3"),
             label="GSPH of the hydrostatic-box example, 7168", start=("particles.n=7168",)),
+    # PySPH's own Taylor-Green example is the suite's set-up (Re = 100,
+    # c0 = 10 U, the unit box, t = 2): its EDAC scheme at 50^2, issue #15's anchor.
+    PeerRun("tg", "edac", "edac", None, ("--nx", "50"), label="EDAC as it ships, 50^2"),
     PeerRun("tg", "SPH", "sph", None, ("--solver", "SPH", "--tvf", "0", "--dx", "0.02"),
             label="standard SPH, 50^2 (Adami et al. 2012)", code="jaxsph"),
     PeerRun("tg", "SPH", "tvf", None, ("--solver", "SPH", "--tvf", "1", "--dx", "0.02"),

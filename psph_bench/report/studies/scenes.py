@@ -266,8 +266,10 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
             Anchor("PySPH EDAC (another scheme: no suite counterpart)",
                    ("mpm", "mpm_a0", "mpm_mm", "mpm_cd", "gsph", "gsph_hllc", "psph"), 2500,
                    {"decay_rate_error": 0.0175, "l1_u": 0.020},
-                   "decay error 1.75 %, L1(u) 2.0 %"),
+                   "decay error 1.75 %, L1(u) 2.0 %", peer="tg/edac"),
         ),
+        peers=(PeerRow("tg/edac", "PySPH EDAC (its own Taylor–Green example), 50², "
+                                  "make peers"),),
     ),
     Scene(
         "sedov", "Sedov–Taylor blast (2D)", "sedov.yaml",
