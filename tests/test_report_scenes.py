@@ -271,3 +271,28 @@ def test_psph_plot_draws_a_scene_run(tmp_path, cli):
     res = cli("plot", run_dir, "--out", out)
     assert res.exit_code == 0, res.output
     assert out.read_bytes().startswith(PNG)
+
+
+def test_pysph_run_here_joins_the_table_ladder_and_glance(tmp_path):
+    """A make peers run of PySPH on Gresho at 64^2 is a row of the scene's
+    table, a point of its ladder, and a tally of its own in the verdicts."""
+    root = tmp_path / "results"
+    plan = _tree(root, full=True)
+    rd = root / "peers" / "pysph" / "gresho" / "gsph_64"
+    rd.mkdir(parents=True)
+    (rd / "score.json").write_text(json.dumps({
+        "code": "pysph", "case": "gresho", "scheme": "gsph", "setting": "gsph_64",
+        "status": "done", "metrics": {"l1_vphi": 0.01, "l1_vphi_core": 0.02, "max_vr": 0.0},
+        "n_particles": 4096, "wall_s": 1.0}))
+    (rd / "DONE").write_text("{}")
+    files, _ = render(gather(plan, root, full=True))
+    rows = pd.read_csv(io_.BytesIO(files["tables/extra_scene_gresho.csv"])).set_index("setting")
+    peer = rows.loc[[k for k in rows.index if k.startswith("PySPH GSPH")][0]]
+    assert peer["L1 v_φ"] == 0.01 and peer["status"] == "peer run"
+    lad = pd.read_csv(io_.BytesIO(files["tables/extra_scene_gresho_ladder.csv"]))
+    assert (lad["source"] == "PySPH 1.0b2, run here (make peers)").sum() == 1
+    text = files["REPORT.md"].decode()
+    glance = text[text.index("## Verdicts at a glance"):text.index("## Paper tables")]
+    # both GSPH settings at 64^2 (1.0 * 4096^-0.3 and HLLC's) are above 0.01: missed
+    assert "Against PySPH run here (`make peers`): 0 as accurate or more, 2 less accurate" \
+        in glance

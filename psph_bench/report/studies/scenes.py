@@ -519,12 +519,13 @@ def peer_rows(sc: Scene, g: Gathered) -> tuple[list[dict], list[str]]:
     return recs, lines
 
 
-def peer_verdict_lines(sc: Scene, g: Gathered) -> list[str]:
-    """The suite's runs at an anchor's count judged against the values PySPH's
-    example gave when run here (``make peers``), metric by metric, as the
-    quoted anchors judge them (these verdicts are not in the tally)."""
+def peer_verdict_lines(sc: Scene, g: Gathered) -> tuple[list[str], dict]:
+    """The suite's runs at an anchor's count judged against the values PySPH
+    gave when run here (``make peers``), metric by metric, as the quoted
+    anchors judge them, and their own tally (apart from the quoted one's)."""
     done = _peer_results(g)
     lines = []
+    tally = dict.fromkeys(VERDICT_WORDS, 0)
     for a in sc.anchors:
         r = done.get(a.peer) if a.peer else None
         if r is None or r["status"] != "done":
@@ -539,14 +540,18 @@ def peer_verdict_lines(sc: Scene, g: Gathered) -> list[str]:
             if s is None or s["status"] in NO_RESULT:
                 continue
             m = _metrics(g.entries[spec.id])
+            judged = [mt for mt in sc.metrics
+                      if mt.key in a.values and _value(pm.get(mt.key)) is not None]
             said = [verdict_text(mt, _value(m.get(mt.key)), _value(pm.get(mt.key)),
-                                 exact_of(mt, m), "the measured PySPH")
-                    for mt in sc.metrics if mt.key in a.values and _value(pm.get(mt.key))
-                    is not None]
+                                 exact_of(mt, m), "the measured PySPH") for mt in judged]
+            for mt in judged:
+                w = judge(mt, _value(m.get(mt.key)), _value(pm.get(mt.key)), exact_of(mt, m))
+                if w in tally:
+                    tally[w] += 1
             if said:
                 lines.append(f"{spec.label} at {_lattice(s.get('n_particles') or side.n)} "
                              f"against PySPH as run here: " + "; ".join(said) + ".")
-    return lines
+    return lines, tally
 
 
 def _reason(r: dict) -> str:
@@ -701,10 +706,15 @@ def build_scene(sc: Scene, b: Build) -> None:
                if met + tied + missed else
                "No run of this build is at an anchor's particle count: no verdict against "
                f"PySPH (the full build runs {full_counts}).")
+    m_lines, m_tally = peer_verdict_lines(sc, g)
+    if sum(m_tally.values()):
+        verdict += (f" Against PySPH run here (`make peers`): {m_tally['met']} as accurate "
+                    "or more, " + (f"{m_tally['tied']} the same, " if m_tally["tied"] else "")
+                    + f"{m_tally['missed']} less accurate.")
     notes = [f"**Verdict.** {verdict}",
              *lines,
              *p_lines,
-             *peer_verdict_lines(sc, g),
+             *m_lines,
              psph_line(sc, g),
              f"Default build: {_lattice(sc.default_n)}; the full build "
              f"(`make report-full`) adds {full_counts}. The PySPH anchors are quoted from "
