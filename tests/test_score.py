@@ -416,7 +416,7 @@ def test_gresho_start_for_pysph_and_its_score(tmp_path):
     from psph_bench.peers.readers import Snapshot
     from psph_bench.peers.score import load_case, score_snapshot
 
-    run = next(r for r in driver.RUNS if r.case == "gresho")
+    run = next(r for r in driver.RUNS if r.case == "gresho" and r.setting == "mpm_64")
     driver.write_start(run, tmp_path / "ic.npz")
     d = np.load(tmp_path / "ic.npz")
     x = np.stack([d["x"], d["y"]], axis=1)

@@ -114,14 +114,23 @@ RUNS = (
     # t_end = 1.5, an output every 10 steps for the mode's series.
     PeerRun("kh", "mpm", "mpm_nx100", None, ("--nx", "100", "--tf", "1.5", "--pfreq", "10"),
             label="MPM as it ships (alpha1 >= 1, alpha2 >= 0.1), 100^2"),
+    PeerRun("kh", "gsph", "gsph_nx100", 1e-3, ("--nx", "100", "--tf", "1.5", "--pfreq", "10"),
+            label="GSPH as it ships (dt = 1e-3), 100^2"),
     PeerRun("kh", "mpm", "mpm_a0.1_nx100", None,
             ("--nx", "100", "--tf", "1.5", "--pfreq", "10", "--alpha1", "0.1"),
             label="MPM at alpha1 >= 0.1, 100^2"),
     # Gresho: PySPH ships no example, so its KH example's periodic box and
-    # schemes (their constants as they ship) start from the suite's own 64^2
-    # lattice (ic.npz), to t = 1; MPM's switch floors alpha1 = 1 and 0.1.
+    # schemes (their constants as they ship) start from the suite's own
+    # lattice (ic.npz) at the anchors' counts (the ladder's 32^2, 64^2,
+    # 128^2), to t = 1; MPM's switch floors alpha1 = 1 and 0.1.
+    PeerRun("gresho", "mpm", "mpm_32", None, ("--ic", "ic.npz", "--tf", "1"),
+            label="MPM (alpha1 >= 1, alpha2 >= 0.1), 32^2", start=("particles.n=1024",)),
     PeerRun("gresho", "mpm", "mpm_64", None, ("--ic", "ic.npz", "--tf", "1"),
             label="MPM (alpha1 >= 1, alpha2 >= 0.1), 64^2", start=("particles.n=4096",)),
+    PeerRun("gresho", "mpm", "mpm_128", None, ("--ic", "ic.npz", "--tf", "1"),
+            label="MPM (alpha1 >= 1, alpha2 >= 0.1), 128^2", start=("particles.n=16384",)),
+    PeerRun("gresho", "gsph", "gsph_32", 1e-3, ("--ic", "ic.npz", "--tf", "1"),
+            label="GSPH (the KH example's, dt = 1e-3), 32^2", start=("particles.n=1024",)),
     PeerRun("gresho", "mpm", "mpm_a0.1_64", None, ("--ic", "ic.npz", "--tf", "1",
                                                    "--alpha1", "0.1"),
             label="MPM at alpha1 >= 0.1, 64^2", start=("particles.n=4096",)),

@@ -161,22 +161,30 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
         switch_start="min",
         extra_variants=(MPM_MM_GAUSSIAN,),
         anchors=(
-            Anchor("PySPH MPM (α ≥ 1)", ("mpm",), 1024, {"l1_vphi": 0.167}),
+            Anchor("PySPH MPM (α ≥ 1)", ("mpm",), 1024, {"l1_vphi": 0.167},
+                   peer="gresho/mpm_32"),
             Anchor("PySPH MPM (α ≥ 1)", ("mpm",), 4096, {"l1_vphi": 0.118},
                    peer="gresho/mpm_64"),
-            Anchor("PySPH MPM (α ≥ 1)", ("mpm",), 16384, {"l1_vphi": 0.074}),
+            Anchor("PySPH MPM (α ≥ 1)", ("mpm",), 16384, {"l1_vphi": 0.074},
+                   peer="gresho/mpm_128"),
             Anchor("PySPH MPM (α ≥ 0.1)", ("mpm_mm", "mpm_cd", "mpm_mm_gauss"), 4096,
                    {"l1_vphi": 0.049}, peer="gresho/mpm_a0.1_64"),
-            Anchor("PySPH GSPH", ("gsph", "gsph_hllc"), 1024, {"l1_vphi": 0.144}),
+            Anchor("PySPH GSPH", ("gsph", "gsph_hllc"), 1024, {"l1_vphi": 0.144},
+                   peer="gresho/gsph_32"),
             Anchor("PySPH GSPH", ("gsph", "gsph_hllc"), 4096, {"l1_vphi": 0.077},
                    peer="gresho/gsph_64"),
         ),
         # PySPH ships no Gresho example: its KH example's box and schemes, the
         # suite's 64^2 start (peers/pysph_example.py --ic).
-        peers=(PeerRow("gresho/mpm_64", "PySPH MPM (α ≥ 1), its KH example's scheme on the "
-                                        "suite's 64² start, make peers"),
-               PeerRow("gresho/mpm_a0.1_64", "PySPH MPM (α ≥ 0.1), the same, make peers"),
-               PeerRow("gresho/gsph_64", "PySPH GSPH (its KH example's), the same, "
+        peers=(PeerRow("gresho/mpm_32", "PySPH MPM (α ≥ 1), its KH example's scheme on the "
+                                        "suite's 32² start, make peers"),
+               PeerRow("gresho/mpm_64", "PySPH MPM (α ≥ 1), the same at 64², make peers"),
+               PeerRow("gresho/mpm_128", "PySPH MPM (α ≥ 1), the same at 128², make peers"),
+               PeerRow("gresho/mpm_a0.1_64", "PySPH MPM (α ≥ 0.1), the same at 64², "
+                                             "make peers"),
+               PeerRow("gresho/gsph_32", "PySPH GSPH (its KH example's), the same at 32², "
+                                         "make peers"),
+               PeerRow("gresho/gsph_64", "PySPH GSPH (its KH example's), the same at 64², "
                                          "make peers")),
         ladder=(1024, 4096, 16384), ladder_metric=GRESHO_L1,
         ladder_anchors={"PySPH MPM (α ≥ 1)": {1024: 0.167, 4096: 0.118, 16384: 0.074},
@@ -224,7 +232,9 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
                    {"growth_rate": 2.08}, peer="kh/mpm_a0.1_nx100"),
         ),
         peers=(PeerRow("kh/mpm_nx100", "PySPH MPM (α ≥ 1), 100², make peers"),
-               PeerRow("kh/mpm_a0.1_nx100", "PySPH MPM (α ≥ 0.1), 100², make peers")),
+               PeerRow("kh/mpm_a0.1_nx100", "PySPH MPM (α ≥ 0.1), 100², make peers"),
+               PeerRow("kh/gsph_nx100", "PySPH GSPH (as it ships, no anchor), 100², "
+                                        "make peers")),
     ),
     Scene(
         "noh", "Noh implosion (2D)", "noh.yaml",
@@ -512,11 +522,28 @@ def peer_rows(sc: Scene, g: Gathered) -> tuple[list[dict], list[str]]:
         m = r.get("metrics") or {}
         pairs = [f"{mt.label} {extra_fmt(_value(m.get(mt.key)))} (quoted "
                  f"{extra_fmt(a.values[mt.key])})" for mt in sc.metrics if mt.key in a.values]
+        notes = _score_notes(r)
         lines.append(f"{a.setting}, run here by `make peers` and scored by "
                      f"`psph score` ({_rel(r['score_file'], g.root)}): " + "; ".join(pairs)
                      + ". The verdicts above are against the quoted values, as issue #15 "
-                     "states them.")
+                     "states them." + (" The score notes: " + "; ".join(notes) + "."
+                                       if notes else ""))
     return recs, lines
+
+
+#: psph score's notes that say nothing about the comparison (every PySPH file
+#: states no box; the square's order rule is the study's own premise).
+_ROUTINE_NOTES = ("the file states no box", "dense particles taken by their order")
+
+
+def _score_notes(r: dict) -> list[str]:
+    """What ``psph score`` noted about a peer run's file, less the routine."""
+    try:
+        rec = json.loads(Path(r["score_file"]).read_text())
+    except (OSError, ValueError):
+        return []
+    return [n for n in (rec.get("score") or {}).get("notes", [])
+            if not n.startswith(_ROUTINE_NOTES)]
 
 
 def peer_verdict_lines(sc: Scene, g: Gathered) -> tuple[list[str], dict]:
