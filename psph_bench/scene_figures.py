@@ -257,7 +257,7 @@ def fig_kelvin_helmholtz(panels: list[dict], info: dict, title: str) -> Figure:
 def fig_ladder(points: dict, ladder, title: str, ylabel: str) -> Figure:
     """A convergence ladder: ``points`` label -> (scheme or "pysph", {N: value}),
     the value against sqrt(N), log-log; PySPH's quoted values open and dashed,
-    its values measured here ("pysph_run") filled black, unjoined."""
+    its values measured here ("pysph_run") filled black and dotted."""
     from matplotlib.ticker import LogLocator, NullFormatter, StrMethodFormatter
 
     with style():
@@ -273,9 +273,9 @@ def fig_ladder(points: dict, ladder, title: str, ylabel: str) -> Figure:
             if scheme == "pysph":
                 ax.loglog(x, y, ls="--", marker=markers[k % len(markers)], mfc="white", ms=7,
                           mew=1.2, color=EXACT_COLOUR, lw=0.9, label=f"{lab} (quoted)")
-            elif scheme == "pysph_run":  # PySPH run by make peers: measured, one count
-                ax.loglog(x, y, ls="none", marker=markers[k % len(markers)], ms=8,
-                          color=EXACT_COLOUR, label=f"{lab} (measured)")
+            elif scheme == "pysph_run":  # PySPH run by make peers: measured
+                ax.loglog(x, y, ls=":", marker=markers[k % len(markers)], ms=8,
+                          color=EXACT_COLOUR, lw=0.9, label=f"{lab} (measured)")
             else:
                 nth = seen[scheme] = seen.get(scheme, -1) + 1  # a scheme's variants: own dashes
                 ax.loglog(x, y, ls=("-", ":", "-.")[nth % 3], marker=markers[k % len(markers)],

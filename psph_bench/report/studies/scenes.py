@@ -656,16 +656,20 @@ def ladder_table(sc: Scene, g: Gathered) -> tuple[pd.DataFrame, dict]:
     done = _peer_results(g)
     # The figure's legend names a run by the anchor it repeats (short).
     short = {a.peer: a.setting for a in sc.anchors if a.peer}
+    measured: dict[str, dict[int, float]] = {}
     for row in sc.peers:  # PySPH run here (make peers), at the counts it ran
         r = done.get(row.run)
         v = _value(((r or {}).get("metrics") or {}).get(sc.ladder_metric))
         n = (r or {}).get("n_particles")
         if r is None or r["status"] != "done" or v is None or n not in sc.ladder:
             continue
-        recs.append({"setting": row.label, "source": "PySPH 1.0b2, run here (make peers)",
-                     **{_lattice(k): (v if k == n else None) for k in sc.ladder},
-                     "slope": None})
-        points[f"{short.get(row.run, row.label)}, run here"] = ("pysph_run", {n: v})
+        measured.setdefault(f"{short.get(row.run, row.label)}, run here", {})[n] = v
+    for label, vals in measured.items():  # one row and one curve per setting
+        ns = sorted(vals)
+        recs.append({"setting": label, "source": "PySPH 1.0b2, run here (make peers)",
+                     **{_lattice(n): vals.get(n) for n in sc.ladder},
+                     "slope": fit_slope(ns, [vals[n] for n in ns])})
+        points[label] = ("pysph_run", dict(vals))
     return pd.DataFrame.from_records(recs), points
 
 
@@ -786,7 +790,7 @@ def build_ladder(sc: Scene, b: Build) -> None:
     counts = ", ".join(_lattice(n) for n in sc.ladder)
     notes = [f"The convergence ladder ({counts}), the full build's: slope = least-squares "
              f"d ln ({label}) / d ln √N over the counts with a value (PySPH's quoted "
-             "ladders fitted the same way; its runs here by `make peers` are at one count)."
+             "ladders and its runs here by `make peers` fitted the same way)."
              + ("" if have else " No suite setting has two counts in this build: no slope.")]
     b.extra(Extra(f"scene_{sc.name}_ladder", f"Scene: {sc.title}, convergence ladder", df,
                   notes, figure=name))
