@@ -401,14 +401,17 @@ def report(results: Path = typer.Option(None, "--results", metavar="DIR", help=R
 @app.command(epilog=_epilog("psph score tests/data/pysph_sod_mpm_nl40.hdf5 --case configs/peers/pysph_sod.yaml"))
 @_guard
 def score(files: list[Path] = typer.Argument(..., metavar="FILE...",
-                                             help="snapshots: the suite's, SWIFT's, PySPH's (hdf5, npz)"),
+                                             help="snapshots: the suite's, SWIFT's, PySPH's (hdf5, npz), "
+                                                  "JAX-SPH's; for kelvin_helmholtz one run's series"),
           case: Path = typer.Option(..., "--case", metavar="CONFIG",
                                     help="the case config to score against"),
           set_: list[str] = typer.Option([], "--set", metavar="KEY=VALUE", help=SET_HELP),
           json_out: bool = typer.Option(False, "--json/--no-json",
-                                        help="one JSON object per file")) -> None:
+                                        help="one JSON object per file (per series)")) -> None:
     """Score other codes' snapshots with the suite's metrics, against the case's
-    exact solution at each snapshot's time, in the case's window."""
+    exact solution at each snapshot's time, in the case's window. A
+    Kelvin-Helmholtz case scores all its files together, as one run's series
+    (the growth rate is a fit over time)."""
     from psph_bench.peers import score as score_mod
 
     results = score_mod.score_files(files, case, set_)
