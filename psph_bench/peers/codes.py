@@ -100,11 +100,10 @@ def _pysph_version(python: str) -> str:
 
 def pysph_final_output(out_dir: Path) -> Path:
     """PySPH's last dump (``<name>_<iteration>.hdf5`` or ``.npz``)."""
-    files = [p for p in out_dir.glob("*_*.*") if p.suffix in (".hdf5", ".npz")
-             and re.search(r"_(\d+)$", p.stem)]
+    files = pysph_outputs(out_dir)
     if not files:
         raise RuntimeError(f"PySPH wrote no output in {out_dir}")
-    return max(files, key=lambda p: int(re.search(r"_(\d+)$", p.stem).group(1)))
+    return files[-1]
 
 
 def pysph_outputs(out_dir: Path) -> list[Path]:

@@ -5,9 +5,11 @@
                                [--no-throughput]
 
 The codes (``CODES``): PySPH 1.0b2's gas-dynamics examples (Sod, the blast
-wave, and the scene battery's 2D Noh implosion, Sedov blast and
-Kelvin--Helmholtz instability; the Gresho vortex, which PySPH does not ship,
-as its KH example's schemes from the suite's own start, ``ic.npz``) and JAX-SPH 0.1.0's weakly compressible SPH on the suite's
+wave, and the scene battery's 2D Noh implosion, Sedov blast,
+Kelvin--Helmholtz instability and Taylor--Green vortex; the Gresho vortex
+and the pressure-equilibrium square, which PySPH does not ship, as the
+schemes of its KH and hydrostatic-box examples from the suite's own start,
+``ic.npz``) and JAX-SPH 0.1.0's weakly compressible SPH on the suite's
 Taylor--Green vortex (``psph_bench/peers/jaxsph_tgv.py``). A code whose
 interpreter is missing is skipped with a message; the others still run.
 ``make peers`` runs PySPH's (``--code pysph``), ``make peers-jaxsph``
@@ -268,7 +270,9 @@ def results(root: str | Path | None = None) -> list[dict]:
     final output, the keys of a run summary's ``metrics``; None if failed),
     ``l1_rho``, ``wall_s`` (PySPH's own solver time), ``steps``,
     ``n_particles``, ``updates_per_s`` (steps x particles / wall_s),
-    ``command``, ``score_file`` (path of score.json) and ``run_dir``.
+    ``command``, ``reason`` (why a failed run failed), ``notes`` (what
+    ``psph score`` noted about its file), ``score_file`` (path of
+    score.json) and ``run_dir``.
     """
     base = (Path(root) if root is not None else REPO_ROOT / "results") / PEERS_DIR
     out = []
@@ -286,6 +290,8 @@ def results(root: str | Path | None = None) -> list[dict]:
                     "l1_rho": (metrics or {}).get("l1_rho"), "wall_s": rec.get("wall_s"),
                     "steps": rec.get("steps"), "n_particles": rec.get("n_particles"),
                     "updates_per_s": rec.get("updates_per_s"), "command": rec.get("command"),
+                    "reason": rec.get("reason"),
+                    "notes": (rec.get("score") or {}).get("notes", []),
                     "score_file": str(rd / "score.json"), "run_dir": str(rd)})
     return out
 

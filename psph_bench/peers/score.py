@@ -142,6 +142,11 @@ def _check_match(snap: Snapshot, cfg: dict, path: str) -> list[str]:
     return notes
 
 
+def _without_suite_start(metrics: dict) -> dict:
+    """The metrics less SUITE_START_KEYS (the suite's start, not the file's)."""
+    return {k: v for k, v in metrics.items() if k not in SUITE_START_KEYS}
+
+
 def _snapshot_time(snap: Snapshot, cfg: dict, path: str) -> float:
     """The snapshot's time (> 0), the case's t_end where it matches to T_MATCH."""
     t = snap.time
@@ -242,8 +247,6 @@ def score_snapshot(snap: Snapshot, cfg: dict, path: str) -> dict:
         # own start, l1_vphi_initial, is not in the file and is left out).
         state = {"x": snap.pos, "v": snap.vel}
         metrics = CASES["gresho"].analyse(state, state, cfg, {})
-        for key in SUITE_START_KEYS:
-            metrics.pop(key, None)
     else:
         v2 = np.sum(snap.vel**2, axis=1)
         ke = float(0.5 * np.sum(snap.m * v2))
@@ -256,7 +259,7 @@ def score_snapshot(snap: Snapshot, cfg: dict, path: str) -> dict:
         op.pop("raw", None)
         metrics.pop("ke_peak", None)
         notes.append("one snapshot: the order parameter of this state, no initial value")
-    out["metrics"] = metrics
+    out["metrics"] = _without_suite_start(metrics)
     out["notes"] = notes
     return _jsonable(out)
 
@@ -269,8 +272,6 @@ def _score_centred(snap: Snapshot, cfg: dict, path: str) -> tuple[dict, list[str
              "H": snap.H, "t": t}
     # Noh's analysis reads its lattice spacing from the masses, sqrt(m / rho0).
     metrics = CASES[cfg["case"]].analyse(final, {"m": snap.m}, cfg, {})
-    for key in SUITE_START_KEYS:
-        metrics.pop(key, None)
     if cfg["case"] == "sedov":
         dr = 1.0 / math.sqrt(snap.n)
         own = math.sqrt(float(np.median(snap.m)) / CASES["sedov"].RHO0)
@@ -293,8 +294,6 @@ def _score_square(snap: Snapshot, cfg: dict, path: str) -> tuple[dict, list[str]
                           "in that start (--set particles.n=N for the start the file holds)")
     p, u, notes = _thermo(snap, float(cfg["gamma"]), path)
     metrics = CASES["square"].analyse({"x": snap.pos, "v": snap.vel, "P": p}, None, cfg, {})
-    for key in SUITE_START_KEYS:
-        metrics.pop(key, None)
     notes.append("dense particles taken by their order: the file's particles must be the "
                  "case's start in its order")
     return metrics, notes
@@ -344,8 +343,6 @@ def score_series(snaps: list[tuple[str, Snapshot]], cfg: dict) -> dict:
                "mode_amplitude": [mode_amplitude(s.pos, s.vel, s.m, s.rho) for _, s in used]}
     path, last = used[-1]
     metrics = CASES[cfg["case"]].analyse({"x": last.pos, "t": last.time}, None, cfg, history)
-    for key in SUITE_START_KEYS:
-        metrics.pop(key, None)
     notes = list(last.notes) + _check_match(last, cfg, path)
     notes.append(f"a series of {len(used)} snapshots, t = {used[0][1].time:g} to "
                  f"{last.time:g}: the growth rate is fitted to their mode amplitudes (a "
@@ -355,7 +352,8 @@ def score_series(snaps: list[tuple[str, Snapshot]], cfg: dict) -> dict:
     return _jsonable({"file": path, "files": [p for p, _ in used], "reader": last.reader,
                       "code": last.code, "time": last.time, "dimension": last.dim,
                       "n_particles": last.n, "config": cfg["_name"],
-                      "case_file": cfg["_source"], "case": cfg["case"], "metrics": metrics,
+                      "case_file": cfg["_source"], "case": cfg["case"],
+                      "metrics": _without_suite_start(metrics),
                       "notes": notes})
 
 

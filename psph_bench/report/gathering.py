@@ -118,6 +118,17 @@ def summary_relpath(summary: dict) -> str:
     """Where the report copies a run's summary: ``summaries/<config>/<scheme>/<hash>.json``."""
     return f"summaries/{summary['config']}/{summary['scheme']}/{summary['hash']}.json"
 
+def path_under(path, root) -> str | None:
+    """``path`` relative to the results root (a table's pointer to a file in
+    the tree); as given where it lies outside; None for no path."""
+    if not path:
+        return None
+    try:
+        return str(Path(path).resolve().relative_to(Path(root).resolve()))
+    except ValueError:
+        return str(path)
+
+
 def resolve_run_dir(path: str | Path, root: Path) -> Path:
     """A run directory named in an index or summary, relocated under ``root`` if moved."""
     p = Path(str(path))

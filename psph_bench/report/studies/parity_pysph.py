@@ -5,13 +5,12 @@ separates it from PySPH's MPM (extra_parity)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import pandas as pd
 
 from psph_bench import config as config_mod
 from psph_bench import peers
-from psph_bench.report.gathering import Entry, Gathered, summary_relpath
+from psph_bench.report.gathering import Entry, Gathered, path_under, summary_relpath
 from psph_bench.report.model import Extra, scheme_label
 from psph_bench.report.plan import SCHEME_ORDER, RunSpec
 from psph_bench.report.provenance import suite_sources
@@ -70,15 +69,6 @@ def _peer_runs(root) -> dict[tuple[str, str], dict]:
     return {(r["case"], r["setting"]): r for r in peers.results(root) if r["status"] == "done"}
 
 
-def _rel(path, root) -> str | None:
-    if not path:
-        return None
-    try:
-        return str(Path(path).resolve().relative_to(Path(root).resolve()))
-    except ValueError:
-        return str(path)
-
-
 def extra_parity(g: Gathered, paper: dict) -> Extra | None:
     """L1(rho) on PySPH's set-ups against PySPH 1.0b2, and at the paper's gamma.
 
@@ -121,7 +111,7 @@ def extra_parity(g: Gathered, paper: dict) -> Extra | None:
                     measured_cols[f"PySPH 1.0b2 (make peers), {dt_label}"] = (
                         r["l1_rho"] if r else None)
                     if r:
-                        score_files.append(_rel(r["score_file"], g.root))
+                        score_files.append(path_under(r["score_file"], g.root))
             recs.append({
                 "case": case,
                 "γ": float(config_mod.load(spec.path(), list(spec.overrides))["gamma"]),

@@ -22,17 +22,15 @@ line in ``report.studies.STUDIES`` and its drawing in
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from psph_bench import config as config_mod
 from psph_bench import peers, scene_figures
-from psph_bench.report.gathering import Entry, Gathered, summary_relpath
+from psph_bench.report.gathering import Entry, Gathered, path_under, summary_relpath
 from psph_bench.report.model import Extra, extra_fmt, scheme_label
 from psph_bench.report.panels import scene_panel
 from psph_bench.report.plan import NO_RESULT, RunSpec
@@ -512,8 +510,8 @@ def peer_rows(sc: Scene, g: Gathered) -> tuple[list[dict], list[str]]:
         rec["wall s"] = r.get("wall_s")
         rec["PySPH anchor (quoted)"] = None
         rec["verdict"] = ("PySPH 1.0b2, run here (not judged)" if r["status"] == "done" else
-                          f"PySPH failed here: {_reason(r)}")
-        rec["summary"] = _rel(r["score_file"], g.root)
+                          f"PySPH failed here: {r.get('reason') or 'see its log.txt'}")
+        rec["summary"] = path_under(r["score_file"], g.root)
         recs.append(rec)
     for a in sc.anchors:
         r = done.get(a.peer) if a.peer else None
@@ -524,7 +522,7 @@ def peer_rows(sc: Scene, g: Gathered) -> tuple[list[dict], list[str]]:
                  f"{extra_fmt(a.values[mt.key])})" for mt in sc.metrics if mt.key in a.values]
         notes = _score_notes(r)
         lines.append(f"{a.setting}, run here by `make peers` and scored by "
-                     f"`psph score` ({_rel(r['score_file'], g.root)}): " + "; ".join(pairs)
+                     f"`psph score` ({path_under(r['score_file'], g.root)}): " + "; ".join(pairs)
                      + ". The verdicts above are against the quoted values, as issue #15 "
                      "states them." + (" The score notes: " + "; ".join(notes) + "."
                                        if notes else ""))
@@ -538,12 +536,7 @@ _ROUTINE_NOTES = ("the file states no box", "dense particles taken by their orde
 
 def _score_notes(r: dict) -> list[str]:
     """What ``psph score`` noted about a peer run's file, less the routine."""
-    try:
-        rec = json.loads(Path(r["score_file"]).read_text())
-    except (OSError, ValueError):
-        return []
-    return [n for n in (rec.get("score") or {}).get("notes", [])
-            if not n.startswith(_ROUTINE_NOTES)]
+    return [n for n in r.get("notes") or [] if not n.startswith(_ROUTINE_NOTES)]
 
 
 def peer_verdict_lines(sc: Scene, g: Gathered) -> tuple[list[str], dict]:
@@ -579,21 +572,6 @@ def peer_verdict_lines(sc: Scene, g: Gathered) -> tuple[list[str], dict]:
                 lines.append(f"{spec.label} at {_lattice(s.get('n_particles') or side.n)} "
                              f"against PySPH as run here: " + "; ".join(said) + ".")
     return lines, tally
-
-
-def _reason(r: dict) -> str:
-    try:
-        rec = json.loads(Path(r["score_file"]).read_text())
-    except (OSError, ValueError):
-        return "see its log.txt"
-    return rec.get("reason") or "see its log.txt"
-
-
-def _rel(path, root) -> str | None:
-    try:
-        return str(Path(path).resolve().relative_to(Path(root).resolve()))
-    except (TypeError, ValueError):
-        return None if path is None else str(path)
 
 
 def psph_line(sc: Scene, g: Gathered) -> str:
