@@ -87,7 +87,7 @@ def test_scene_rows_of_pysph_runs_beside_the_quoted_anchor(tmp_path):
          "shock_radius": 0.215}
     _peer_run(root, "noh", "mpm_dt1e-3", metrics=m)
     _peer_run(root, "noh", "gsph", status="failed", reason="nan in rho")
-    recs, lines = scenes.peer_rows(scenes.SCENES["noh"], SimpleNamespace(root=root))
+    recs, lines = scenes.peer_rows(scenes.SCENES["noh"], scenes.peer_results(root), root)
     by = {r["setting"]: r for r in recs}
     mpm = next(r for k, r in by.items() if k.startswith("PySPH MPM"))
     assert mpm["plateau ρ"] == 14.21 and mpm["N"] == 10000 and mpm["status"] == "peer run"
@@ -95,4 +95,5 @@ def test_scene_rows_of_pysph_runs_beside_the_quoted_anchor(tmp_path):
     assert gsph["status"] == "peer run failed" and "nan in rho" in gsph["verdict"]
     (line,) = lines
     assert "plateau ρ 14.21 (quoted 14.6)" in line and "make peers" in line
-    assert scenes.peer_rows(scenes.SCENES["noh"], SimpleNamespace(root=tmp_path / "no")) == ([], [])
+    none = tmp_path / "no"
+    assert scenes.peer_rows(scenes.SCENES["noh"], scenes.peer_results(none), none) == ([], [])

@@ -484,17 +484,18 @@ def scene_rows(sc: Scene, g: Gathered) -> tuple[list[dict], list[str]]:
     return recs, lines, tally
 
 
-def _peer_results(g) -> dict[str, dict]:
-    """PySPH's ``make peers`` runs under the build's root, by case/setting."""
-    return {f"{r['case']}/{r['setting']}": r for r in peers.results(g.root)
+def peer_results(root) -> dict[str, dict]:
+    """PySPH's ``make peers`` runs under the results root, by case/setting
+    (read once per scene study, which hands it to its rows, verdicts and ladder)."""
+    return {f"{r['case']}/{r['setting']}": r for r in peers.results(root)
             if r["code"] == "pysph"}
 
 
-def peer_rows(sc: Scene, g: Gathered) -> tuple[list[dict], list[str]]:
+def peer_rows(sc: Scene, done: dict, root) -> tuple[list[dict], list[str]]:
     """The rows of PySPH's own example run by ``make peers`` (scored by
     ``psph score`` with the case's analysis), and a line per anchor that such
-    a run repeats: its measured values beside the quoted."""
-    done = _peer_results(g)
+    a run repeats: its measured values beside the quoted. ``done``:
+    :func:`peer_results` of the results ``root``."""
     recs, lines = [], []
     for row in sc.peers:
         r = done.get(row.run)
@@ -511,7 +512,7 @@ def peer_rows(sc: Scene, g: Gathered) -> tuple[list[dict], list[str]]:
         rec["PySPH anchor (quoted)"] = None
         rec["verdict"] = ("PySPH 1.0b2, run here (not judged)" if r["status"] == "done" else
                           f"PySPH failed here: {r.get('reason') or 'see its log.txt'}")
-        rec["summary"] = path_under(r["score_file"], g.root)
+        rec["summary"] = path_under(r["score_file"], root)
         recs.append(rec)
     for a in sc.anchors:
         r = done.get(a.peer) if a.peer else None
@@ -522,7 +523,7 @@ def peer_rows(sc: Scene, g: Gathered) -> tuple[list[dict], list[str]]:
                  f"{extra_fmt(a.values[mt.key])})" for mt in sc.metrics if mt.key in a.values]
         notes = _score_notes(r)
         lines.append(f"{a.setting}, run here by `make peers` and scored by "
-                     f"`psph score` ({path_under(r['score_file'], g.root)}): " + "; ".join(pairs)
+                     f"`psph score` ({path_under(r['score_file'], root)}): " + "; ".join(pairs)
                      + ". The verdicts above are against the quoted values, as issue #15 "
                      "states them." + (" The score notes: " + "; ".join(notes) + "."
                                        if notes else ""))
@@ -539,11 +540,10 @@ def _score_notes(r: dict) -> list[str]:
     return [n for n in r.get("notes") or [] if not n.startswith(_ROUTINE_NOTES)]
 
 
-def peer_verdict_lines(sc: Scene, g: Gathered) -> tuple[list[str], dict]:
+def peer_verdict_lines(sc: Scene, g: Gathered, done: dict) -> tuple[list[str], dict]:
     """The suite's runs at an anchor's count judged against the values PySPH
     gave when run here (``make peers``), metric by metric, as the quoted
     anchors judge them, and their own tally (apart from the quoted one's)."""
-    done = _peer_results(g)
     lines = []
     tally = dict.fromkeys(VERDICT_WORDS, 0)
     for a in sc.anchors:
@@ -603,7 +603,7 @@ def fit_slope(ns, values) -> float | None:
     return float(np.polyfit(x, y, 1)[0])
 
 
-def ladder_table(sc: Scene, g: Gathered) -> tuple[pd.DataFrame, dict]:
+def ladder_table(sc: Scene, g: Gathered, done: dict) -> tuple[pd.DataFrame, dict]:
     """Per variant (and PySPH's quoted ladders), the ladder metric at each count
     and the fitted slope; with the points for the figure."""
     by: dict[str, dict[int, float | None]] = {}
@@ -631,7 +631,6 @@ def ladder_table(sc: Scene, g: Gathered) -> tuple[pd.DataFrame, dict]:
                      **{_lattice(n): vals.get(n) for n in sc.ladder},
                      "slope": fit_slope(ns, [vals[n] for n in ns])})
         points[label] = ("pysph", dict(vals))
-    done = _peer_results(g)
     # The figure's legend names a run by the anchor it repeats (short).
     short = {a.peer: a.setting for a in sc.anchors if a.peer}
     measured: dict[str, dict[int, float]] = {}
@@ -695,7 +694,8 @@ def build_scene(sc: Scene, b: Build) -> None:
     recs, lines, tally = scene_rows(sc, g)
     if not recs:
         return
-    p_recs, p_lines = peer_rows(sc, g)
+    done = peer_results(g.root)
+    p_recs, p_lines = peer_rows(sc, done, g.root)
     recs += p_recs
     fig_name = f"scene_{sc.name}.png"
     fig = scene_figure(sc, g)
@@ -715,7 +715,7 @@ def build_scene(sc: Scene, b: Build) -> None:
                if met + tied + missed else
                "No run of this build is at an anchor's particle count: no verdict against "
                f"PySPH (the full build runs {full_counts}).")
-    m_lines, m_tally = peer_verdict_lines(sc, g)
+    m_lines, m_tally = peer_verdict_lines(sc, g, done)
     if sum(m_tally.values()):
         verdict += (f" Against PySPH run here (`make peers`): {m_tally['met']} as accurate "
                     "or more, " + (f"{m_tally['tied']} the same, " if m_tally["tied"] else "")
@@ -747,7 +747,7 @@ def build_scene(sc: Scene, b: Build) -> None:
                   notes, figure=fig_name if fig is not None else None, intro=sc.measured,
                   verdict=f"{verdict} {psph_line(sc, g)}"))
     if sc.ladder:
-        build_ladder(sc, b)
+        build_ladder(sc, b, done)
 
 
 def _alpha_range() -> str:
@@ -755,8 +755,8 @@ def _alpha_range() -> str:
     return f"{d['alpha_min']:g}–{d['alpha']:g}; the default fixes α = {d['alpha']:g}"
 
 
-def build_ladder(sc: Scene, b: Build) -> None:
-    df, points = ladder_table(sc, b.g)
+def build_ladder(sc: Scene, b: Build, done: dict) -> None:
+    df, points = ladder_table(sc, b.g, done)
     have = [lab for lab, (sch, pts) in points.items()
             if sch not in ("pysph", "pysph_run") and len(pts) >= 2]
     name = f"scene_{sc.name}_ladder.png"
