@@ -433,6 +433,28 @@ def test_gresho_start_for_pysph_and_its_score(tmp_path):
     assert "l1_vphi_initial" not in m and m["l1_vphi_rest"] > 0.2
 
 
+def test_a_peer_run_from_the_suites_start_is_keyed_by_the_starts_values(tmp_path):
+    """A run that begins from ic.npz is current only while the start it read
+    is the one the case makes now: its spec holds the start's digest (of the
+    values, so the npz's write time does not enter), which an ic.npz read
+    back reproduces, and which another start changes."""
+    from psph_bench.peers import driver
+
+    env = driver.Env(python="/nonexistent/python", version="1.0b2")
+    r32, r64 = (next(r for r in driver.RUNS if r.case == "gresho" and r.setting == s)
+                for s in ("mpm_32", "mpm_64"))
+    a = driver.start_arrays(r32)
+    driver.write_start(r32, tmp_path / "ic.npz")
+    back = np.load(tmp_path / "ic.npz")
+    assert driver.start_sha256({k: back[k] for k in back.files}) == driver.start_sha256(a)
+    spec = driver._spec(r32, env)
+    assert spec["start_sha256"] == driver.start_sha256(a) == driver._spec(r32, env, a)["start_sha256"]
+    assert driver._spec(r64, env)["start_sha256"] != spec["start_sha256"]
+    b = dict(a, x=a["x"] + 1e-15)  # one bit of one position
+    assert driver.start_sha256(b) != driver.start_sha256(a)
+    assert "start_sha256" not in driver._spec(driver.RUNS[0], env)  # PySPH's own start
+
+
 def test_square_needs_the_cases_start_in_order():
     """The square's dense particles are known by their order in the case's
     start, so a file with another particle count is refused."""

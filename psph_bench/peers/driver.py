@@ -29,7 +29,9 @@ Each configuration runs in a directory of its own,
       DONE            written last, holding the run's spec
 
 and a directory whose DONE holds the same spec is not run again, so a
-second ``make peers`` does nothing. ``--python`` is the interpreter that has
+second ``make peers`` does nothing. A run from the suite's start has the
+start's digest in its spec (``start_sha256``, of the values, not of the npz
+file), so a change to the lattice or the case reruns it. ``--python`` is the interpreter that has
 PySPH (``make peers`` installs it into ``.venv-peers``), ``--jaxsph-python``
 the one with JAX-SPH (``.venv-peers-jaxsph``). The throughput pairs
 (``<results>/peers/throughput/``) alternate a suite run and a PySPH run of
@@ -42,6 +44,7 @@ suite's Kelvin--Helmholtz preset at the neighbour count PySPH's output shows.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
 import shutil
@@ -156,9 +159,14 @@ RUNS = (
 )
 
 
-def _spec(run: PeerRun, env: Env) -> dict:
+def _spec(run: PeerRun, env: Env, start: dict | None = None) -> dict:
+    """What makes ``run``'s cached result current; ``start``: its
+    ``start_arrays`` where it begins from the suite's start (made here if
+    not given)."""
     spec = {**asdict(run), **CODES[run.code].spec(run, env),
             "case_file": str(CASE_FILES[run.case].relative_to(REPO_ROOT))}
+    if run.start:  # the start's values, not only the overrides that made it
+        spec["start_sha256"] = start_sha256(start if start is not None else start_arrays(run))
     return json.loads(json.dumps(spec))  # as DONE reads it back (tuples are lists)
 
 
@@ -167,7 +175,8 @@ def run_one(run: PeerRun, env: Env, root: Path, log=print) -> dict:
 
     code = CODES[run.code]
     rd = root / PEERS_DIR / run.code / run.case / run.setting
-    spec = _spec(run, env)
+    start = start_arrays(run) if run.start else None
+    spec = _spec(run, env, start)
     done = rd / "DONE"
     if done.exists():
         try:
@@ -179,8 +188,8 @@ def run_one(run: PeerRun, env: Env, root: Path, log=print) -> dict:
         shutil.rmtree(rd)
     out_dir = rd / "out"
     out_dir.mkdir(parents=True)
-    if run.start:
-        write_start(run, rd / "ic.npz")
+    if start is not None:
+        np.savez(rd / "ic.npz", **start)
     cmd = command(run, env, out_dir)
     log(f"[peers] {run.name}: {' '.join(cmd[1:])}")
     t0 = time.perf_counter()
@@ -222,16 +231,35 @@ def run_one(run: PeerRun, env: Env, root: Path, log=print) -> dict:
 START_HDX = 1.5
 
 
-def write_start(run: PeerRun, path: Path) -> None:
+def start_arrays(run: PeerRun) -> dict[str, np.ndarray]:
     """The suite's own start of ``run``'s case (its case file with
-    ``run.start``'s overrides) as the npz pysph_example.py --ic reads."""
+    ``run.start``'s overrides), as the arrays pysph_example.py --ic reads."""
     cfg = config_mod.load(CASE_FILES[run.case], list(run.start))
     p = CASES[cfg["case"]].setup(cfg, "mpm")
     rho = p.m / p.spacing ** p.dim
     e = np.asarray(p.e, dtype=float)
     gamma = float(cfg["gamma"])
-    np.savez(path, x=p.x[:, 0], y=p.x[:, 1], u=p.v[:, 0], v=p.v[:, 1], rho=rho,
-             p=(gamma - 1.0) * rho * e, e=e, m=p.m, h=START_HDX * p.spacing, gamma=gamma)
+    return {"x": p.x[:, 0], "y": p.x[:, 1], "u": p.v[:, 0], "v": p.v[:, 1], "rho": rho,
+            "p": (gamma - 1.0) * rho * e, "e": e, "m": p.m, "h": START_HDX * p.spacing,
+            "gamma": np.float64(gamma)}
+
+
+def start_sha256(arrays: dict[str, np.ndarray]) -> str:
+    """A digest of a start's values (names, dtypes, shapes and bytes): what
+    makes a cached run from ic.npz current, since the overrides alone would
+    not see a change to the lattice code. The npz file's own bytes would not
+    do: its zip entries carry the time they were written."""
+    h = hashlib.sha256()
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        h.update(f"{name}:{a.dtype.str}:{a.shape};".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def write_start(run: PeerRun, path: Path) -> None:
+    """``run``'s start (``start_arrays``) as the npz pysph_example.py --ic reads."""
+    np.savez(path, **start_arrays(run))
 
 
 def _failure(proc: subprocess.CompletedProcess) -> str:
