@@ -226,7 +226,7 @@ def add_runs(results: Path) -> list[str]:
     from psph_bench import config as config_mod
     from psph_bench.report import default_plan
     from psph_bench.report.gathering import summary_relpath
-    from psph_bench.report.studies.scenes import SceneRun
+    from psph_bench.report.scene_model import SceneRun
     from psph_bench.runner import run_dir_for
 
     with tempfile.TemporaryDirectory() as t:

@@ -80,6 +80,7 @@ def _peer_run(root, case, setting, status="done", metrics=None, reason=None):
 def test_scene_rows_of_pysph_runs_beside_the_quoted_anchor(tmp_path):
     """Noh's study shows PySPH's own example as scored rows (a failed run says
     why) and puts the measured values beside the quoted anchor they repeat."""
+    from psph_bench.report import scene_peers
     from psph_bench.report.studies import scenes
 
     root = tmp_path / "results"
@@ -87,7 +88,7 @@ def test_scene_rows_of_pysph_runs_beside_the_quoted_anchor(tmp_path):
          "shock_radius": 0.215}
     _peer_run(root, "noh", "mpm_dt1e-3", metrics=m)
     _peer_run(root, "noh", "gsph", status="failed", reason="nan in rho")
-    recs, lines = scenes.peer_rows(scenes.SCENES["noh"], scenes.peer_results(root), root)
+    recs, lines = scene_peers.peer_rows(scenes.SCENES["noh"], scene_peers.peer_results(root), root)
     by = {r["setting"]: r for r in recs}
     mpm = next(r for k, r in by.items() if k.startswith("PySPH MPM"))
     assert mpm["plateau ρ"] == 14.21 and mpm["N"] == 10000 and mpm["status"] == "peer run"
@@ -96,4 +97,4 @@ def test_scene_rows_of_pysph_runs_beside_the_quoted_anchor(tmp_path):
     (line,) = lines
     assert "plateau ρ 14.21 (quoted 14.6)" in line and "make peers" in line
     none = tmp_path / "no"
-    assert scenes.peer_rows(scenes.SCENES["noh"], scenes.peer_results(none), none) == ([], [])
+    assert scene_peers.peer_rows(scenes.SCENES["noh"], scene_peers.peer_results(none), none) == ([], [])

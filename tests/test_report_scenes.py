@@ -20,7 +20,7 @@ import pytest
 
 from psph_bench import config as config_mod
 from psph_bench import figures, io, scene_figures
-from psph_bench.report import Plan, build, gather, render
+from psph_bench.report import Plan, build, gather, render, scene_model
 from psph_bench.report.studies import scenes
 from psph_bench.runner import run_dir_for
 
@@ -85,7 +85,7 @@ def test_missing_scene_runs_are_listed_with_their_commands(tmp_path):
     plan = Plan(_runs("gresho"))
     g = gather(plan, tmp_path, full=False)
     n_variants = len(scenes.SCENES["gresho"].variants)  # VARIANTS and the Gaussian switch
-    assert n_variants == len(scenes.VARIANTS) + 1
+    assert n_variants == len(scene_model.VARIANTS) + 1
     assert len(g.missing) == n_variants  # the default build's: 32^2, every variant
     # a smooth scene's switches start at alpha_min, as PySPH's runs start theirs
     assert any(m.startswith("psph run configs/gresho.yaml --scheme mpm --set "
@@ -106,15 +106,15 @@ def test_scene_study_renders_from_a_tiny_tree(tmp_path):
     files, _ = render(g)
     rows = pd.read_csv(io_.BytesIO(files["tables/extra_scene_gresho.csv"]))
     assert set(rows["N"]) == {1024}  # no row for a run the build did not make
-    mpm = rows[rows["setting"] == scenes.VARIANT["mpm"].label].iloc[0]
+    mpm = rows[rows["setting"] == scene_model.VARIANT["mpm"].label].iloc[0]
     assert mpm["L1 v_φ"] == pytest.approx(_gresho_metrics("mpm", 1024)["l1_vphi"])
     # 2.2 * 1024^-0.3 = 0.275 > PySPH's 0.167 at 32^2: judged, and missed
     assert "0.167" in mpm["PySPH anchor (quoted)"] and "less accurate" in mpm["verdict"]
-    gsph = rows[rows["setting"] == scenes.VARIANT["gsph"].label].iloc[0]
+    gsph = rows[rows["setting"] == scene_model.VARIANT["gsph"].label].iloc[0]
     assert "as accurate or more" in gsph["verdict"]  # 1.0 * 1024^-0.3 = 0.125 <= 0.144
-    mm = rows[rows["setting"] == scenes.VARIANT["mpm_mm"].label].iloc[0]
+    mm = rows[rows["setting"] == scene_model.VARIANT["mpm_mm"].label].iloc[0]
     assert mm["verdict"].startswith("not compared (anchor at 64² only")
-    psph = rows[rows["setting"] == scenes.VARIANT["psph"].label].iloc[0]
+    psph = rows[rows["setting"] == scene_model.VARIANT["psph"].label].iloc[0]
     assert psph["status"] == "infeasible" and "inside the core" in psph["verdict"]
     text = files["REPORT.md"].decode()
     assert "### Scene: Gresho–Chan vortex" in text and "![scene_gresho.png]" in text
@@ -139,8 +139,8 @@ def test_full_build_ladder_slope_and_kh_verdicts(tmp_path):
     files, _ = render(g)
     lad = pd.read_csv(io_.BytesIO(files["tables/extra_scene_gresho_ladder.csv"]))
     suite = lad[lad["source"] == "suite runs"].set_index("setting")
-    assert suite.loc[scenes.VARIANT["mpm"].label, "slope"] == pytest.approx(-0.6)
-    assert math.isnan(suite.loc[scenes.VARIANT["psph"].label, "slope"])  # infeasible: no value
+    assert suite.loc[scene_model.VARIANT["mpm"].label, "slope"] == pytest.approx(-0.6)
+    assert math.isnan(suite.loc[scene_model.VARIANT["psph"].label, "slope"])  # infeasible: no value
     pysph = lad[lad["source"] != "suite runs"].set_index("setting")
     assert pysph.loc["PySPH MPM (α ≥ 1)", "slope"] == pytest.approx(
         np.polyfit(np.log([32, 64, 128]), np.log([0.167, 0.118, 0.074]), 1)[0])
@@ -148,9 +148,9 @@ def test_full_build_ladder_slope_and_kh_verdicts(tmp_path):
     kh = pd.read_csv(io_.BytesIO(files["tables/extra_scene_kelvin_helmholtz.csv"]))
     at = kh[kh["N"] == 10000].set_index("setting")
     # MPM's switches against PySPH's 2.08 (linear 2.832): 2.5 is nearer, 3.7 overshoots more
-    assert "as accurate or more" in at.loc[scenes.VARIANT["mpm_mm"].label, "verdict"]
-    assert "less accurate" in at.loc[scenes.VARIANT["mpm_cd"].label, "verdict"]
-    assert "as accurate or more" in at.loc[scenes.VARIANT["mpm"].label, "verdict"]  # 0.5 vs 0.4
+    assert "as accurate or more" in at.loc[scene_model.VARIANT["mpm_mm"].label, "verdict"]
+    assert "less accurate" in at.loc[scene_model.VARIANT["mpm_cd"].label, "verdict"]
+    assert "as accurate or more" in at.loc[scene_model.VARIANT["mpm"].label, "verdict"]  # 0.5 vs 0.4
 
 
 def test_default_build_reads_a_committed_full_run_and_keeps_it(tmp_path):
@@ -179,7 +179,7 @@ def test_default_build_reads_a_committed_full_run_and_keeps_it(tmp_path):
     (0.10, 0.118, None, "met"), (0.118, 0.118, None, "met"), (0.2, 0.118, None, "missed"),
     (None, 0.118, None, "no value")])
 def test_judge_smaller(value, anchor, exact, want):
-    assert scenes.judge(scenes.Metric("l1", "L1"), value, anchor, exact) == want
+    assert scene_model.judge(scene_model.Metric("l1", "L1"), value, anchor, exact) == want
 
 
 @pytest.mark.parametrize("value,want", [(2.5, "met"), (3.58, "met"), (3.7, "missed"),
@@ -187,31 +187,31 @@ def test_judge_smaller(value, anchor, exact, want):
 def test_judge_closer_to_the_exact_value(value, want):
     """Nearer the linear rate 2.83 than PySPH's 2.08 is at least as accurate; an
     overshoot counts as far as an undershoot."""
-    m = scenes.Metric("growth_rate", "rate", "closer", "growth_rate_linear")
-    exact = scenes.exact_of(m, {"growth_rate_linear": 2.83})
-    assert scenes.judge(m, value, 2.08, exact) == want
-    assert scenes.judge(m, 2.5, 2.08, None) == "no value"  # no exact value: no verdict
-    assert scenes.exact_of(scenes.Metric("r", "r", "closer", 1.0), {}) == 1.0
+    m = scene_model.Metric("growth_rate", "rate", "closer", "growth_rate_linear")
+    exact = scene_model.exact_of(m, {"growth_rate_linear": 2.83})
+    assert scene_model.judge(m, value, 2.08, exact) == want
+    assert scene_model.judge(m, 2.5, 2.08, None) == "no value"  # no exact value: no verdict
+    assert scene_model.exact_of(scene_model.Metric("r", "r", "closer", 1.0), {}) == 1.0
 
 
 @pytest.mark.parametrize("anchor,half", [(14.6, 0.05), (0.037, 0.0005), (48, 0.5), (0.118, 0.0005),
                                          (2.08, 0.005), (0.0, 0.5)])
 def test_quoted_half_unit(anchor, half):
-    assert scenes.quoted_half_unit(anchor) == pytest.approx(half, rel=1e-12)
+    assert scene_model.quoted_half_unit(anchor) == pytest.approx(half, rel=1e-12)
 
 
 def test_a_value_within_the_quoted_precision_is_tied_not_missed():
     """PySPH's Noh plateau is quoted as 14.6: 14.598 is farther from 16 but the
     same number at that precision; 14.54 is not, and neither is 0.1252 beside
     0.118 for a smaller-is-better metric."""
-    plateau = scenes.Metric("plateau_rho", "plateau", "closer", 16.0)
-    assert scenes.judge(plateau, 14.598, 14.6, 16.0) == "tied"
-    assert scenes.judge(plateau, 14.54, 14.6, 16.0) == "missed"
-    assert scenes.judge(plateau, 14.61, 14.6, 16.0) == "met"
-    l1 = scenes.Metric("l1", "L1")
-    assert scenes.judge(l1, 0.1252, 0.118, None) == "missed"
-    assert scenes.judge(l1, 0.11849, 0.118, None) == "tied"
-    text = scenes.verdict_text(plateau, 14.598, 14.6, 16.0, "PySPH MPM")
+    plateau = scene_model.Metric("plateau_rho", "plateau", "closer", 16.0)
+    assert scene_model.judge(plateau, 14.598, 14.6, 16.0) == "tied"
+    assert scene_model.judge(plateau, 14.54, 14.6, 16.0) == "missed"
+    assert scene_model.judge(plateau, 14.61, 14.6, 16.0) == "met"
+    l1 = scene_model.Metric("l1", "L1")
+    assert scene_model.judge(l1, 0.1252, 0.118, None) == "missed"
+    assert scene_model.judge(l1, 0.11849, 0.118, None) == "tied"
+    text = scene_model.verdict_text(plateau, 14.598, 14.6, 16.0, "PySPH MPM")
     assert text.endswith("the same at the anchor's quoted precision (±0.05)")
 
 
@@ -226,7 +226,7 @@ def test_every_scene_entry_is_consistent():
     for sc in scenes.SCENES.values():
         keys = {m.key for m in sc.metrics}
         for a in sc.anchors:
-            assert set(a.variants) <= set(scenes.VARIANT) and set(a.values) <= keys
+            assert set(a.variants) <= set(scene_model.VARIANT) and set(a.values) <= keys
             assert a.n in (sc.default_n, *sc.full_n, *sc.ladder)
         runs = scenes.scene_runs(sc)
         assert len({r.id for r in runs}) == len(runs)

@@ -1,149 +1,58 @@
 """The 2D scene battery (issue #15): one study per scene, each made from one entry of SCENES.
 
-A scene is data (:class:`Scene`): its preset, the particle counts of the
-default and the full build, the metrics it reads from its runs' summaries
-(each with how it is judged), PySPH 1.0b2's anchors (quoted from issue
-#15 and docs/scenes.md; where ``make peers`` runs PySPH's own example of the
-scene (Noh's, Sedov's and Kelvin-Helmholtz's; for Gresho, which PySPH does
-not ship, its KH example's schemes on the suite's start, and for the square its
-hydrostatic box's), its scored values stand beside
-them as rows of the table, and the suite's runs are judged against those too) and, optionally,
-a convergence ladder. :func:`study` turns an entry into a
+A scene is data (``report.scene_model.Scene``): its preset, the particle
+counts of the default and the full build, the metrics it reads from its
+runs' summaries (each with how it is judged), PySPH 1.0b2's anchors (quoted
+from issue #15 and docs/scenes.md), the ``make peers`` runs of PySPH shown
+beside them (``report.scene_peers``: PySPH's own example of the scene, or
+for Gresho and the square, which it does not ship, its schemes on the
+suite's start; the suite's runs are judged against those too) and,
+optionally, a convergence ladder. :func:`study` turns an entry into a
 :class:`~psph_bench.report.study.Study`: every scheme's default and its main
-variants (:data:`VARIANTS`) at each count, one table of the metrics beside
-the anchors with a verdict per metric, one figure (the scene's drawing in
-``scene_figures.SCENE_FIGURES``, the schemes' defaults at the highest count run)
-and, for a ladder, its table, fitted slopes and figure.
+variants (``scene_model.VARIANTS``) at each count, one table of the metrics
+beside the anchors with a verdict per metric, one figure (the scene's
+drawing in ``scene_figures.SCENE_FIGURES``, the schemes' defaults at the
+highest count run) and, for a ladder, its table, fitted slopes and figure.
 
-A new scene (Noh, Taylor-Green) joins with one ``Scene`` entry below, one
-line in ``report.studies.STUDIES`` and its drawing in
-``scene_figures.SCENE_FIGURES``.
+A new scene joins with one ``Scene`` entry below, one line in
+``report.studies.STUDIES`` and its drawing in ``scene_figures.SCENE_FIGURES``.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 
 from psph_bench import config as config_mod
-from psph_bench import peers, scene_figures
-from psph_bench.report.gathering import Entry, Gathered, path_under, summary_relpath
+from psph_bench import scene_figures
+from psph_bench.report.gathering import Entry, Gathered, summary_relpath
 from psph_bench.report.model import Extra, extra_fmt, scheme_label
 from psph_bench.report.panels import scene_panel
 from psph_bench.report.plan import NO_RESULT, RunSpec
-from psph_bench.report.study import Build, Study
-
-
-@dataclass(frozen=True)
-class Variant:
-    """A scheme's setting the scenes run: ``key`` names it in anchors and run roles."""
-
-    key: str
-    scheme: str
-    label: str
-    overrides: tuple[str, ...] = ()
-    short: str = ""  # a figure panel's title, where the label is too long for one
-
-
-#: Each scheme's default and its main variants (configs/defaults.yaml's keys):
-#: MPM's fixed alpha and its two switches (alpha between mpm.alpha_min and
-#: mpm.alpha), GSPH's two per-pair Riemann solvers, P-SPH's default.
-VARIANTS = (
-    Variant("mpm", "mpm", "MPM, default (fixed α)"),
-    Variant("mpm_mm", "mpm", "MPM, Morris–Monaghan switch", ("mpm.switch=morris_monaghan",)),
-    Variant("mpm_cd", "mpm", "MPM, Cullen–Dehnen switch", ("mpm.switch=cullen_dehnen",)),
-    Variant("gsph", "gsph", "GSPH, default (exact Riemann solver)"),
-    Variant("gsph_hllc", "gsph", "GSPH, HLLC Riemann solver", ("gsph.riemann=hllc",)),
-    Variant("psph", "psph", "P-SPH, default"),
+from psph_bench.report.scene_model import (
+    DEFAULTS,
+    MPM_MM_GAUSSIAN,
+    MPM_NO_AV,
+    VARIANT,
+    VERDICT_WORDS,
+    Anchor,
+    Metric,
+    PeerRow,
+    Scene,
+    SceneRun,
+    anchors_for,
+    exact_of,
+    judge,
+    lattice_label,
+    metrics_of,
+    scene_specs,
+    value_of,
+    verdict_text,
 )
-#: A variant one scene adds (``Scene.extra_variants``): MPM with the
-#: physical viscosity alone, where the flow has one (Taylor-Green), to
-#: separate the artificial viscosity's dissipation from the rest.
-MPM_NO_AV = Variant("mpm_a0", "mpm", "MPM, α = 0 (physical viscosity only)", ("mpm.alpha=0",))
-#: Another (Gresho, Kelvin-Helmholtz): the Morris-Monaghan switch with the
-#: kernel PySPH's MPM runs use (a Gaussian cut at 3h), at the same neighbour
-#: count, so a gap to PySPH's "alpha >= 0.1" anchor can be split into the
-#: kernel's share and the rest.
-MPM_MM_GAUSSIAN = Variant("mpm_mm_gauss", "mpm", "MPM, Morris–Monaghan switch, Gaussian kernel "
-                          "(PySPH's)", ("mpm.switch=morris_monaghan", "kernel=gaussian"),
-                          short="MPM, M–M switch, Gaussian")
-VARIANT = {v.key: v for v in (*VARIANTS, MPM_NO_AV, MPM_MM_GAUSSIAN)}
-#: The variant drawn for each scheme in a scene's figure.
-DEFAULTS = ("mpm", "gsph", "psph")
-
-
-@dataclass(frozen=True)
-class Metric:
-    """One number of a scene run's ``metrics`` and how a verdict reads it.
-
-    ``judge``: ``smaller`` (an error: lower is more accurate) or ``closer``
-    (nearer ``exact`` is more accurate: a metrics key holding the exact value,
-    or a number).
-    """
-
-    key: str
-    label: str
-    judge: str = "smaller"
-    exact: str | float | None = None
-
-
-@dataclass(frozen=True)
-class Anchor:
-    """A PySPH 1.0b2 value quoted from docs/scenes.md (measured outside the
-    project), compared with the suite's ``variants`` at ``n`` particles."""
-
-    setting: str                # PySPH's scheme and setting, as measured
-    variants: tuple[str, ...]   # the suite's variants it is compared with
-    n: int                      # the particles.n that meets PySPH's resolution
-    values: dict[str, float]    # metric key -> value (in the suite metric's units)
-    quoted: str = ""            # how docs/scenes.md states it, where it differs
-    #: The ``make peers`` run (its case/setting) that repeats this measurement
-    #: here, if any: its scored values stand beside the quoted ones.
-    peer: str = ""
-
-
-@dataclass(frozen=True)
-class PeerRow:
-    """A ``make peers`` run of PySPH's own example of the scene, shown as a
-    row of the scene's table (scored by ``psph score``, not judged)."""
-
-    run: str                    # case/setting under results/peers/pysph/
-    label: str
-
-
-@dataclass(frozen=True)
-class Scene:
-    """One scene of the battery: everything its study needs, as data."""
-
-    name: str                   # the study's name and extra table's (extra_scene_<name>)
-    title: str
-    config: str                 # the preset under configs/
-    measured: str               # one short paragraph: what is measured, against what
-    metrics: tuple[Metric, ...]
-    default_n: int              # particles.n of the default build
-    full_n: tuple[int, ...]     # further counts of the full build (the anchors')
-    anchors: tuple[Anchor, ...] = ()
-    #: Counts of the convergence ladder (the full build's), the metric it fits
-    #: and PySPH's quoted ladder per setting (setting -> {n: value}).
-    ladder: tuple[int, ...] = ()
-    ladder_metric: str = ""
-    ladder_anchors: dict[str, dict[int, float]] = field(default_factory=dict)
-    counts_note: str = ""       # how a count maps to the lattice, where not n = side²
-    extra_variants: tuple[Variant, ...] = ()  # run beside VARIANTS in this scene only
-    #: Where MPM's switches start (mpm.switch_start): ``max`` where a shock is
-    #: there at t = 0 (Noh, Sedov), ``min`` in a smooth flow, as PySPH's own
-    #: runs start theirs (its alpha1 particle property starts at 0 and relaxes
-    #: up to its floor, so its "alpha >= 0.1" runs never see alpha = 1).
-    switch_start: str = "max"
-    peers: tuple[PeerRow, ...] = ()  # PySPH's example run by make peers
-
-    @property
-    def variants(self) -> tuple[Variant, ...]:
-        return (*VARIANTS, *self.extra_variants)
-
+from psph_bench.report.scene_peers import peer_results, peer_rows, peer_verdict_lines
+from psph_bench.report.study import Build, Study
 
 GRESHO_L1 = "l1_vphi"
 
@@ -299,15 +208,6 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
 )}
 
 
-@dataclass(frozen=True)
-class SceneRun:
-    """A run of a scene study: the scene, the variant and the particle count asked for."""
-
-    scene: str
-    variant: str
-    n: int
-
-
 def _preset_n(sc: Scene) -> int:
     return int(config_mod.load(config_mod.CONFIG_DIR / sc.config)["particles"]["n"])
 
@@ -347,108 +247,25 @@ def scene_runs(sc: Scene) -> list[RunSpec]:
     return out
 
 
-def _metrics(e: Entry) -> dict:
-    return (e.summary or {}).get("metrics") or {}
-
-
-def _value(v) -> float | None:
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        return None
-    return f if math.isfinite(f) else None
-
-
-def exact_of(m: Metric, metrics: dict) -> float | None:
-    """The exact value a ``closer`` metric is judged against (None: none known)."""
-    if isinstance(m.exact, str):
-        return _value(metrics.get(m.exact))
-    return None if m.exact is None else float(m.exact)
-
-
-def quoted_half_unit(anchor: float) -> float:
-    """Half a unit in the last digit the anchor is quoted to (0.05 for 14.6,
-    0.0005 for 0.037, 0.5 for a count of 48): PySPH's values are quoted, so
-    any value within this of one is the same number at the precision given."""
-    text = repr(float(anchor))
-    if "e" in text or "E" in text:
-        return 0.0  # not a typed decimal: no rounding assumed
-    digits = text.partition(".")[2].rstrip("0")
-    return 0.5 * 10.0 ** -len(digits)
-
-
-def judge(m: Metric, value: float | None, anchor: float, exact: float | None) -> str:
-    """One metric's verdict against an anchor: ``met`` (at least as accurate),
-    ``tied`` (worse only by less than the anchor's quoted precision, so the two
-    cannot be told apart), ``missed``, or ``no value``; "as accurate" is
-    measured by ``m.judge``."""
-    if value is None:
-        return "no value"
-    if m.judge == "smaller":
-        better = value <= anchor
-    elif exact is None:
-        return "no value"
-    else:
-        better = abs(value - exact) <= abs(anchor - exact)
-    if better:
-        return "met"
-    return "tied" if abs(value - anchor) < quoted_half_unit(anchor) else "missed"
-
-
-#: How each verdict reads in the tables.
-VERDICT_WORDS = {"met": "as accurate or more",
-                 "tied": "the same at the anchor's quoted precision",
-                 "missed": "less accurate"}
-
-
-def verdict_text(m: Metric, value: float | None, anchor: float, exact: float | None,
-                 setting: str) -> str:
-    """``L1 v_φ 0.105 ≤ 0.118 (PySPH MPM (α ≥ 1)): as accurate or more`` and its like."""
-    word = judge(m, value, anchor, exact)
-    if word == "no value":
-        return f"{m.label}: no value to compare with {setting}'s {extra_fmt(anchor)}"
-    said = VERDICT_WORDS[word]
-    if word == "tied":
-        said += f" (±{extra_fmt(quoted_half_unit(anchor))})"
-    rel = "≤" if word == "met" else ">"
-    if m.judge == "smaller":
-        return f"{m.label} {extra_fmt(value)} {rel} {extra_fmt(anchor)} ({setting}): {said}"
-    return (f"{m.label} {extra_fmt(value)} is {extra_fmt(abs(value - exact))} from the exact "
-            f"{extra_fmt(exact)}, {rel} {setting}'s {extra_fmt(abs(anchor - exact))} "
-            f"({extra_fmt(anchor)}): {said}")
-
-
-def _lattice(n: int) -> str:
-    s = int(round(math.sqrt(n)))
-    return f"{s}²" if s * s == n else f"N = {n}"
-
-
-def anchors_for(sc: Scene, variant: str, n: int | None) -> list[Anchor]:
-    """The anchors that judge ``variant`` at the run's particle count ``n``."""
-    return [a for a in sc.anchors if variant in a.variants and a.n == n]
-
-
 def scene_rows(sc: Scene, g: Gathered) -> tuple[list[dict], list[str]]:
     """The table's records (one per planned run, anchors beside), the verdict
     lines and the tally of the verdicts in them ({"met": n, "tied": n,
     "missed": n}, counted from ``judge`` as each is given)."""
     recs, lines = [], []
     tally = dict.fromkeys(VERDICT_WORDS, 0)
-    for spec in g.plan.runs:
+    for spec in scene_specs(sc, g):
         side = spec.side
-        if not isinstance(side, SceneRun) or side.scene != sc.name:
-            continue
         e = g.entries[spec.id]
         s = e.summary
         if s is None and spec.full_only and not g.full:
             continue  # the full build's run, not made: the notes name its counts
-        m = _metrics(e)
+        m = metrics_of(e)
         n_used = (s or {}).get("n_particles") or side.n
         status = (s or {}).get("status") or ("not run (full build)" if spec.full_only
                                              and not g.full else "missing")
         rec = {"setting": spec.label, "N": n_used, "status": status}
         for mt in sc.metrics:
-            rec[mt.label] = _value(m.get(mt.key)) if s and s["status"] not in NO_RESULT else None
+            rec[mt.label] = value_of(m.get(mt.key)) if s and s["status"] not in NO_RESULT else None
         rec["wall s"] = (s or {}).get("wall_s")
         # Matched by the count asked for (the plan's particles.n, which the scene
         # sets to the anchor's): a lattice cut to a disc (Noh) uses a few more.
@@ -464,7 +281,7 @@ def scene_rows(sc: Scene, g: Gathered) -> tuple[list[dict], list[str]]:
                                              exact_of(mt, m), a.setting))
                     words.append(judge(mt, rec[mt.label], a.values[mt.key], exact_of(mt, m)))
         if not here:
-            elsewhere = sorted({_lattice(a.n) for a in sc.anchors if side.variant in a.variants})
+            elsewhere = sorted({lattice_label(a.n) for a in sc.anchors if side.variant in a.variants})
             why = (f"anchor at {', '.join(elsewhere)} only" if elsewhere else
                    "no PySPH anchor for this setting")
             rec["PySPH anchor (quoted)"] = None
@@ -477,115 +294,25 @@ def scene_rows(sc: Scene, g: Gathered) -> tuple[list[dict], list[str]]:
         rec["summary"] = summary_relpath(s) if s else None
         recs.append(rec)
         if here and said and s is not None:
-            lines.append(f"{spec.label} at {_lattice(n_used)}: " + "; ".join(said) + ".")
+            lines.append(f"{spec.label} at {lattice_label(n_used)}: " + "; ".join(said) + ".")
             for w in words:
                 if w in tally:  # "no value" is not counted
                     tally[w] += 1
     return recs, lines, tally
 
 
-def peer_results(root) -> dict[str, dict]:
-    """PySPH's ``make peers`` runs under the results root, by case/setting
-    (read once per scene study, which hands it to its rows, verdicts and ladder)."""
-    return {f"{r['case']}/{r['setting']}": r for r in peers.results(root)
-            if r["code"] == "pysph"}
-
-
-def peer_rows(sc: Scene, done: dict, root) -> tuple[list[dict], list[str]]:
-    """The rows of PySPH's own example run by ``make peers`` (scored by
-    ``psph score`` with the case's analysis), and a line per anchor that such
-    a run repeats: its measured values beside the quoted. ``done``:
-    :func:`peer_results` of the results ``root``."""
-    recs, lines = [], []
-    for row in sc.peers:
-        r = done.get(row.run)
-        if r is None:
-            continue
-        m = r.get("metrics") or {}
-        # A failed run has no count; "—" keeps the column integral (a None
-        # would make pandas print every count as a float).
-        rec = {"setting": row.label, "N": r.get("n_particles") or "—",
-               "status": "peer run" if r["status"] == "done" else f"peer run {r['status']}"}
-        for mt in sc.metrics:
-            rec[mt.label] = _value(m.get(mt.key))
-        rec["wall s"] = r.get("wall_s")
-        rec["PySPH anchor (quoted)"] = None
-        rec["verdict"] = ("PySPH 1.0b2, run here (not judged)" if r["status"] == "done" else
-                          f"PySPH failed here: {r.get('reason') or 'see its log.txt'}")
-        rec["summary"] = path_under(r["score_file"], root)
-        recs.append(rec)
-    for a in sc.anchors:
-        r = done.get(a.peer) if a.peer else None
-        if r is None or r["status"] != "done":
-            continue
-        m = r.get("metrics") or {}
-        pairs = [f"{mt.label} {extra_fmt(_value(m.get(mt.key)))} (quoted "
-                 f"{extra_fmt(a.values[mt.key])})" for mt in sc.metrics if mt.key in a.values]
-        notes = _score_notes(r)
-        lines.append(f"{a.setting}, run here by `make peers` and scored by "
-                     f"`psph score` ({path_under(r['score_file'], root)}): " + "; ".join(pairs)
-                     + ". The verdicts above are against the quoted values, as issue #15 "
-                     "states them." + (" The score notes: " + "; ".join(notes) + "."
-                                       if notes else ""))
-    return recs, lines
-
-
-#: psph score's notes that say nothing about the comparison (every PySPH file
-#: states no box; the square's order rule is the study's own premise).
-_ROUTINE_NOTES = ("the file states no box", "dense particles taken by their order")
-
-
-def _score_notes(r: dict) -> list[str]:
-    """What ``psph score`` noted about a peer run's file, less the routine."""
-    return [n for n in r.get("notes") or [] if not n.startswith(_ROUTINE_NOTES)]
-
-
-def peer_verdict_lines(sc: Scene, g: Gathered, done: dict) -> tuple[list[str], dict]:
-    """The suite's runs at an anchor's count judged against the values PySPH
-    gave when run here (``make peers``), metric by metric, as the quoted
-    anchors judge them, and their own tally (apart from the quoted one's)."""
-    lines = []
-    tally = dict.fromkeys(VERDICT_WORDS, 0)
-    for a in sc.anchors:
-        r = done.get(a.peer) if a.peer else None
-        if r is None or r["status"] != "done":
-            continue
-        pm = r.get("metrics") or {}
-        for spec in g.plan.runs:
-            side = spec.side
-            if not (isinstance(side, SceneRun) and side.scene == sc.name and side.n == a.n
-                    and side.variant in a.variants):
-                continue
-            s = g.entries[spec.id].summary
-            if s is None or s["status"] in NO_RESULT:
-                continue
-            m = _metrics(g.entries[spec.id])
-            judged = [mt for mt in sc.metrics
-                      if mt.key in a.values and _value(pm.get(mt.key)) is not None]
-            said = [verdict_text(mt, _value(m.get(mt.key)), _value(pm.get(mt.key)),
-                                 exact_of(mt, m), "the measured PySPH") for mt in judged]
-            for mt in judged:
-                w = judge(mt, _value(m.get(mt.key)), _value(pm.get(mt.key)), exact_of(mt, m))
-                if w in tally:
-                    tally[w] += 1
-            if said:
-                lines.append(f"{spec.label} at {_lattice(s.get('n_particles') or side.n)} "
-                             f"against PySPH as run here: " + "; ".join(said) + ".")
-    return lines, tally
-
-
 def psph_line(sc: Scene, g: Gathered) -> str:
     """P-SPH's classification in this scene, from its runs (PySPH has no P-SPH anchor)."""
     parts = []
-    for spec in g.plan.runs:
+    for spec in scene_specs(sc, g):
         side = spec.side
-        if isinstance(side, SceneRun) and side.scene == sc.name and side.variant == "psph":
+        if side.variant == "psph":
             s = g.entries[spec.id].summary
             if s is None:
                 continue
             why = s.get("status_reason") or ""
             ngb = s.get("neighbours_target")
-            parts.append(f"{_lattice(s.get('n_particles') or side.n)}, N_ngb "
+            parts.append(f"{lattice_label(s.get('n_particles') or side.n)}, N_ngb "
                          f"{extra_fmt(ngb)}: **{s['status']}**" + (f" ({why})" if why else ""))
     if not parts:
         return "P-SPH: not run in this build."
@@ -608,27 +335,27 @@ def ladder_table(sc: Scene, g: Gathered, done: dict) -> tuple[pd.DataFrame, dict
     and the fitted slope; with the points for the figure."""
     by: dict[str, dict[int, float | None]] = {}
     schemes: dict[str, str] = {}
-    for spec in g.plan.runs:
+    for spec in scene_specs(sc, g):
         side = spec.side
-        if not isinstance(side, SceneRun) or side.scene != sc.name or side.n not in sc.ladder:
+        if side.n not in sc.ladder:
             continue
         s = g.entries[spec.id].summary
         v = None
         if s is not None and s["status"] not in NO_RESULT:
-            v = _value((s.get("metrics") or {}).get(sc.ladder_metric))
+            v = value_of((s.get("metrics") or {}).get(sc.ladder_metric))
         by.setdefault(spec.label, {})[side.n] = v
         schemes[spec.label] = spec.scheme
     recs, points = [], {}
     for label, vals in by.items():
         ns = [n for n in sc.ladder if vals.get(n) is not None]
         recs.append({"setting": label, "source": "suite runs",
-                     **{_lattice(n): vals.get(n) for n in sc.ladder},
+                     **{lattice_label(n): vals.get(n) for n in sc.ladder},
                      "slope": fit_slope(ns, [vals[n] for n in ns])})
         points[label] = (schemes[label], {n: vals[n] for n in ns})
     for label, vals in sc.ladder_anchors.items():
         ns = sorted(vals)
         recs.append({"setting": label, "source": "PySPH 1.0b2, quoted (docs/scenes.md)",
-                     **{_lattice(n): vals.get(n) for n in sc.ladder},
+                     **{lattice_label(n): vals.get(n) for n in sc.ladder},
                      "slope": fit_slope(ns, [vals[n] for n in ns])})
         points[label] = ("pysph", dict(vals))
     # The figure's legend names a run by the anchor it repeats (short).
@@ -636,7 +363,7 @@ def ladder_table(sc: Scene, g: Gathered, done: dict) -> tuple[pd.DataFrame, dict
     measured: dict[str, dict[int, float]] = {}
     for row in sc.peers:  # PySPH run here (make peers), at the counts it ran
         r = done.get(row.run)
-        v = _value(((r or {}).get("metrics") or {}).get(sc.ladder_metric))
+        v = value_of(((r or {}).get("metrics") or {}).get(sc.ladder_metric))
         n = (r or {}).get("n_particles")
         if r is None or r["status"] != "done" or v is None or n not in sc.ladder:
             continue
@@ -644,7 +371,7 @@ def ladder_table(sc: Scene, g: Gathered, done: dict) -> tuple[pd.DataFrame, dict
     for label, vals in measured.items():  # one row and one curve per setting
         ns = sorted(vals)
         recs.append({"setting": label, "source": "PySPH 1.0b2, run here (make peers)",
-                     **{_lattice(n): vals.get(n) for n in sc.ladder},
+                     **{lattice_label(n): vals.get(n) for n in sc.ladder},
                      "slope": fit_slope(ns, [vals[n] for n in ns])})
         points[label] = ("pysph_run", dict(vals))
     return pd.DataFrame.from_records(recs), points
@@ -653,9 +380,9 @@ def ladder_table(sc: Scene, g: Gathered, done: dict) -> tuple[pd.DataFrame, dict
 def _figure_source(sc: Scene, g: Gathered, variant: str) -> tuple[RunSpec, Entry] | None:
     """The run of ``variant`` drawn in the figure: the highest count with a summary."""
     best = None
-    for spec in g.plan.runs:
+    for spec in scene_specs(sc, g):
         side = spec.side
-        if (isinstance(side, SceneRun) and side.scene == sc.name and side.variant == variant
+        if (side.variant == variant
                 and g.entries[spec.id].summary is not None
                 and (best is None or side.n > best[0].side.n)):
             best = (spec, g.entries[spec.id])
@@ -676,7 +403,7 @@ def scene_figure(sc: Scene, g: Gathered):
         title = (VARIANT[key].short or VARIANT[key].label) if key in extra else scheme_label(
             spec.scheme)
         panel = scene_panel(e.summary, e.run_dir, e.cfg, title,
-                            _lattice(e.summary.get("n_particles") or spec.side.n),
+                            lattice_label(e.summary.get("n_particles") or spec.side.n),
                             snapshots=not e.committed)
         if key in extra:
             panel["linestyle"] = ":"
@@ -689,7 +416,7 @@ def scene_figure(sc: Scene, g: Gathered):
 
 def build_scene(sc: Scene, b: Build) -> None:
     g = b.g
-    if not any(isinstance(s.side, SceneRun) and s.side.scene == sc.name for s in g.plan.runs):
+    if next(scene_specs(sc, g), None) is None:
         return
     recs, lines, tally = scene_rows(sc, g)
     if not recs:
@@ -705,7 +432,7 @@ def build_scene(sc: Scene, b: Build) -> None:
         b.figure(fig_name, fig, f"{sc.title}: each scheme's default at the highest particle "
                  f"count this build ran{also} (particles as points; exact answer as the "
                  "black line).")
-    full_counts = ", ".join(_lattice(n) for n in dict.fromkeys((*sc.full_n, *sc.ladder))
+    full_counts = ", ".join(lattice_label(n) for n in dict.fromkeys((*sc.full_n, *sc.ladder))
                             if n != sc.default_n)
     met, tied, missed = tally["met"], tally["tied"], tally["missed"]
     verdict = (f"Against PySPH's quoted anchors: {met} metric(s) as accurate or more, "
@@ -725,7 +452,7 @@ def build_scene(sc: Scene, b: Build) -> None:
              *p_lines,
              *m_lines,
              psph_line(sc, g),
-             f"Default build: {_lattice(sc.default_n)}; the full build "
+             f"Default build: {lattice_label(sc.default_n)}; the full build "
              f"(`make report-full`) adds {full_counts}. The PySPH anchors are quoted from "
              "issue #15 (PySPH 1.0b2 runs made outside this project, one thread), not suite "
              "runs; a verdict is given only at the anchor's particle count. Rows marked "
@@ -765,7 +492,7 @@ def build_ladder(sc: Scene, b: Build, done: dict) -> None:
     b.figure(name, fig, f"{sc.title}: {label} against the linear resolution √N, "
              "suite runs (coloured), PySPH 1.0b2's quoted values (open) and its runs here by "
              "`make peers` (black), log-log.")
-    counts = ", ".join(_lattice(n) for n in sc.ladder)
+    counts = ", ".join(lattice_label(n) for n in sc.ladder)
     notes = [f"The convergence ladder ({counts}), the full build's: slope = least-squares "
              f"d ln ({label}) / d ln √N over the counts with a value (PySPH's quoted "
              "ladders and its runs here by `make peers` fitted the same way)."
