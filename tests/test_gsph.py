@@ -97,26 +97,49 @@ def _lattice(dim, n_side, seed):
         (2, 16, 20, ["gsph.order=1", "gsph.v2=delta", "gsph.sqrt2_kernel=false"]),
     ],
 )
-def test_pair_antisymmetry_and_conservation(dim, n_side, ngb, opts):
+def test_pair_terms_reach_both_particles_and_conserve(dim, n_side, ngb, opts):
+    """The pair pass gives each pair's terms to both particles as it makes
+    them: its sums equal a gather written out here from the pass's own fluxes
+    (each entry reads its pair's flux at the owner entry, found by a search of
+    the partner's row: every pair has both entries, periodic self-images
+    included), and the force conserves momentum and energy to round-off."""
     cfg = config.load("configs/sod.yaml", ["schemes=[gsph]", f"neighbours.gsph={ngb}", *opts])
     sim = Simulation(cfg, SCHEMES["gsph"], _lattice(dim, n_side, seed=dim + n_side))
-    nl, pf = sim.nl, sim.params.state["last_pf"]
-    m = sim.m
-    # Every pair term is computed once: the two entries of a pair are bit-exact opposites.
+    nl, st = sim.nl, sim.params.state
+    inputs = st["last_inputs"]
+    flux = np.zeros((nl.nbr.size, 3))
+    _blocks, acc, sig = inputs[-3:]
+    gsph._pair_pass(*inputs[:-2], acc.copy(), sig.copy(), flux, np.empty((0, 6)),
+                    np.zeros((sim.n, 5), dtype=np.int64))
+    m, v, e, H = sim.me, sim.ve, sim.ee, sim.He
+    kk = sim.params.kk
+    a_ref = np.zeros((sim.n, dim))
+    du_ref = np.zeros(sim.n)
     n_checked = 0
     for i in range(sim.n):
         for k in range(nl.start[i], nl.start[i + 1]):
             j = int(nl.nbr[k])
-            if gsph._owner(i, j, k, nl.dx, dim):
+            rij = nl.r[k]
+            if rij <= 0.0 or rij >= kk * max(H[i], H[j]):
                 continue
-            kp = gsph._partner(k, i, j, nl.start, nl.nbr, nl.dx, dim)
-            assert kp >= 0
-            f_ij = -(m[i] * m[j] * pf[kp]) * nl.dx[k] / nl.r[k]
-            f_ji = -(m[j] * m[i] * pf[kp]) * nl.dx[kp] / nl.r[kp]
-            assert np.array_equal(f_ij, -f_ji)
-            n_checked += 1
+            if gsph._owner(i, j, k, nl.dx, dim):
+                kp, s = k, -1.0
+            else:
+                row = range(nl.start[j], nl.start[j + 1])
+                (kp,) = [q for q in row if nl.nbr[q] == i and np.array_equal(nl.dx[q], -nl.dx[k])]
+                s = 1.0
+                n_checked += 1
+            pf, pfv, kc = flux[kp]
+            ek = nl.dx[k] / rij
+            a_ref[i] -= m[j] * pf * ek
+            du_ref[i] -= m[j] * (s * pfv - pf * (v[i] @ ek))
+            du_ref[i] += m[j] * kc * (e[i] - e[j])
     assert n_checked > 0
+    scale = np.abs(a_ref).max()
+    np.testing.assert_allclose(sim.a, a_ref, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(sim.dedt, du_ref, rtol=0, atol=1e-12 * np.abs(du_ref).max())
     # Total momentum and total energy are conserved by the force to round-off.
+    m = sim.m
     ma = m[:, None] * sim.a
     assert np.all(np.isfinite(ma)) and np.abs(ma).sum() > 0
     assert np.abs(ma.sum(axis=0)).max() <= 1e-13 * np.abs(ma).sum()
@@ -125,25 +148,23 @@ def test_pair_antisymmetry_and_conservation(dim, n_side, ngb, opts):
     assert abs(power.sum()) <= 1e-13 * scale
 
 
-@pytest.mark.parametrize("dim,n_side,ngb", [(1, 4, 6), (2, 16, 20), (2, 3, 20)])
-def test_partners_sweep_matches_search(dim, n_side, ngb):
-    """gsph._partners (one sweep with a cursor per row) finds, for every entry,
-    the entry the per-entry binary search (gsph._partner) finds, periodic
-    images and self-images (a box smaller than the support) included."""
-    cfg = config.load("configs/sod.yaml", ["schemes=[gsph]", f"neighbours.gsph={ngb}"])
-    sim = Simulation(cfg, SCHEMES["gsph"], _lattice(dim, n_side, seed=3))
-    nl = sim.nl
-    out = np.empty(nl.nbr.size, dtype=np.int64)
-    gsph._partners(nl.start, nl.nbr, nl.dx, sim.n, dim, out)
-    n_self = 0
-    for i in range(sim.n):
-        for k in range(nl.start[i], nl.start[i + 1]):
-            j = int(nl.nbr[k])
-            n_self += j == i
-            want = k if gsph._owner(i, j, k, nl.dx, dim) else gsph._partner(
-                k, i, j, nl.start, nl.nbr, nl.dx, dim)
-            assert out[k] == want >= 0
-    assert n_self > 0 or n_side > 4
+def test_results_do_not_depend_on_the_thread_count():
+    """The pair pass's row blocks are a fixed number, whatever the threads: a
+    one-thread and a two-thread evaluation give the same bits."""
+    from numba import get_num_threads, set_num_threads
+
+    cfg = config.load("configs/sod.yaml", ["schemes=[gsph]", "neighbours.gsph=20"])
+    was = get_num_threads()
+    out = []
+    try:
+        for t in (1, min(2, was)):
+            set_num_threads(t)
+            sim = Simulation(cfg, SCHEMES["gsph"], _lattice(2, 16, seed=5))
+            out.append((sim.a.copy(), sim.dedt.copy()))
+    finally:
+        set_num_threads(was)
+    assert np.array_equal(out[0][0], out[1][0]) and np.array_equal(out[0][1], out[1][1])
+    assert gsph.N_BLOCKS >= 2
 
 
 def _sod(opts):

@@ -166,7 +166,9 @@ def test_layout_quirks(tmp_path):
         assert f["Parameters"].attrs["output:cadence"] == b"none"
         code = f["Code"].attrs
         assert code["Code Version"].decode() == io.code_version()
-        assert all("/" not in v.decode() for v in code.values() if isinstance(v, bytes))
+        # No machine's paths in a snapshot (a branch name may hold a slash: next/x).
+        assert all("/" not in v.decode() for k, v in code.items()
+                   if isinstance(v, bytes) and k != "Git Branch")
 
         g = f["PartType0"]
         assert g["Coordinates"].shape == (64, 3) and g["Velocities"].shape == (64, 3)

@@ -72,18 +72,20 @@ PySPH's GSPH): de_i/dt += sum_j m_j (D_i + D_j)(e_i - e_j) x_ij . grad W_ij /
 the mean density, div v from the gradient pass. No extra time-step limit:
 the driver's signal-speed step applies.
 
-Pair loops. Each unordered pair is solved once, in canonical order: a pair
-pass over the rows computes the pair quantities in the row of its lower index
-(that particle is "left", the other "right", e from left to right; the
-Riemann problem of (j left, i right, e_ij) is the mirror image of (i left,
-j right, e_ji), so the choice changes nothing but rounding), stores them at
-that list entry, and the gather pass reads them from there for both
-particles (the higher index finds its partner entry by bisection in the
-lower one's row), so the two contributions are bit-identical and opposite
-and both passes are prange loops without write races. A pair with a mirror
-ghost is solved in the real particle's row (the ghost is the higher index);
-a periodic self-image pair in the row's entry with the lexicographically
-negative dx.
+Pair loops. Each unordered pair is solved once, in canonical order: the
+pair pass solves it in the row of its lower index (that particle is "left",
+the other "right", e from left to right; the Riemann problem of (j left, i
+right, e_ij) is the mirror image of (i left, j right, e_ji), so the choice
+changes nothing but rounding) and adds its terms to both particles at once.
+The rows are cut into a fixed number of blocks (``N_BLOCKS``), each adding
+into sums of its own, so the blocks run in parallel without write races and
+a run's sums, summed block by block, do not depend on the thread count. A
+pair with a mirror ghost is solved in the real particle's row (the ghost is
+the higher index, and takes no terms); a periodic self-image pair in the
+row's entry with the lexicographically negative dx. (Until December 2026 a
+gather pass read each pair's stored flux from both rows: a second pass over
+the list, and a partner search per list; one pass is cheaper, see
+docs/architecture.md.)
 """
 
 from __future__ import annotations
@@ -98,7 +100,6 @@ from psph_bench.dissipation import signal_term
 from psph_bench.errors import Infeasible
 from psph_bench.exact.riemann import hllc_pu, star_isothermal, star_pu
 from psph_bench.kernels import KERNEL_GAMMA, dw_q
-from psph_bench.neighbours import NBR
 
 NAME = "gsph"
 LABEL = "GSPH"
@@ -263,37 +264,6 @@ def _owner(i, j, k, dx, dim):
         if dx[k, d] != 0.0:
             return dx[k, d] < 0.0
     return False
-
-
-@njit(cache=True, inline="always")
-def _partner(k, i, j, start, nbr, dx, dim):
-    """Entry of row j that holds pair (j, i) with dx = -dx[k] (-1 if none)."""
-    lo = start[j]
-    hi = start[j + 1]
-    while lo < hi:  # first entry with nbr >= i (rows are sorted by neighbour index)
-        mid = (lo + hi) // 2
-        if nbr[mid] < i:
-            lo = mid + 1
-        else:
-            hi = mid
-    return _match_image(lo, start[j + 1], i, k, nbr, dx, dim)
-
-
-@njit(cache=True, inline="always")
-def _match_image(lo, end, i, k, nbr, dx, dim):
-    """The entry in [lo, end) of neighbour i whose dx is exactly -dx[k] (-1 if
-    none): lo is a row's first entry of neighbour i, and every image of i
-    follows it (rows are sorted by neighbour index)."""
-    for kk in range(lo, end):
-        if nbr[kk] != i:
-            break
-        same = True
-        for d in range(dim):
-            if dx[kk, d] != -dx[k, d]:
-                same = False
-        if same:
-            return kk
-    return -1
 
 
 # --------------------------------------------------------------------------------------
@@ -522,21 +492,38 @@ def _pair_pass(
     adke,
     c_iso,
     rho_ref,
+    e,
+    beta,
+    energy,
+    blocks,
+    acc,
+    sig,
     flux,
     states,
     counts,
 ):
-    """Pair quantities at the owner entry k of each unordered pair.
+    """Each unordered pair's Riemann problem, once, at its owner entry k, and
+    its force on both particles.
 
     flux[k] = (pf, pfv, kc): pf = P* F, pfv = P* F v* with F = V2(H_R) W'_R + V2(H_L) W'_L (the
     bracket's magnitude along e, <= 0) for left = row particle i, right = j,
     e = (x_j - x_i)/r; kc the ADKE coefficient; states[k] the reconstructed
-    (rho_L, u_L, P_L, rho_R, u_R, P_R) (only when ``states`` has rows: the
-    diagnostics' replay); flux is written at owner entries only, the
-    only ones the gather reads (``_partners``); counts[i] the per-row tallies
-    (pairs, first order, v slopes zeroed, limited, vacuum).
+    (rho_L, u_L, P_L, rho_R, u_R, P_R); both only when they have rows (the
+    diagnostics' replay), and at owner entries only; counts[i] the per-row
+    tallies (pairs, first order, v slopes zeroed, limited, vacuum).
+
+    The pair's terms go to both particles as they are made: row block b
+    (rows blocks[b] to blocks[b + 1], a fixed number of blocks whatever the
+    thread count, so the sums' order and the results do not depend on it)
+    adds them into acc[b] (a_i's components, then de_i/dt) and takes the
+    signal speed's maximum into sig[b]; ``_reduce`` sums the blocks in order.
+    With i the pair's left particle and e = (x_j - x_i)/r:
+    a_i += m_j P* F e, a_j -= m_i P* F e; de_i/dt += m_j (P* F v* - P* F v_i.e),
+    de_j/dt -= m_i (P* F v* - P* F v_j.e) (+ ADKE's m_j kc (e_i - e_j) and its
+    mirror). Only real particles (index < n_real) take terms.
     """
     store = states.shape[0] > 0
+    wflux = flux.shape[0] > 0
     # Per-particle reciprocals, once per particle instead of per pair: the
     # force kernel's 1/(kk H) and 1/(kk H)^(d+1) and the specific volume 1/rho.
     ntot = H.shape[0]
@@ -547,19 +534,37 @@ def _pair_pass(
         isk[j] = 1.0 / (kk * H[j])
         iskp[j] = isk[j] ** (dim + 1)
         vol[j] = 1.0 / rho[j]
-    for i in prange(n_real):
+    for b in prange(blocks.shape[0] - 1):
+      A = acc[b]
+      S = sig[b]
+      for q in range(n_real):
+        for d in range(dim + 1):
+            A[q, d] = 0.0
+        S[q] = 0.0
+      for i in range(blocks[b], blocks[b + 1]):
         n_pair = 0
         n_first = 0
         n_vzero = 0
         n_lim = 0
         n_vac = 0
-        for k in range(start[i], start[i + 1]):
+        # Entries of neighbours below i never own their pair, and come first
+        # (a row is sorted by neighbour index): start at the first j >= i.
+        lo = start[i]
+        hi = start[i + 1]
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if nbr[mid] < i:
+                lo = mid + 1
+            else:
+                hi = mid
+        for k in range(lo, start[i + 1]):
             j = nbr[k]
             if not _owner(i, j, k, dx, dim):
-                continue  # the gather reads only owner entries (its partners)
-            flux[k, 0] = 0.0
-            flux[k, 1] = 0.0
-            flux[k, 2] = 0.0
+                continue  # the pair's owner entry gives both particles its terms
+            if wflux:
+                flux[k, 0] = 0.0
+                flux[k, 1] = 0.0
+                flux[k, 2] = 0.0
             rij = r[k]
             HL = H[i]
             HR = H[j]
@@ -642,14 +647,53 @@ def _pair_pass(
                 V2L = _v2(v2, hg_factor * HL, VL, VR, VpL, VpR, rij)
             F = (V2R * dw_q(rij * isk[j], dim, kid) * iskp[j]
                  + V2L * dw_q(rij * isk[i], dim, kid) * iskp[i])
-            flux[k, 0] = ps * F
-            flux[k, 1] = ps * F * us
+            pf = ps * F
+            pfv = ps * F * us
+            kc = 0.0
             if adke:
                 Fbar = 0.5 * (
                     dw_q(rij / HL, dim, kid) / HL ** (dim + 1)
                     + dw_q(rij / HR, dim, kid) / HR ** (dim + 1)
                 )
-                flux[k, 2] = (dcond[i] + dcond[j]) * Fbar / (0.5 * (rho[i] + rho[j]) * rij)
+                kc = (dcond[i] + dcond[j]) * Fbar / (0.5 * (rho[i] + rho[j]) * rij)
+            if wflux:
+                flux[k, 0] = pf
+                flux[k, 1] = pfv
+                flux[k, 2] = kc
+            # Both particles' terms (e0, e1, e2 point from i to j).
+            vr = 0.0
+            for d in range(dim):
+                vr += (v[i, d] - v[j, d]) * dx[k, d]
+            sg = signal_term(vr * -inv, c[i], c[j], beta)
+            S[i] = max(S[i], sg)
+            mi_pf = m[j] * pf
+            A[i, 0] += mi_pf * e0
+            vie = v[i, 0] * e0
+            if dim > 1:
+                A[i, 1] += mi_pf * e1
+                vie += v[i, 1] * e1
+            if dim > 2:
+                A[i, 2] += mi_pf * e2
+                vie += v[i, 2] * e2
+            if energy:
+                A[i, dim] += m[j] * (pfv - pf * vie)
+                if adke:
+                    A[i, dim] += m[j] * kc * (e[i] - e[j])
+            if j < n_real:
+                S[j] = max(S[j], sg)
+                mj_pf = m[i] * pf
+                A[j, 0] -= mj_pf * e0
+                vje = v[j, 0] * e0
+                if dim > 1:
+                    A[j, 1] -= mj_pf * e1
+                    vje += v[j, 1] * e1
+                if dim > 2:
+                    A[j, 2] -= mj_pf * e2
+                    vje += v[j, 2] * e2
+                if energy:
+                    A[j, dim] -= m[i] * (pfv - pf * vje)
+                    if adke:
+                        A[j, dim] += m[i] * kc * (e[j] - e[i])
         counts[i, 0] = n_pair
         counts[i, 1] = n_first
         counts[i, 2] = n_vzero
@@ -657,100 +701,27 @@ def _pair_pass(
         counts[i, 4] = n_vac
 
 
-@njit(cache=True)
-def _partners(start, nbr, dx, n_real, dim, out):
-    """out[k] = k where row i's entry k owns its pair (``_owner``), else the
-    owner entry in row j (-1 if the list lacks it).
-
-    One sweep over the rows in order, with a cursor per row: row i asks row
-    j < i for its entry of neighbour i, and as i grows those requests walk
-    row j in its own order (rows are sorted by neighbour index), so each row
-    is read once. A binary search per entry (``_partner``, kept for a
-    periodic self-image, j = i) took 118 ms per list on KH 200^2 (7M
-    entries), serially; this sweep takes 61 ms, and it is serial because row
-    j's cursor moves in row order.
-    """
-    cur = start[:n_real].copy()
-    for i in range(n_real):
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            if _owner(i, j, k, dx, dim):
-                out[k] = k
-                continue
-            if j == i:
-                out[k] = _partner(k, i, j, start, nbr, dx, dim)
-                continue
-            end = start[j + 1]
-            c = cur[j]
-            while c < end and nbr[c] < i:
-                c += 1
-            cur[j] = c
-            out[k] = _match_image(c, end, i, k, nbr, dx, dim)  # every image of i in row j
-
-
 # --------------------------------------------------------------------------------------
-# Pass 3: gather
+# Pass 3: the row blocks' sums
 # --------------------------------------------------------------------------------------
 
 
 @njit(cache=True, parallel=True)
-def _gather(
-    v, m, e, H, c, start, nbr, dx, r, n_real, dim, kk, beta, flux, partner, adke, energy,
-    a, dedt, missing, vsig,
-):
-    """a_i = -sum_j m_j P* F e_ij; de_i/dt = -sum_j m_j P* F (s_i v* - v_i . e_ij) (+ ADKE).
-
-    s_i = -1 where i is the pair's left particle (the owner), +1 where right;
-    partner[k] the owner entry of entry k's pair (``_partners``).
-    vsig: the time-step signal speed over the same pairs.
-    """
+def _reduce(acc, sig, c, n_real, dim, a, dedt, vsig):
+    """a, de/dt and the signal speed from the pair pass's row blocks, summed in block order."""
+    nb = acc.shape[0]
     for i in prange(n_real):
-        a0 = 0.0
-        a1 = 0.0
-        a2 = 0.0
-        du = 0.0
+        for d in range(dim):
+            t = 0.0
+            for b in range(nb):
+                t += acc[b, i, d]
+            a[i, d] = t
+        t = 0.0
         best = c[i]
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            rij = r[k]
-            if rij <= 0.0 or rij >= kk * max(H[i], H[j]):
-                continue  # the owner stored nothing for this pair
-            inv = 1.0 / rij
-            vr = 0.0
-            for d in range(dim):
-                vr += (v[i, d] - v[j, d]) * dx[k, d]
-            best = max(best, signal_term(vr * inv, c[i], c[j], beta))
-            kp = partner[k]
-            if kp == k:
-                s = -1.0
-            else:
-                s = 1.0
-                if kp < 0:
-                    missing[i] += 1
-                    continue
-            PF = flux[kp, 0]
-            mPF = m[j] * PF
-            e0 = dx[k, 0] * inv
-            a0 -= mPF * e0
-            vie = v[i, 0] * e0
-            if dim > 1:
-                e1 = dx[k, 1] * inv
-                a1 -= mPF * e1
-                vie += v[i, 1] * e1
-            if dim > 2:
-                e2 = dx[k, 2] * inv
-                a2 -= mPF * e2
-                vie += v[i, 2] * e2
-            if energy:
-                du -= m[j] * (s * flux[kp, 1] - PF * vie)
-                if adke:
-                    du += m[j] * flux[kp, 2] * (e[i] - e[j])
-        a[i, 0] = a0
-        if dim > 1:
-            a[i, 1] = a1
-        if dim > 2:
-            a[i, 2] = a2
-        dedt[i] = du
+        for b in range(nb):
+            t += acc[b, i, dim]
+            best = max(best, sig[b, i])
+        dedt[i] = t
         vsig[i] = best
 
 
@@ -834,45 +805,17 @@ def forces(sim, nl, params: Params, a, dedt, vsig) -> float:
     else:
         dcond_e = np.zeros(1)
     st = params.state
-    bufs = _list_buffers(st, nl, n, dim)
-    flux, partner = bufs
+    blocks, acc, sig = _block_buffers(st, n, dim)
     counts = np.zeros((n, 5), dtype=np.int64)
     # The pair pass's inputs: kept so that diagnostics can replay this pass
     # with its states stored (the run itself does not store them).
     inputs = (sim.ve, sim.me, sim.He, sim.rhoe, sim.Pe, sim.ce, g_rho_e, g_P_e, g_v_e, dcond_e,
               nl.start, nl.nbr, nl.dx, nl.r, n, dim, sim.kid, params.gamma, params.rsolver,
               params.tol, params.max_iter, params.v2, params.hg_factor, params.kk,
-              params.order, params.adke, params.c_iso, params.rho_ref)
-    _pair_pass(*inputs, flux, _NO_STATES, counts)
-    missing = np.zeros(n, dtype=np.int64)
-    _gather(
-        sim.ve,
-        sim.me,
-        sim.ee,
-        sim.He,
-        sim.ce,
-        nl.start,
-        nl.nbr,
-        nl.dx,
-        nl.r,
-        n,
-        dim,
-        params.kk,
-        params.beta,
-        flux,
-        partner,
-        params.adke,
-        sim.energy,
-        a,
-        dedt,
-        missing,
-        vsig,
-    )
-    if missing.any():
-        raise RuntimeError(
-            f"GSPH: {int(missing.sum())} neighbour entries without a partner "
-            "(the neighbour list is not symmetric)"
-        )
+              params.order, params.adke, params.c_iso, params.rho_ref, sim.ee, params.beta,
+              sim.energy, blocks, acc, sig)
+    _pair_pass(*inputs, _NO_FLUX, _NO_STATES, counts)
+    _reduce(acc, sig, sim.ce, n, dim, a, dedt, vsig)
     tot = counts.sum(axis=0)
     st["pairs"] += int(tot[0])
     st["first_order"] += int(tot[1])
@@ -881,43 +824,31 @@ def forces(sim, nl, params: Params, a, dedt, vsig) -> float:
     st["vacuum"] += int(tot[4])
     st["evaluations"] += 1
     st["last_inputs"] = inputs
-    st["last_pf"] = flux[:, 0]
     return np.inf
 
 
-# The pair pass's states argument when they are not wanted (the run's own passes).
+# The pair pass's flux and states arguments when they are not wanted (the run's own passes).
+_NO_FLUX = np.empty((0, 3))
 _NO_STATES = np.empty((0, 6))
+#: Row blocks of the pair pass, each with its own sums: a fixed number, not
+#: the thread count, so that a run's sums (and results) are the same on any
+#: number of threads; 8 keeps 2 to 8 threads busy, at 8 x n x (dim + 2)
+#: doubles of sums (10 MB on KH 200^2).
+N_BLOCKS = 8
 
 
-def _list_buffers(st: dict, nl, n: int, dim: int):
-    """(flux, partner) for this neighbour list, kept while the list is.
-
-    A kept list (Verlet skin) is the same object with the same entries: the
-    per-entry buffers are reused instead of allocated (fresh pages, touched
-    for the first time, every step), and each entry's partner (``_partners``)
-    is found once per list, not per step: refreshed dx stay exact negatives of
-    their partners' (x_i - x_j and x_j - x_i; periodic image shifts s and -s),
-    so every step would find the same partner.
-    """
-    if st.get("buffers_nl") is not nl:
-        npairs = nl.nbr.shape[0]
-        # Storage kept across lists too, grown by a quarter when short: fresh
-        # arrays of this size (4 x 3 MB on Gresho 64^2) cost a page fault per
-        # 4 kB at their first write, as neighbours.ListBuffers explains.
-        # flux holds an entry's (pf, pfv, kc) side by side: the gather reads
-        # them at the partner's entry, a far row for half the pairs, and one
-        # cache line there instead of three made that pass (and GSPH's step)
-        # faster on KH 200^2.
-        store = st.get("store")
-        if store is None or store[0].shape[0] < npairs:
-            cap = npairs + npairs // 4 + 64
-            store = (np.empty((cap, 3)), np.empty(cap, NBR))  # entry indices < 2^31 too
-            st["store"] = store
-        flux, partner = (b[:npairs] for b in store)
-        _partners(nl.start, nl.nbr, nl.dx, n, dim, partner)
-        st["buffers"] = (flux, partner)
-        st["buffers_nl"] = nl
-    return st["buffers"]
+def _block_buffers(st: dict, n: int, dim: int):
+    """(blocks, acc, sig): the row blocks' bounds and their sums' storage
+    (kept while n is). The blocks are equal numbers of rows, not of list
+    entries: a kept list (skin) and a fresh one hold the same pairs in the
+    same order, and bounds from the entries would differ between them and
+    change the sums' order."""
+    got = st.get("sums")
+    if got is None or got[1].shape[1:] != (n, dim + 1):
+        blocks = np.linspace(0, n, N_BLOCKS + 1).round().astype(np.int64)
+        got = (blocks, np.empty((N_BLOCKS, n, dim + 1)), np.empty((N_BLOCKS, n)))
+        st["sums"] = got
+    return got
 
 
 def after_drift(sim, params, dt) -> None:
@@ -957,7 +888,8 @@ def diagnostics(sim, params: Params) -> dict:
         flux = np.zeros((npairs, 3))  # _iterations skips entries with pf == 0
         states = np.empty((npairs, 6))
         pf = flux[:, 0]
-        _pair_pass(*inputs, flux, states,
+        blocks, acc, sig = inputs[-3:]
+        _pair_pass(*inputs[:-2], acc.copy(), sig.copy(), flux, states,
                    np.zeros((inputs[14], 5), dtype=np.int64))
         it = np.empty(npairs, dtype=np.int64)
         _iterations(states, pf, params.gamma, params.tol, params.max_iter, it)
