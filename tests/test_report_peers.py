@@ -7,6 +7,8 @@ import json
 import shutil
 from types import SimpleNamespace
 
+import pytest
+
 from psph_bench.report.studies import parity_pysph
 from tests.conftest import REPO
 
@@ -98,3 +100,26 @@ def test_scene_rows_of_pysph_runs_beside_the_quoted_anchor(tmp_path):
     assert "plateau ρ 14.21 (quoted 14.6)" in line and "make peers" in line
     none = tmp_path / "no"
     assert scene_peers.peer_rows(scenes.SCENES["noh"], scene_peers.peer_results(none), none) == ([], [])
+
+
+def test_paired_2d_timing_runs_pysphs_example_as_it_ships(monkeypatch, tmp_path):
+    """The 2D throughput pairs time PySPH's KH example itself (python -m, at its
+    own resolution), not the suite's wrapper script that the scene runs use
+    (which asks for --nx or --ic, and refused the pairs' command once)."""
+    import subprocess
+
+    from psph_bench.peers import codes, paired
+
+    seen = []
+
+    def fake_run(cmd, **kw):
+        seen.append(cmd)
+        return subprocess.CompletedProcess(cmd, 1, "", "stop here")
+
+    monkeypatch.setattr(paired.subprocess, "run", fake_run)
+    env = codes.Env(python="/nonexistent/python", version="1.0b2")
+    with pytest.raises(RuntimeError, match="stop here"):
+        paired.run_throughput_2d(env, tmp_path, "gsph", pairs=1, log=lambda *a: None)
+    (cmd,) = seen
+    assert cmd[1:3] == ["-m", codes.EXAMPLES["kh"]] and "--tf" in cmd
+    assert not any(str(codes.SCRIPTS["kh"]) == a for a in cmd)

@@ -146,9 +146,17 @@ def pysph_steps_and_n(final: Path) -> tuple[int, int]:
 
 
 def _pysph_command(run: PeerRun, env: Env, out_dir: Path) -> list[str]:
-    how = ([str(SCRIPTS[run.case]), "--example", EXAMPLES[run.case]] if run.case in SCRIPTS
-           else ["-m", EXAMPLES[run.case]])
-    return [env.python, *how, "--scheme", run.scheme, "-d", str(out_dir),
+    if run.case not in SCRIPTS:
+        return pysph_shipped_command(run, env, out_dir)
+    return [env.python, str(SCRIPTS[run.case]), "--example", EXAMPLES[run.case],
+            "--scheme", run.scheme, "-d", str(out_dir), "--pfreq", str(PFREQ), *run.args]
+
+
+def pysph_shipped_command(run: PeerRun, env: Env, out_dir: Path) -> list[str]:
+    """PySPH's example of ``run.case`` as it ships (``python -m``), never
+    through the suite's wrapper script (``SCRIPTS``): what the paired timings
+    run, at the example's own resolution."""
+    return [env.python, "-m", EXAMPLES[run.case], "--scheme", run.scheme, "-d", str(out_dir),
             "--pfreq", str(PFREQ), *run.args]
 
 

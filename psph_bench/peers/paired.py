@@ -26,8 +26,8 @@ from psph_bench.peers.codes import (
     PEERS_DIR,
     Env,
     PeerRun,
-    command,
     pysph_final_output,
+    pysph_shipped_command,
     pysph_steps_and_n,
     pysph_wall,
 )
@@ -97,7 +97,7 @@ def run_throughput(env: Env, root: Path, pairs: int = PAIRS, log=print) -> dict:
         shutil.rmtree(out_dir)
     out = {"pairs": rows, "median_ratio": statistics.median(r["ratio"] for r in rows),
            "suite_set": list(SUITE_SET), "suite_config": "configs/sod.yaml",
-           "pysph_command": " ".join(["python", *command(run, env, Path("OUT"))[1:]]),
+           "pysph_command": " ".join(["python", *pysph_shipped_command(run, env, Path("OUT"))[1:]]),
            "version": env.version, "n_particles": n,
            "steps": {"suite": suite_steps, "pysph": pysph_steps},
            "threads": s.get("threads")}
@@ -178,7 +178,7 @@ def throughput_2d(root: str | Path | None = None) -> dict:
 
 def pysph_timed(run: PeerRun, env: Env, out_dir: Path) -> tuple[float, int, int, Path]:
     """One PySPH run: (its solver seconds, steps, particles, final output)."""
-    proc = subprocess.run(command(run, env, out_dir), cwd=out_dir.parent, capture_output=True,
+    proc = subprocess.run(pysph_shipped_command(run, env, out_dir), cwd=out_dir.parent, capture_output=True,
                           text=True)
     if proc.returncode != 0:
         raise RuntimeError(f"PySPH failed in a throughput run: {proc.stderr[-300:]}")
@@ -241,7 +241,7 @@ def run_throughput_2d(env: Env, root: Path, scheme: str, pairs: int = PAIRS,
                            for k in variants},
            "suite_config": "configs/kelvin_helmholtz.yaml",
            "suite_set": {k: list(v) for k, v in sets.items()},
-           "pysph_command": " ".join(["python", *command(run, env, Path("OUT"))[1:]]),
+           "pysph_command": " ".join(["python", *pysph_shipped_command(run, env, Path("OUT"))[1:]]),
            "version": env.version,
            "n_particles": {"suite": last[first]["n_particles"], "pysph": n_pysph},
            "steps": {"suite": {k: last[k]["steps"] for k in variants},
