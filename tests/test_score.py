@@ -476,3 +476,26 @@ def test_every_peer_run_has_its_case_file_and_headline():
         assert r.case in driver.HEADLINE, r.name
         if r.start:
             assert r.case in codes.SCRIPTS and "--ic" in r.args, r.name
+
+
+def test_make_peers_succeeds_when_a_peer_crashes_on_its_own_set_up(monkeypatch, tmp_path,
+                                                                    capsys):
+    """A peer run that fails in the peer code (PySPH's GSPH Noh segfaults) is
+    a recorded finding: make peers exits 0 and names it; with no peer code
+    found at all it exits 1."""
+    import dataclasses
+
+    from psph_bench.peers import driver
+
+    fake = dataclasses.replace(driver.CODES["pysph"], version=lambda python: "1.0b2")
+    monkeypatch.setitem(driver.CODES, "pysph", fake)
+    recs = [{"code": "pysph", "case": "noh", "setting": "gsph", "status": "failed"},
+            {"code": "pysph", "case": "sod", "setting": "mpm", "status": "done",
+             "metrics": {"l1_rho": 0.01}, "wall_s": 1.0, "updates_per_s": 1.0}]
+    monkeypatch.setattr(driver, "run_all", lambda runs, envs, root, jobs: recs)
+    args = ["--results", str(tmp_path), "--code", "pysph", "--no-throughput"]
+    assert driver.main(args) == 0
+    assert "failed in the peer code itself" in capsys.readouterr().out
+    monkeypatch.setitem(driver.CODES, "pysph", dataclasses.replace(
+        fake, version=lambda python: (_ for _ in ()).throw(LookupError("no PySPH"))))
+    assert driver.main(args) == 1
