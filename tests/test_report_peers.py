@@ -63,6 +63,7 @@ def test_2d_throughput_table_from_the_pairs_or_says_how_to_get_it(tmp_path):
     x = parity_pysph.extra_peer_throughput_2d(SimpleNamespace(root=root))
     assert list(x.df["ratio (suite / PySPH)"]) == [6.0, 4.5]
     assert list(x.df["ratio >= 5"]) == ["met", "missed"]
+    assert list(x.df["each pair's ratio"]) == ["6", "4.5"]
     (base / "DONE").unlink()  # unfinished: not shown
     empty = parity_pysph.extra_peer_throughput_2d(SimpleNamespace(root=root))
     assert "make peers" in empty.notes[0] and empty.df.iloc[0].isna().all()

@@ -213,6 +213,8 @@ def extra_peer_throughput_2d(g: Gathered) -> Extra:
                 "PySPH us/particle-step": t["us_per_particle_step"]["pysph"],
                 "suite us/particle-step": t["us_per_particle_step"]["suite"][k],
                 "ratio (suite / PySPH)": ratio,
+                # Every pair's ratio, so the median's spread shows beside it.
+                "each pair's ratio": ", ".join(f"{r['ratio'][k]:.3g}" for r in t["pairs"]),
                 f"ratio >= {SPEED_BAR:g}": "met" if ratio >= SPEED_BAR else "missed",
                 "PySPH neighbours (n V H^d)": ngb["pysph"]["volume"],
                 "PySPH neighbours inside H": ngb["pysph"]["within"],
@@ -232,7 +234,8 @@ def extra_peer_throughput_2d(g: Gathered) -> Extra:
         "default uses eq. 11's sqrt(2) H force support, so it interacts about twice the "
         "pairs PySPH's GSPH does at the same neighbour count.",
         f"Issue #15 asks for at least {SPEED_BAR:g}x at a matched neighbour count "
-        "(results/peers/throughput_2d/<scheme>/throughput.json)."]
+        "(results/peers/throughput_2d/<scheme>/throughput.json); the verdict reads the "
+        "median of the pairs, whose spread (each pair's ratio) is this shared machine's."]
     return Extra("peer_throughput_2d", title, pd.DataFrame.from_records(recs), notes)
 
 
