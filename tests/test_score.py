@@ -417,7 +417,7 @@ def test_gresho_start_for_pysph_and_its_score(tmp_path):
     from psph_bench.peers.score import load_case, score_snapshot
 
     run = next(r for r in driver.RUNS if r.case == "gresho" and r.setting == "mpm_64")
-    driver.write_start(run, tmp_path / "ic.npz")
+    driver.write_start(driver.start_arrays(run), tmp_path / "ic.npz")
     d = np.load(tmp_path / "ic.npz")
     x = np.stack([d["x"], d["y"]], axis=1)
     assert x.shape == (4096, 2) and np.allclose(d["rho"], 1.0) and np.allclose(d["m"], 1 / 4096)
@@ -444,7 +444,7 @@ def test_a_peer_run_from_the_suites_start_is_keyed_by_the_starts_values(tmp_path
     r32, r64 = (next(r for r in driver.RUNS if r.case == "gresho" and r.setting == s)
                 for s in ("mpm_32", "mpm_64"))
     a = driver.start_arrays(r32)
-    driver.write_start(r32, tmp_path / "ic.npz")
+    driver.write_start(a, tmp_path / "ic.npz")
     back = np.load(tmp_path / "ic.npz")
     assert driver.start_sha256({k: back[k] for k in back.files}) == driver.start_sha256(a)
     spec = driver._spec(r32, env)

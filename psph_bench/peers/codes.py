@@ -145,19 +145,23 @@ def pysph_steps_and_n(final: Path) -> tuple[int, int]:
     return count, snap.n
 
 
+def _example_args(run: PeerRun, out_dir: Path) -> list[str]:
+    """The example's own options: scheme, output directory, dump cadence, the run's args."""
+    return ["--scheme", run.scheme, "-d", str(out_dir), "--pfreq", str(PFREQ), *run.args]
+
+
 def _pysph_command(run: PeerRun, env: Env, out_dir: Path) -> list[str]:
     if run.case not in SCRIPTS:
         return pysph_shipped_command(run, env, out_dir)
     return [env.python, str(SCRIPTS[run.case]), "--example", EXAMPLES[run.case],
-            "--scheme", run.scheme, "-d", str(out_dir), "--pfreq", str(PFREQ), *run.args]
+            *_example_args(run, out_dir)]
 
 
 def pysph_shipped_command(run: PeerRun, env: Env, out_dir: Path) -> list[str]:
     """PySPH's example of ``run.case`` as it ships (``python -m``), never
     through the suite's wrapper script (``SCRIPTS``): what the paired timings
     run, at the example's own resolution."""
-    return [env.python, "-m", EXAMPLES[run.case], "--scheme", run.scheme, "-d", str(out_dir),
-            "--pfreq", str(PFREQ), *run.args]
+    return [env.python, "-m", EXAMPLES[run.case], *_example_args(run, out_dir)]
 
 
 def _pysph_spec(run: PeerRun, env: Env) -> dict:

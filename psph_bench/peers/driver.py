@@ -189,7 +189,7 @@ def run_one(run: PeerRun, env: Env, root: Path, log=print) -> dict:
     out_dir = rd / "out"
     out_dir.mkdir(parents=True)
     if start is not None:
-        np.savez(rd / "ic.npz", **start)
+        write_start(start, rd / "ic.npz")
     cmd = command(run, env, out_dir)
     log(f"[peers] {run.name}: {' '.join(cmd[1:])}")
     t0 = time.perf_counter()
@@ -257,9 +257,9 @@ def start_sha256(arrays: dict[str, np.ndarray]) -> str:
     return h.hexdigest()
 
 
-def write_start(run: PeerRun, path: Path) -> None:
-    """``run``'s start (``start_arrays``) as the npz pysph_example.py --ic reads."""
-    np.savez(path, **start_arrays(run))
+def write_start(start: dict[str, np.ndarray], path: Path) -> None:
+    """A start (``start_arrays``) as the npz pysph_example.py --ic reads."""
+    np.savez(path, **start)
 
 
 def _failure(proc: subprocess.CompletedProcess) -> str:
