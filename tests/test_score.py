@@ -4,6 +4,7 @@ run's own metrics, and one exit-2 message for each bad input (issue 16)."""
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import h5py
@@ -453,6 +454,35 @@ def test_a_peer_run_from_the_suites_start_is_keyed_by_the_starts_values(tmp_path
     b = dict(a, x=a["x"] + 1e-15)  # one bit of one position
     assert driver.start_sha256(b) != driver.start_sha256(a)
     assert "start_sha256" not in driver._spec(driver.RUNS[0], env)  # PySPH's own start
+
+
+def test_pysph_at_another_kernel_factor_runs_through_its_wrapper(tmp_path):
+    """A run with a kernel_factor goes through pysph_kernel_factor.py (which
+    hands the rest to pysph_example.py), and its spec holds the factor and
+    that script's digest; a run without one keeps the spec it had before the
+    field existed, so the runs already on disk stay current."""
+    import hashlib
+
+    from psph_bench.peers import codes, driver
+
+    env = driver.Env(python="/nonexistent/python", version="1.0b2")
+    banded = [r for r in driver.RUNS if r.kernel_factor is not None]
+    assert sorted(r.kernel_factor for r in banded) == sorted(codes.SCENE_KERNEL_FACTORS * 2)
+    r = banded[0]
+    cmd = codes.command(r, env, tmp_path)
+    assert cmd[1:4] == [str(codes.KERNEL_FACTOR_SCRIPT), "--kernel-factor", repr(r.kernel_factor)]
+    assert cmd[4:6] == ["--example", codes.EXAMPLES["gresho"]] and "--alpha1" in cmd
+    spec = driver._spec(r, env)
+    assert spec["kernel_factor"] == r.kernel_factor
+    assert spec["kernel_factor_script_sha256"] == hashlib.sha256(
+        codes.KERNEL_FACTOR_SCRIPT.read_bytes()).hexdigest()
+    plain = next(x for x in driver.RUNS if x.setting == "mpm_a0.1_64")
+    assert "kernel_factor" not in driver._spec(plain, env)
+    assert "kernel_factor_script_sha256" not in driver._spec(plain, env)
+    assert codes.command(plain, env, tmp_path)[1] == str(codes.SCRIPT)
+    # PySPH's Gaussian reaches 3h: its KH example's K = 1.2 is 40.7 neighbours in 2D
+    assert codes.pysph_gaussian_neighbours(1.2, 2) == pytest.approx(math.pi * 3.6 ** 2)
+    assert codes.pysph_gaussian_neighbours(1.2, 1) == pytest.approx(7.2)
 
 
 def test_square_needs_the_cases_start_in_order():

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from psph_bench.config import REPO_ROOT
+from psph_bench.kernels import V_D
 from psph_bench.peers.readers import read
 
 PEERS_DIR = "peers"
@@ -41,6 +42,22 @@ SCRIPT = Path(__file__).with_name("pysph_example.py")
 #: PySPH's environment lacks: solved as it ships, without that.
 SOLVE_ONLY = Path(__file__).with_name("pysph_solve_only.py")
 SCRIPTS = {"kh": SCRIPT, "gresho": SCRIPT, "square": SCRIPT, "tg": SOLVE_ONLY}
+#: ... and the one that runs ``SCRIPT`` with PySPH's MPM at another
+#: kernel_factor (``PeerRun.kernel_factor``).
+KERNEL_FACTOR_SCRIPT = Path(__file__).with_name("pysph_kernel_factor.py")
+#: The kernel_factor PySPH's KH example gives its MPM (h = K (m/rho)^(1/d)),
+#: and those ``make peers`` also runs Gresho 64^2 and KH 100^2 at, to see how
+#: far their metrics move with h alone.
+PYSPH_KERNEL_FACTOR = 1.2
+SCENE_KERNEL_FACTORS = (1.18, 1.19, 1.21, 1.22)
+
+
+def pysph_gaussian_neighbours(kernel_factor: float, dim: int) -> float:
+    """The suite's neighbour count (n V_d H^d) of PySPH's Gaussian, which
+    reaches 3h, at h = kernel_factor times the spacing: 40.7 in 2D at 1.2."""
+    return V_D[dim] * (3.0 * kernel_factor) ** dim
+
+
 #: A PySPH output every this many steps would only cost disk: the final one
 #: counts (a run that needs a series, KH's, asks for its own --pfreq).
 PFREQ = 10**7
@@ -63,6 +80,9 @@ class PeerRun:
     #: (written to ic.npz in the run directory; its args name it): a scene
     #: the code does not ship, Gresho's. Empty: the code's own set-up.
     start: tuple[str, ...] = ()
+    #: PySPH's MPM kernel_factor (h over (m/rho)^(1/d)) in place of the one
+    #: its example sets, through ``KERNEL_FACTOR_SCRIPT``; None: the example's.
+    kernel_factor: float | None = None
 
     @property
     def name(self) -> str:
@@ -153,8 +173,12 @@ def _example_args(run: PeerRun, out_dir: Path) -> list[str]:
 def _pysph_command(run: PeerRun, env: Env, out_dir: Path) -> list[str]:
     if run.case not in SCRIPTS:
         return pysph_shipped_command(run, env, out_dir)
-    return [env.python, str(SCRIPTS[run.case]), "--example", EXAMPLES[run.case],
-            *_example_args(run, out_dir)]
+    script = [str(SCRIPTS[run.case])]
+    if run.kernel_factor is not None:
+        if SCRIPTS[run.case] != SCRIPT:
+            raise ValueError(f"{run.name}: a kernel_factor needs {SCRIPT.name}")
+        script = [str(KERNEL_FACTOR_SCRIPT), "--kernel-factor", repr(run.kernel_factor)]
+    return [env.python, *script, "--example", EXAMPLES[run.case], *_example_args(run, out_dir)]
 
 
 def pysph_shipped_command(run: PeerRun, env: Env, out_dir: Path) -> list[str]:
@@ -168,6 +192,9 @@ def _pysph_spec(run: PeerRun, env: Env) -> dict:
     spec = {"pysph_version": env.version, "example": EXAMPLES[run.case]}
     if run.case in SCRIPTS:
         spec["script_sha256"] = hashlib.sha256(SCRIPTS[run.case].read_bytes()).hexdigest()
+    if run.kernel_factor is not None:
+        spec["kernel_factor_script_sha256"] = hashlib.sha256(
+            KERNEL_FACTOR_SCRIPT.read_bytes()).hexdigest()
     return spec
 
 

@@ -62,7 +62,7 @@ from psph_bench import config as config_mod
 from psph_bench import io
 from psph_bench.cases import CASES
 from psph_bench.config import CONFIG_DIR, REPO_ROOT
-from psph_bench.peers.codes import CODES, PEERS_DIR, Env, PeerRun, command
+from psph_bench.peers.codes import CODES, PEERS_DIR, SCENE_KERNEL_FACTORS, Env, PeerRun, command
 from psph_bench.peers.paired import (
     KH_SCHEMES,
     PAIRS,
@@ -124,6 +124,12 @@ RUNS = (
     PeerRun("kh", "mpm", "mpm_a0.1_nx100", None,
             ("--nx", "100", "--tf", "1.5", "--pfreq", "10", "--alpha1", "0.1"),
             label="MPM at alpha1 >= 0.1, 100^2"),
+    # ... and at kernel factors around the example's 1.2 (the scenes' h
+    # study: how much the growth rate moves with h alone).
+    *(PeerRun("kh", "mpm", f"mpm_a0.1_nx100_k{k}", None,
+              ("--nx", "100", "--tf", "1.5", "--pfreq", "10", "--alpha1", "0.1"),
+              label=f"MPM at alpha1 >= 0.1, 100^2, kernel_factor {k}", kernel_factor=k)
+      for k in SCENE_KERNEL_FACTORS),
     # Gresho: PySPH ships no example, so its KH example's periodic box and
     # schemes (their constants as they ship) start from the suite's own
     # lattice (ic.npz) at the anchors' counts (the ladder's 32^2, 64^2,
@@ -141,6 +147,14 @@ RUNS = (
             label="MPM at alpha1 >= 0.1, 64^2", start=("particles.n=4096",)),
     PeerRun("gresho", "gsph", "gsph_64", 1e-3, ("--ic", "ic.npz", "--tf", "1"),
             label="GSPH (the KH example's, dt = 1e-3), 64^2", start=("particles.n=4096",)),
+    # ... and MPM at alpha1 >= 0.1, 64^2, at kernel factors around the
+    # example's 1.2 (neighbour counts pi (3K)^2 = 39.4 to 42.1): how much L1
+    # moves with h alone, beside the suite's runs at the same counts.
+    *(PeerRun("gresho", "mpm", f"mpm_a0.1_64_k{k}", None,
+              ("--ic", "ic.npz", "--tf", "1", "--alpha1", "0.1"),
+              label=f"MPM at alpha1 >= 0.1, 64^2, kernel_factor {k}",
+              start=("particles.n=4096",), kernel_factor=k)
+      for k in SCENE_KERNEL_FACTORS),
     # The pressure-equilibrium square: PySPH's hydrostatic box is another
     # set-up (gamma 1.5, P = 1, unequal masses), so its schemes (MPM without
     # viscosity, GSPH) start from the suite's own 7168-particle square, to t = 3.
@@ -163,7 +177,10 @@ def _spec(run: PeerRun, env: Env, start: dict | None = None) -> dict:
     """What makes ``run``'s cached result current; ``start``: its
     ``start_arrays`` where it begins from the suite's start (made here if
     not given)."""
-    spec = {**asdict(run), **CODES[run.code].spec(run, env),
+    fields = asdict(run)
+    if fields["kernel_factor"] is None:  # the example's own: as specs were before the field
+        del fields["kernel_factor"]
+    spec = {**fields, **CODES[run.code].spec(run, env),
             "case_file": str(CASE_FILES[run.case].relative_to(REPO_ROOT))}
     if run.start:  # the start's values, not only the overrides that made it
         spec["start_sha256"] = start_sha256(start if start is not None else start_arrays(run))

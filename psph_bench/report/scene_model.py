@@ -16,6 +16,7 @@ import math
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 
+from psph_bench.peers.codes import PYSPH_KERNEL_FACTOR, pysph_gaussian_neighbours
 from psph_bench.report.gathering import Entry, Gathered
 from psph_bench.report.model import extra_fmt
 from psph_bench.report.plan import RunSpec
@@ -47,13 +48,22 @@ VARIANTS = (
 #: physical viscosity alone, where the flow has one (Taylor-Green), to
 #: separate the artificial viscosity's dissipation from the rest.
 MPM_NO_AV = Variant("mpm_a0", "mpm", "MPM, α = 0 (physical viscosity only)", ("mpm.alpha=0",))
+def neighbours_text(n: float) -> str:
+    """A neighbour count as a ``--set`` value: six digits (PySPH's 40.7150... as 40.715)."""
+    return f"{n:.6g}"
+
+
 #: Another (Gresho, Kelvin-Helmholtz): the Morris-Monaghan switch with the
-#: kernel PySPH's MPM runs use (a Gaussian cut at 3h), at the same neighbour
-#: count, so a gap to PySPH's "alpha >= 0.1" anchor can be split into the
-#: kernel's share and the rest.
-MPM_MM_GAUSSIAN = Variant("mpm_mm_gauss", "mpm", "MPM, Morris–Monaghan switch, Gaussian kernel "
-                          "(PySPH's)", ("mpm.switch=morris_monaghan", "kernel=gaussian"),
-                          short="MPM, M–M switch, Gaussian")
+#: kernel PySPH's MPM runs use (a Gaussian cut at 3h) at PySPH's own h (its
+#: KH example's kernel_factor 1.2: n pi H^2 = pi 3.6^2 = 40.7 neighbours; the
+#: variant ran at the schemes' 40 before 2026-12-24, h 0.9 % short of
+#: PySPH's), so a gap to PySPH's "alpha >= 0.1" anchor can be split into the
+#: kernel's share and the rest. How much one h decides is the gresho_h study's.
+MPM_MM_GAUSSIAN = Variant(
+    "mpm_mm_gauss", "mpm", "MPM, Morris–Monaghan switch, Gaussian kernel at PySPH's h",
+    ("mpm.switch=morris_monaghan", "kernel=gaussian", "neighbours.mpm=" + neighbours_text(
+        pysph_gaussian_neighbours(PYSPH_KERNEL_FACTOR, 2))),
+    short="MPM, M–M switch, Gaussian")
 VARIANT = {v.key: v for v in (*VARIANTS, MPM_NO_AV, MPM_MM_GAUSSIAN)}
 #: The variant drawn for each scheme in a scene's figure.
 DEFAULTS = ("mpm", "gsph", "psph")

@@ -20,6 +20,7 @@ from psph_bench.report.studies import (
     figure1_potential,
     neighbours_fine,
     parity_pysph,
+    pysph_h,
     scene_neighbours,
     scene_tradeoff,
     scenes,
@@ -51,6 +52,7 @@ STUDIES: list[Study] = [
     scenes.study("sedov"),  # extra_scene_sedov
     scenes.study("noh"),  # extra_scene_noh
     scenes.study("taylor_green"),  # extra_scene_taylor_green
+    pysph_h.STUDY,  # extra_h_<scene>: Gresho and KH against h, the suite and PySPH (--full)
     cost.STUDY,  # extra_cost
     tradeoff.STUDY,  # speed-accuracy trade-off (--full)
     throughput.STUDY,  # make bench's throughput and scene cost
