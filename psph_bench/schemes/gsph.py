@@ -535,170 +535,223 @@ def _pair_pass(
         iskp[j] = isk[j] ** (dim + 1)
         vol[j] = 1.0 / rho[j]
     for b in prange(blocks.shape[0] - 1):
-      A = acc[b]
-      S = sig[b]
-      for q in range(n_real):
-        for d in range(dim + 1):
-            A[q, d] = 0.0
-        S[q] = 0.0
-      for i in range(blocks[b], blocks[b + 1]):
-        n_pair = 0
-        n_first = 0
-        n_vzero = 0
-        n_lim = 0
-        n_vac = 0
-        # Entries of neighbours below i never own their pair, and come first
-        # (a row is sorted by neighbour index): start at the first j >= i.
-        lo = start[i]
-        hi = start[i + 1]
-        while lo < hi:
-            mid = (lo + hi) // 2
-            if nbr[mid] < i:
-                lo = mid + 1
-            else:
-                hi = mid
-        for k in range(lo, start[i + 1]):
-            j = nbr[k]
-            if not _owner(i, j, k, dx, dim):
-                continue  # the pair's owner entry gives both particles its terms
-            if wflux:
-                flux[k, 0] = 0.0
-                flux[k, 1] = 0.0
-                flux[k, 2] = 0.0
-            rij = r[k]
-            HL = H[i]
-            HR = H[j]
-            if rij <= 0.0 or rij >= kk * max(HL, HR):
-                continue
-            n_pair += 1
-            inv = -1.0 / rij  # e from left (i) to right (j): -dx/r
-            e0 = dx[k, 0] * inv
-            e1 = dx[k, 1] * inv if dim > 1 else 0.0
-            e2 = dx[k, 2] * inv if dim > 2 else 0.0
-            rhoL = rho[i]
-            rhoR = rho[j]
-            uL = _dot_e(v, i, e0, e1, e2, dim)
-            uR = _dot_e(v, j, e0, e1, e2, dim)
-            PL = P[i]
-            PR = P[j]
-            if order == 2:
-                if min(c[i], c[j]) < 3.0 * (uL - uR):
-                    n_first += 1  # a shock between them: first order
+        A = acc[b]
+        S = sig[b]
+        for q in range(n_real):
+            for d in range(dim + 1):
+                A[q, d] = 0.0
+            S[q] = 0.0
+        for i in range(blocks[b], blocks[b + 1]):
+            n_pair = 0
+            n_first = 0
+            n_vzero = 0
+            n_lim = 0
+            n_vac = 0
+            # Entries of neighbours below i never own their pair, and come first
+            # (a row is sorted by neighbour index): start at the first j >= i.
+            lo = start[i]
+            hi = start[i + 1]
+            while lo < hi:
+                mid = (lo + hi) // 2
+                if nbr[mid] < i:
+                    lo = mid + 1
                 else:
-                    half = 0.5 * rij
-                    lim = False
-                    sL = _ete(g_v, i, e0, e1, e2, dim)
-                    sR = _ete(g_v, j, e0, e1, e2, dim)
-                    if sL * sR < 0.0:
-                        n_vzero += 1
+                    hi = mid
+            # Row i's values, and its sums, in locals for the whole row: the
+            # loop writes into A, which the compiler cannot tell apart from
+            # the arrays it reads, so it would load them again (and load and
+            # store A[i] and S[i]) at every pair. Only earlier rows add into
+            # A[i] (a row owns pairs with j >= i), so A[i] is read once here
+            # and written once after the row; a periodic self-image (j == i)
+            # adds its j-side terms into the same locals. The additions are
+            # those of every term through A, in the same order: the same bits.
+            Hi = H[i]
+            ci = c[i]
+            mi = m[i]
+            rhoi = rho[i]
+            Pi = P[i]
+            voli = vol[i]
+            iski = isk[i]
+            iskpi = iskp[i]
+            vi0 = v[i, 0]
+            vi1 = v[i, 1] if dim > 1 else 0.0
+            vi2 = v[i, 2] if dim > 2 else 0.0
+            ai0 = A[i, 0]
+            ai1 = A[i, 1] if dim > 1 else 0.0
+            ai2 = A[i, 2] if dim > 2 else 0.0
+            aie = A[i, dim]
+            si = S[i]
+            for k in range(lo, start[i + 1]):
+                j = nbr[k]
+                if not _owner(i, j, k, dx, dim):
+                    continue  # the pair's owner entry gives both particles its terms
+                if wflux:
+                    flux[k, 0] = 0.0
+                    flux[k, 1] = 0.0
+                    flux[k, 2] = 0.0
+                rij = r[k]
+                HL = Hi
+                HR = H[j]
+                if rij <= 0.0 or rij >= kk * max(HL, HR):
+                    continue
+                n_pair += 1
+                inv = -1.0 / rij  # e from left (i) to right (j): -dx/r
+                e0 = dx[k, 0] * inv
+                e1 = dx[k, 1] * inv if dim > 1 else 0.0
+                e2 = dx[k, 2] * inv if dim > 2 else 0.0
+                rhoL = rhoi
+                rhoR = rho[j]
+                uL = vi0 * e0
+                if dim > 1:
+                    uL += vi1 * e1
+                if dim > 2:
+                    uL += vi2 * e2
+                uR = _dot_e(v, j, e0, e1, e2, dim)
+                PL = Pi
+                PR = P[j]
+                if order == 2:
+                    if min(ci, c[j]) < 3.0 * (uL - uR):
+                        n_first += 1  # a shock between them: first order
                     else:
-                        uLs = uL + sL * half
-                        uRs = uR - sR * half
-                        if _in_range(uLs, uL, uR) and _in_range(uRs, uL, uR):
-                            uL = uLs
-                            uR = uRs
+                        half = 0.5 * rij
+                        lim = False
+                        sL = _ete(g_v, i, e0, e1, e2, dim)
+                        sR = _ete(g_v, j, e0, e1, e2, dim)
+                        if sL * sR < 0.0:
+                            n_vzero += 1
+                        else:
+                            uLs = uL + sL * half
+                            uRs = uR - sR * half
+                            if _in_range(uLs, uL, uR) and _in_range(uRs, uL, uR):
+                                uL = uLs
+                                uR = uRs
+                            else:
+                                lim = True
+                        rLs = rhoL + _dot_e(g_rho, i, e0, e1, e2, dim) * half
+                        rRs = rhoR - _dot_e(g_rho, j, e0, e1, e2, dim) * half
+                        pLs = PL + _dot_e(g_P, i, e0, e1, e2, dim) * half
+                        pRs = PR - _dot_e(g_P, j, e0, e1, e2, dim) * half
+                        if _in_range(rLs, rhoL, rhoR) and _in_range(rRs, rhoL, rhoR):
+                            rhoL = rLs
+                            rhoR = rRs
                         else:
                             lim = True
-                    rLs = rhoL + _dot_e(g_rho, i, e0, e1, e2, dim) * half
-                    rRs = rhoR - _dot_e(g_rho, j, e0, e1, e2, dim) * half
-                    pLs = PL + _dot_e(g_P, i, e0, e1, e2, dim) * half
-                    pRs = PR - _dot_e(g_P, j, e0, e1, e2, dim) * half
-                    if _in_range(rLs, rhoL, rhoR) and _in_range(rRs, rhoL, rhoR):
-                        rhoL = rLs
-                        rhoR = rRs
-                    else:
-                        lim = True
-                    if _in_range(pLs, PL, PR) and _in_range(pRs, PL, PR):
-                        PL = pLs
-                        PR = pRs
-                    else:
-                        lim = True
-                    if lim:
-                        n_lim += 1
-            if rsolver == 0:
-                ps, us = star_pu(rhoL, uL, PL, rhoR, uR, PR, gamma, tol, max_iter)
-            elif rsolver == 1:
-                ps, us = hllc_pu(rhoL, uL, PL, rhoR, uR, PR, gamma)
-            else:  # ISOTHERMAL: P may be negative; no vacuum forms
-                rs, us = star_isothermal(rhoL, uL, rhoR, uR, c_iso, tol, max_iter)
-                ps = c_iso * c_iso * (rs - rho_ref)
-            if ps == 0.0 and rsolver != ISOTHERMAL:
-                n_vac += 1
-            if store:
-                states[k, 0] = rhoL
-                states[k, 1] = uL
-                states[k, 2] = PL
-                states[k, 3] = rhoR
-                states[k, 4] = uR
-                states[k, 5] = PR
-            # V2 interpolation of 1/rho (unreconstructed particle densities)
-            VL = vol[i]
-            VR = vol[j]
-            VpL = 0.0
-            VpR = 0.0
-            if v2 == 2:
-                VpL = -_dot_e(g_rho, i, e0, e1, e2, dim) * VL * VL
-                VpR = -_dot_e(g_rho, j, e0, e1, e2, dim) * VR * VR
-            if v2 == 0:  # delta: each kernel carries its own particle's 1/rho^2
-                V2R = VR * VR
-                V2L = VL * VL
-            else:
-                V2R = _v2(v2, hg_factor * HR, VL, VR, VpL, VpR, rij)
-                V2L = _v2(v2, hg_factor * HL, VL, VR, VpL, VpR, rij)
-            F = (V2R * dw_q(rij * isk[j], dim, kid) * iskp[j]
-                 + V2L * dw_q(rij * isk[i], dim, kid) * iskp[i])
-            pf = ps * F
-            pfv = ps * F * us
-            kc = 0.0
-            if adke:
-                Fbar = 0.5 * (
-                    dw_q(rij / HL, dim, kid) / HL ** (dim + 1)
-                    + dw_q(rij / HR, dim, kid) / HR ** (dim + 1)
-                )
-                kc = (dcond[i] + dcond[j]) * Fbar / (0.5 * (rho[i] + rho[j]) * rij)
-            if wflux:
-                flux[k, 0] = pf
-                flux[k, 1] = pfv
-                flux[k, 2] = kc
-            # Both particles' terms (e0, e1, e2 point from i to j).
-            vr = 0.0
-            for d in range(dim):
-                vr += (v[i, d] - v[j, d]) * dx[k, d]
-            sg = signal_term(vr * -inv, c[i], c[j], beta)
-            S[i] = max(S[i], sg)
-            mi_pf = m[j] * pf
-            A[i, 0] += mi_pf * e0
-            vie = v[i, 0] * e0
-            if dim > 1:
-                A[i, 1] += mi_pf * e1
-                vie += v[i, 1] * e1
-            if dim > 2:
-                A[i, 2] += mi_pf * e2
-                vie += v[i, 2] * e2
-            if energy:
-                A[i, dim] += m[j] * (pfv - pf * vie)
+                        if _in_range(pLs, PL, PR) and _in_range(pRs, PL, PR):
+                            PL = pLs
+                            PR = pRs
+                        else:
+                            lim = True
+                        if lim:
+                            n_lim += 1
+                if rsolver == 0:
+                    ps, us = star_pu(rhoL, uL, PL, rhoR, uR, PR, gamma, tol, max_iter)
+                elif rsolver == 1:
+                    ps, us = hllc_pu(rhoL, uL, PL, rhoR, uR, PR, gamma)
+                else:  # ISOTHERMAL: P may be negative; no vacuum forms
+                    rs, us = star_isothermal(rhoL, uL, rhoR, uR, c_iso, tol, max_iter)
+                    ps = c_iso * c_iso * (rs - rho_ref)
+                if ps == 0.0 and rsolver != ISOTHERMAL:
+                    n_vac += 1
+                if store:
+                    states[k, 0] = rhoL
+                    states[k, 1] = uL
+                    states[k, 2] = PL
+                    states[k, 3] = rhoR
+                    states[k, 4] = uR
+                    states[k, 5] = PR
+                # V2 interpolation of 1/rho (unreconstructed particle densities)
+                VL = voli
+                VR = vol[j]
+                VpL = 0.0
+                VpR = 0.0
+                if v2 == 2:
+                    VpL = -_dot_e(g_rho, i, e0, e1, e2, dim) * VL * VL
+                    VpR = -_dot_e(g_rho, j, e0, e1, e2, dim) * VR * VR
+                if v2 == 0:  # delta: each kernel carries its own particle's 1/rho^2
+                    V2R = VR * VR
+                    V2L = VL * VL
+                else:
+                    V2R = _v2(v2, hg_factor * HR, VL, VR, VpL, VpR, rij)
+                    V2L = _v2(v2, hg_factor * HL, VL, VR, VpL, VpR, rij)
+                F = (V2R * dw_q(rij * isk[j], dim, kid) * iskp[j]
+                     + V2L * dw_q(rij * iski, dim, kid) * iskpi)
+                pf = ps * F
+                pfv = ps * F * us
+                kc = 0.0
                 if adke:
-                    A[i, dim] += m[j] * kc * (e[i] - e[j])
-            if j < n_real:
-                S[j] = max(S[j], sg)
-                mj_pf = m[i] * pf
-                A[j, 0] -= mj_pf * e0
-                vje = v[j, 0] * e0
+                    Fbar = 0.5 * (
+                        dw_q(rij / HL, dim, kid) / HL ** (dim + 1)
+                        + dw_q(rij / HR, dim, kid) / HR ** (dim + 1)
+                    )
+                    kc = (dcond[i] + dcond[j]) * Fbar / (0.5 * (rho[i] + rho[j]) * rij)
+                if wflux:
+                    flux[k, 0] = pf
+                    flux[k, 1] = pfv
+                    flux[k, 2] = kc
+                # Both particles' terms (e0, e1, e2 point from i to j).
+                vr = 0.0
+                vr += (vi0 - v[j, 0]) * dx[k, 0]
                 if dim > 1:
-                    A[j, 1] -= mj_pf * e1
-                    vje += v[j, 1] * e1
+                    vr += (vi1 - v[j, 1]) * dx[k, 1]
                 if dim > 2:
-                    A[j, 2] -= mj_pf * e2
-                    vje += v[j, 2] * e2
+                    vr += (vi2 - v[j, 2]) * dx[k, 2]
+                sg = signal_term(vr * -inv, ci, c[j], beta)
+                si = max(si, sg)
+                mi_pf = m[j] * pf
+                ai0 += mi_pf * e0
+                vie = vi0 * e0
+                if dim > 1:
+                    ai1 += mi_pf * e1
+                    vie += vi1 * e1
+                if dim > 2:
+                    ai2 += mi_pf * e2
+                    vie += vi2 * e2
                 if energy:
-                    A[j, dim] -= m[i] * (pfv - pf * vje)
+                    aie += m[j] * (pfv - pf * vie)
                     if adke:
-                        A[j, dim] += m[i] * kc * (e[j] - e[i])
-        counts[i, 0] = n_pair
-        counts[i, 1] = n_first
-        counts[i, 2] = n_vzero
-        counts[i, 3] = n_lim
-        counts[i, 4] = n_vac
+                        aie += m[j] * kc * (e[i] - e[j])
+                if j == i:  # a periodic self-image: its j side is row i's too
+                    si = max(si, sg)
+                    mj_pf = mi * pf
+                    ai0 -= mj_pf * e0
+                    vje = vi0 * e0
+                    if dim > 1:
+                        ai1 -= mj_pf * e1
+                        vje += vi1 * e1
+                    if dim > 2:
+                        ai2 -= mj_pf * e2
+                        vje += vi2 * e2
+                    if energy:
+                        aie -= mi * (pfv - pf * vje)
+                        if adke:
+                            aie += mi * kc * (e[j] - e[i])
+                elif j < n_real:
+                    S[j] = max(S[j], sg)
+                    mj_pf = mi * pf
+                    A[j, 0] -= mj_pf * e0
+                    vje = v[j, 0] * e0
+                    if dim > 1:
+                        A[j, 1] -= mj_pf * e1
+                        vje += v[j, 1] * e1
+                    if dim > 2:
+                        A[j, 2] -= mj_pf * e2
+                        vje += v[j, 2] * e2
+                    if energy:
+                        A[j, dim] -= mi * (pfv - pf * vje)
+                        if adke:
+                            A[j, dim] += mi * kc * (e[j] - e[i])
+            A[i, 0] = ai0
+            if dim > 1:
+                A[i, 1] = ai1
+            if dim > 2:
+                A[i, 2] = ai2
+            A[i, dim] = aie
+            S[i] = si
+            counts[i, 0] = n_pair
+            counts[i, 1] = n_first
+            counts[i, 2] = n_vzero
+            counts[i, 3] = n_lim
+            counts[i, 4] = n_vac
 
 
 # --------------------------------------------------------------------------------------
