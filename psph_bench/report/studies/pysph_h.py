@@ -40,7 +40,7 @@ from psph_bench.peers.codes import (
 from psph_bench.report.gathering import path_under, summary_relpath
 from psph_bench.report.model import Extra, extra_fmt
 from psph_bench.report.plan import RunSpec
-from psph_bench.report.scene_model import MPM_MM_GAUSSIAN, neighbours_text
+from psph_bench.report.scene_model import MPM_MM_GAUSSIAN, neighbours_text, value_of
 from psph_bench.report.scene_peers import peer_results
 from psph_bench.report.studies.scenes import SCENES, scene_runs
 from psph_bench.report.study import Build, Study
@@ -103,14 +103,6 @@ def _peer_setting(band: Band, k: float) -> str:
     return band.peer + ("" if k == PYSPH_KERNEL_FACTOR else f"_k{k}")
 
 
-def _value(v) -> float | None:
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        return None
-    return f if math.isfinite(f) else None
-
-
 def frame(b: Build, band: Band, done: dict) -> pd.DataFrame | None:
     """One row per kernel factor: each series' value and status, and where it is on disk."""
     runs = {spec.side[1:]: b.g.entries[spec.id].summary for spec in b.g.plan.runs
@@ -123,11 +115,11 @@ def frame(b: Build, band: Band, done: dict) -> pd.DataFrame | None:
         for kernel, name in KERNELS.items():
             s = runs.get((kernel, k))
             rec[f"suite {name} {band.label}"] = (
-                _value((s.get("metrics") or {}).get(band.metric)) if s else None)
+                value_of((s.get("metrics") or {}).get(band.metric)) if s else None)
             rec[f"suite {name} status"] = s["status"] if s else "not run"
         r = done.get(_peer_setting(band, k))
         ok = r is not None and r["status"] == "done"
-        rec[f"PySPH {band.label}"] = _value((r.get("metrics") or {}).get(band.metric)) if ok else None
+        rec[f"PySPH {band.label}"] = value_of((r.get("metrics") or {}).get(band.metric)) if ok else None
         rec["PySPH status"] = ("peer run" if ok else
                                "not run (make peers)" if r is None else f"peer run {r['status']}")
         g, p = rec[f"suite Gaussian {band.label}"], rec[f"PySPH {band.label}"]
@@ -140,7 +132,7 @@ def frame(b: Build, band: Band, done: dict) -> pd.DataFrame | None:
 
 
 def _span(col: pd.Series) -> tuple[float, float, float] | None:
-    vals = [v for v in map(_value, col) if v is not None]
+    vals = [v for v in map(value_of, col) if v is not None]
     if len(vals) < 2:
         return None
     return min(vals), statistics.median(vals), max(vals)
@@ -169,7 +161,7 @@ def notes_and_verdict(band: Band, df: pd.DataFrame) -> tuple[list[str], str]:
              f"{m} spans: " + "; ".join(_span_text(n, s) for n, s in spans.items() if s) + "."]
     best = {}
     for name in ("the suite's Gaussian", "PySPH"):
-        col = df[cols[name]].map(_value).astype(float)
+        col = df[cols[name]].map(value_of).astype(float)
         if col.notna().any():
             best[name] = df.loc[col.idxmin() if band.better == "lower" else col.idxmax(), "K"]
     if len(best) == 2 and len(set(best.values())) == 1:
@@ -177,7 +169,7 @@ def notes_and_verdict(band: Band, df: pd.DataFrame) -> tuple[list[str], str]:
                      "a feature of that h on this lattice, which the two codes share, not of "
                      "either scheme.")
     at = df[df["K"] == PYSPH_KERNEL_FACTOR].iloc[0]
-    g, p = _value(at[cols["the suite's Gaussian"]]), _value(at[cols["PySPH"]])
+    g, p = value_of(at[cols["the suite's Gaussian"]]), value_of(at[cols["PySPH"]])
     verdict = ""
     if g is not None:
         verdict = (f"{band.title}, MPM with PySPH's kernel at PySPH's own h (K = "
