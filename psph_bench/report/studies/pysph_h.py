@@ -166,8 +166,8 @@ def notes_and_verdict(band: Band, df: pd.DataFrame) -> tuple[list[str], str]:
             best[name] = df.loc[col.idxmin() if band.better == "lower" else col.idxmax(), "K"]
     if len(best) == 2 and len(set(best.values())) == 1:
         notes.append(f"Both codes' best {m} in the band is at the same K = {best['PySPH']:g}: "
-                     "a feature of that h on this lattice, which the two codes share, not of "
-                     "either scheme.")
+                     "a feature of that h (the lattice against the kernel's edge), which the two codes "
+                     "share, not of either scheme.")
     at = df[df["K"] == PYSPH_KERNEL_FACTOR].iloc[0]
     g, p = value_of(at[cols["the suite's Gaussian"]]), value_of(at[cols["PySPH"]])
     verdict = ""
