@@ -296,3 +296,27 @@ def test_pysph_run_here_joins_the_table_ladder_and_glance(tmp_path):
     # both GSPH settings at 64^2 (1.0 * 4096^-0.3 and HLLC's) are above 0.01: missed
     assert "Against PySPH run here (`make peers`): 0 as accurate or more, 2 less accurate" \
         in glance
+
+
+def test_a_full_build_removes_the_outputs_no_study_writes(tmp_path):
+    """A renamed or removed study's tables and figures do not stay beside the
+    current ones: a full build (which writes every file a default build does,
+    and more) removes what it did not write, except make bench's scene cost
+    table; a default build removes nothing."""
+    from psph_bench.report.build import build_report
+
+    root = tmp_path / "results"
+    plan = _tree(root, full=True)
+    full_files, _ = render(gather(plan, root, full=True))
+    default_files, _ = render(gather(plan, root, full=False))
+    assert set(default_files) <= set(full_files)
+    for rel in ("tables/extra_gone.md", "figures/fig_gone.png", "tables/scene_cost.csv"):
+        (root / rel).parent.mkdir(parents=True, exist_ok=True)
+        (root / rel).write_text("old")
+    assert build_report(root, full=False, plan=plan, quiet=True) == []
+    assert (root / "tables/extra_gone.md").exists() and (root / "figures/fig_gone.png").exists()
+    assert build_report(root, full=True, plan=plan, quiet=True) == []
+    assert not (root / "tables/extra_gone.md").exists()
+    assert not (root / "figures/fig_gone.png").exists()
+    assert (root / "tables/scene_cost.csv").read_text() == "old"  # make bench's, not the report's
+    assert (root / "tables/extra_scene_gresho.md").exists()

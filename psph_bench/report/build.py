@@ -90,6 +90,30 @@ def write_outputs(root: Path, files: dict[str, bytes]) -> None:
         io.atomic_write_bytes(path, files[rel])
 
 
+#: The folders the report writes its tables and figures into, and the files
+#: in them that another command writes (``make bench``'s scene cost table).
+OUTPUT_DIRS = ("tables", "figures")
+OTHERS_FILES = frozenset({"tables/scene_cost.csv", "tables/scene_cost.md"})
+
+
+def stale_outputs(root: Path, files: dict[str, bytes]) -> list[str]:
+    """Files under OUTPUT_DIRS that a full build did not write (``files``) and
+    no other command owns: the outputs of a study that was renamed or removed,
+    which would otherwise sit beside the current ones looking as current.
+    Only a full build may judge: it writes every file a default build writes
+    and more (tested), so a default build leaves these alone."""
+    out = []
+    for d in OUTPUT_DIRS:
+        base = root / d
+        if not base.is_dir():
+            continue
+        for path in sorted(base.rglob("*")):
+            rel = path.relative_to(root).as_posix()
+            if path.is_file() and rel not in files and rel not in OTHERS_FILES:
+                out.append(rel)
+    return out
+
+
 def build_report(
     root: Path | None,
     run_missing: bool = False,
@@ -133,7 +157,13 @@ def build_report(
     files, notes = render(g)
     results_root(root)  # created (and checked writable) only now that something is written
     write_outputs(root, files)
+    # After every new file is in place: the set on disk is never short of one.
+    stale = stale_outputs(root, files) if full else []
+    for rel in stale:
+        (root / rel).unlink()
     for n in notes:
         say(n, quiet)
     say(f"wrote {len(files)} files under {root}", quiet)
+    if stale:
+        say(f"removed {len(stale)} file(s) no study writes any more: {', '.join(stale)}", quiet)
     return []
