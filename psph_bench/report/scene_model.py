@@ -48,6 +48,8 @@ VARIANTS = (
 #: physical viscosity alone, where the flow has one (Taylor-Green), to
 #: separate the artificial viscosity's dissipation from the rest.
 MPM_NO_AV = Variant("mpm_a0", "mpm", "MPM, α = 0 (physical viscosity only)", ("mpm.alpha=0",))
+
+
 def neighbours_text(n: float) -> str:
     """A neighbour count as a ``--set`` value: six digits (PySPH's 40.7150... as 40.715)."""
     return f"{n:.6g}"
@@ -58,7 +60,7 @@ def neighbours_text(n: float) -> str:
 #: KH example's kernel_factor 1.2: n pi H^2 = pi 3.6^2 = 40.7 neighbours; the
 #: variant ran at the schemes' 40 before 2026-12-24, h 0.9 % short of
 #: PySPH's), so a gap to PySPH's "alpha >= 0.1" anchor can be split into the
-#: kernel's share and the rest. How much one h decides is the gresho_h study's.
+#: kernel's share and the rest. How much one h decides is ``studies.pysph_h``'s.
 MPM_MM_GAUSSIAN = Variant(
     "mpm_mm_gauss", "mpm", "MPM, Morris–Monaghan switch, Gaussian kernel at PySPH's h",
     ("mpm.switch=morris_monaghan", "kernel=gaussian", "neighbours.mpm=" + neighbours_text(

@@ -66,6 +66,10 @@ class Band:
     better: str         # "lower" (asked: at most) or "higher" (at least)
     title: str
 
+    @property
+    def asked_text(self) -> str:
+        return f"{'≤' if self.better == 'lower' else '≥'} {self.asked:g}"
+
 
 BANDS = (
     Band("gresho", 4096, "l1_vphi", "L1 v_φ", "gresho/mpm_a0.1_64", 0.049, "lower", "Gresho 64²"),
@@ -154,7 +158,7 @@ def notes_and_verdict(band: Band, df: pd.DataFrame) -> tuple[list[str], str]:
             "PySPH": f"PySPH {m}"}
     spans = {name: _span(df[col]) for name, col in cols.items()}
     half = (FACTORS[-1] / FACTORS[0] - 1) / 2
-    asked = f"{'≤' if band.better == 'lower' else '≥'} {band.asked:g}"
+    asked = band.asked_text
     notes = [f"K is PySPH's kernel_factor (h = K Δx, its Gaussian cut at 3h); N_ngb the suite's "
              f"count n π H² for H = 3h, π (3K)², at which the suite's runs are made (the C4 "
              f"series at the same counts). Over K = {FACTORS[0]}–{FACTORS[-1]} (h ±{half:.1%}), "
@@ -212,13 +216,13 @@ def fig_band(band: Band, df: pd.DataFrame) -> Figure:
         ax.plot(df["N_ngb"], df[f"PySPH {m}"].astype(float), "D-", color=EXACT_COLOUR,
                 label="PySPH 1.0b2 MPM, α ≥ 0.1 (make peers)")
         ax.axhline(band.asked, color="#999999", lw=1.2, ls=":",
-                   label=f"asked: {'≤' if band.better == 'lower' else '≥'} {band.asked:g}")
+                   label=f"asked: {band.asked_text}")
         ax.axvline(pysph_gaussian_neighbours(PYSPH_KERNEL_FACTOR, 2), color="#bbbbbb", lw=0.8)
         ax.set_xlabel("neighbour count n π H² (PySPH's kernel_factor K: π (3K)²)")
         ax.set_ylabel(m)
         ax.set_title(f"{band.title}: {m} against h, the suite and PySPH", pad=12)
         top = ax.secondary_xaxis("top", functions=(lambda n: (n / math.pi) ** 0.5 / 3,
-                                                  lambda k: math.pi * (3 * k) ** 2))
+                                                  lambda k: pysph_gaussian_neighbours(k, 2)))
         top.set_xlabel("K = h / Δx")
         ax.legend(fontsize=8, loc="best")
     return fig
