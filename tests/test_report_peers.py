@@ -103,6 +103,31 @@ def test_scene_rows_of_pysph_runs_beside_the_quoted_anchor(tmp_path):
     assert scene_peers.peer_rows(scenes.SCENES["noh"], scene_peers.peer_results(none), none) == ([], [])
 
 
+def test_scene_row_without_an_anchor_says_its_score_notes(tmp_path):
+    """A peer row no anchor repeats (Taylor-Green's WCSPH) gets a line of its
+    score's notes, after the anchor's line, so an empty cell (a vortex lost,
+    no decay rate) says why; the routine notes are left out."""
+    import json
+
+    from psph_bench.report import scene_peers
+    from psph_bench.report.studies import scenes
+
+    root = tmp_path / "results"
+    lost = "the amplitude is 0.00218 U at t = 2, below the decay fit's floor"
+    for setting, notes in (("edac", ["one snapshot"]),
+                           ("wcsph", ["the file states no box: checked", "one snapshot", lost])):
+        _peer_run(root, "tg", setting, metrics={"decay_rate_error": 0.0127, "l1_u": 0.0138})
+        f = root / "peers" / "pysph" / "tg" / setting / "score.json"
+        rec = json.loads(f.read_text())
+        f.write_text(json.dumps({**rec, "score": {"notes": notes}}))
+    recs, lines = scene_peers.peer_rows(scenes.SCENES["taylor_green"],
+                                        scene_peers.peer_results(root), root)
+    assert len(recs) == 2 and len(lines) == 2
+    assert lines[0].startswith("PySPH EDAC") and "The score notes: one snapshot." in lines[0]
+    assert lines[1].startswith("PySPH WCSPH") and lines[1].endswith(
+        "the score notes: one snapshot; " + lost + ".")
+
+
 def test_paired_2d_timing_runs_pysphs_example_as_it_ships(monkeypatch, tmp_path):
     """The 2D throughput pairs time PySPH's KH example itself (python -m, at its
     own resolution), not the suite's wrapper script that the scene runs use

@@ -263,6 +263,31 @@ def test_jaxsph_taylor_green_score(cli):
     assert m["decay_rate_error"] < 0.05 and m["l1_u"] < 0.1 and m["max_density_error"] < 0.05
 
 
+def test_taylor_green_score_of_a_lost_vortex(cli, tmp_path):
+    """A state whose vortex is gone (the JAX-SPH state's velocities at 0.2 %,
+    as PySPH's WCSPH leaves them at t = 2): below the decay fit's 1 % floor,
+    so no decay rate, and a note that says why instead of a number."""
+    import shutil
+
+    import h5py
+
+    d = tmp_path / "lost"
+    shutil.copytree(JAXSPH.parent, d)
+    with h5py.File(d / JAXSPH.name, "r+") as f:
+        f["u"][...] = 0.002 * f["u"][()]
+    res = cli("score", d / JAXSPH.name, "--case", REPO / "configs" / "taylor_green.yaml",
+              "--json")
+    assert res.exit_code == 0, res.output
+    (out,) = [json.loads(line) for line in res.stdout.splitlines()]
+    # L1(u) is then a gas at rest's, the mean of |mode| (0.67)
+    assert out["metrics"]["decay_rate"] is None and out["metrics"]["l1_u"] > 0.6
+    assert any("below the decay fit's floor of 0.01 U" in n and "vortex is lost" in n
+               for n in out["notes"]), out["notes"]
+    # the intact state has no such note
+    res = cli("score", JAXSPH, "--case", REPO / "configs" / "taylor_green.yaml", "--json")
+    assert not any("vortex is lost" in n for n in json.loads(res.stdout)["notes"])
+
+
 def test_score_refuses_a_case_it_cannot_score(cli, monkeypatch):
     """Every case the suite has is scored today; a case psph score does not
     know (one added later) is refused with exit 2 and one message."""

@@ -166,6 +166,10 @@ RUNS = (
     # PySPH's own Taylor-Green example is the suite's set-up (Re = 100,
     # c0 = 10 U, the unit box, t = 2): its EDAC scheme at 50^2, issue #15's anchor.
     PeerRun("tg", "edac", "edac", None, ("--nx", "50"), label="EDAC as it ships, 50^2"),
+    # ... and its WCSPH (Tait gamma = 7 about rho0, no background pressure, no
+    # artificial viscosity, the physical viscosity only): standard
+    # weakly-compressible SPH, the class of the suite's MPM at alpha = 0.
+    PeerRun("tg", "wcsph", "wcsph", None, ("--nx", "50"), label="WCSPH as it ships, 50^2"),
     PeerRun("tg", "SPH", "sph", None, ("--solver", "SPH", "--tvf", "0", "--dx", "0.02"),
             label="standard SPH, 50^2 (Adami et al. 2012)", code="jaxsph"),
     PeerRun("tg", "SPH", "tvf", None, ("--solver", "SPH", "--tvf", "1", "--dx", "0.02"),

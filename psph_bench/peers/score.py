@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from psph_bench import config as config_mod
-from psph_bench.analysis.scenes import mode_amplitude, taylor_green_amplitude
+from psph_bench.analysis.scenes import AMPLITUDE_FLOOR, mode_amplitude, taylor_green_amplitude
 from psph_bench.cases import CASES
 from psph_bench.cases.scene_box import BOX
 from psph_bench.config import ConfigError
@@ -314,15 +314,22 @@ def _score_taylor_green(snap: Snapshot, cfg: dict, path: str) -> tuple[dict, lis
         raise ConfigError(path, None, "snapshot has no densities")
     tg = CASES["taylor_green"]
     v0 = exact_tg.velocity(snap.pos, 0.0, tg.U, 1.0)
+    amplitude = taylor_green_amplitude(snap.pos, snap.vel, snap.m)
     history = {"t": [0.0, t],
-               "amplitude": [tg.U, taylor_green_amplitude(snap.pos, snap.vel, snap.m)],
+               "amplitude": [tg.U, amplitude],
                "E_kin": [0.5 * float(np.sum(snap.m * np.sum(v0 * v0, axis=1))),
                          0.5 * float(np.sum(snap.m * np.sum(snap.vel**2, axis=1)))],
                "max_density_error": [float(np.max(np.abs(snap.rho / tg.RHO0 - 1.0)))]}
     final = {"x": snap.pos, "v": snap.vel, "rho": snap.rho, "t": t}
     metrics = tg.analyse(final, None, cfg, history)
-    return metrics, ["one snapshot: the decay rate between the exact start (A = U at t = 0) "
-                     "and this state's amplitude"]
+    notes = ["one snapshot: the decay rate between the exact start (A = U at t = 0) "
+             "and this state's amplitude"]
+    if not amplitude >= AMPLITUDE_FLOOR * tg.U:  # the case's fit gives no rate: say why
+        notes.append(f"the amplitude is {amplitude / tg.U:.3g} U at t = {t:g}, below the "
+                     f"decay fit's floor of {AMPLITUDE_FLOOR:g} U (the exact one is "
+                     f"{math.exp(metrics['decay_rate_exact'] * t):.3g} U): no decay rate; "
+                     "the vortex is lost")
+    return metrics, notes
 
 
 def score_series(snaps: list[tuple[str, Snapshot]], cfg: dict) -> dict:

@@ -38,9 +38,10 @@ def peer_results(root) -> dict[str, dict]:
 def peer_rows(sc: Scene, done: dict, root) -> tuple[list[dict], list[str]]:
     """The rows of PySPH's own example run by ``make peers`` (scored by
     ``psph score`` with the case's analysis), and a line per anchor that such
-    a run repeats: its measured values beside the quoted. ``done``:
-    :func:`peer_results` of the results ``root``."""
-    recs, lines = [], []
+    a run repeats: its measured values beside the quoted, then a line per
+    other row with what its score noted. ``done``: :func:`peer_results` of
+    the results ``root``."""
+    recs, lines, row_notes = [], [], []
     for row in sc.peers:
         r = done.get(row.run)
         if r is None:
@@ -58,6 +59,12 @@ def peer_rows(sc: Scene, done: dict, root) -> tuple[list[dict], list[str]]:
                           f"PySPH failed here: {r.get('reason') or 'see its log.txt'}")
         rec["summary"] = path_under(r["score_file"], root)
         recs.append(rec)
+        notes = _score_notes(r)
+        # An anchor's run says its notes in the anchor's line; another row's
+        # notes follow those lines: why a cell of it may be empty (a vortex lost).
+        if notes and row.run not in {a.peer for a in sc.anchors}:
+            row_notes.append(f"{row.label} ({path_under(r['score_file'], root)}): the score "
+                             "notes: " + "; ".join(notes) + ".")
     for a in sc.anchors:
         r = done.get(a.peer) if a.peer else None
         if r is None or r["status"] != "done":
@@ -71,7 +78,7 @@ def peer_rows(sc: Scene, done: dict, root) -> tuple[list[dict], list[str]]:
                      + ". The verdicts above are against the quoted values, as issue #15 "
                      "states them." + (" The score notes: " + "; ".join(notes) + "."
                                        if notes else ""))
-    return recs, lines
+    return recs, lines + row_notes
 
 
 #: psph score's notes that say nothing about the comparison (every PySPH file

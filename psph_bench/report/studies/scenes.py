@@ -186,7 +186,9 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
                    "decay error 1.75 %, L1(u) 2.0 %", peer="tg/edac"),
         ),
         peers=(PeerRow("tg/edac", "PySPH EDAC (its own Taylor–Green example), 50², "
-                                  "make peers"),),
+                                  "make peers"),
+               PeerRow("tg/wcsph", "PySPH WCSPH (the same example: Tait, α = 0, physical "
+                                   "viscosity only), 50², make peers")),
     ),
     Scene(
         "sedov", "Sedov–Taylor blast (2D)", "sedov.yaml",
