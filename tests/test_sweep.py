@@ -334,6 +334,21 @@ def test_local_pool_sweep_index_and_resume(cli, write_yaml, tmp_path):
     _check_index_agrees(root, "tiny")
 
 
+def test_a_scheme_subset_says_what_is_left_of_the_sweep(cli, write_yaml, tmp_path):
+    """psph sweep --scheme runs that scheme's share: the sweep stays incomplete,
+    and the line (and the JSON's expected/pending) says the rest is the other
+    schemes', not a failure."""
+    spec = write_yaml(SOD_SMALL.replace("schemes: [mpm]", "schemes: [mpm, gsph]").format(
+        name="two", base=CONFIGS / "sod.yaml", ns="[100]"), "two.yaml")
+    root = tmp_path / "res"
+    res = cli("sweep", spec, "--scheme", "mpm", "--results", root, "--workers", "1", "--quiet")
+    assert res.exit_code == 0, res.output
+    assert ("(INCOMPLETE: 1 of its 2 runs not done, those of the schemes --scheme did not "
+            "pick): 1 runs, 1 ran") in res.stdout
+    out = _json_out(cli("sweep", spec, "--results", root, "--workers", "1", "--json", "--quiet"))
+    assert out["complete"] and (out["expected"], out["pending"], out["ran"]) == (2, 0, 1)
+
+
 def test_interrupt_leaves_an_index_of_finished_runs_only(write_yaml, tmp_path, monkeypatch):
     spec = _small_sweep(write_yaml, name="cut", ns="[100, 110, 120]")
     root = tmp_path / "res"

@@ -206,6 +206,7 @@ def run_sweep(config: str | Path | None, neighbours: str | None = None,
     refined = {p.run_dir for p in state.points if p.refined} & my_runs
     return {"name": sweep.name, "index": str(state.dir / "index.csv"), "runs": len(my_runs),
             "ran": ran, "skipped": skipped, "failed": failed, "complete": info["complete"],
+            "expected": info["expected"], "pending": info["pending"],
             "refined": len(refined), "failures": failures}
 
 
