@@ -531,6 +531,25 @@ def validate(cfg: dict, source: str, origins: Origins | None = None) -> None:
         check_value(cfg, key, spec, err)
     _check_snapshots(cfg, err)
     case.validate(cfg, err)
+    _check_neighbours_below_n(cfg, err)
+
+
+def _check_neighbours_below_n(cfg: dict, err) -> None:
+    """Each run's neighbour count below particles.n (after the case's own
+    particle-count checks, which say more).
+
+    A support holding every particle is no longer a kernel estimate (in a
+    periodic box it takes each particle's own images), and 1e9 asked a
+    2048^3 search grid, a MemoryError. The report's widest is 400 of 980.
+    """
+    n_total = (cfg.get("particles") or {}).get("n")
+    if not isinstance(n_total, int) or isinstance(n_total, bool):
+        return
+    for s in cfg["schemes"]:
+        if cfg["neighbours"][s] >= n_total:
+            raise err(f"neighbours.{s}", f"must be below particles.n = {n_total} (a support "
+                                         f"holding every particle), got "
+                                         f"{cfg['neighbours'][s]!r}")
 
 
 def _check_snapshots(cfg: dict, err) -> None:

@@ -12,6 +12,7 @@ import json
 import math
 import os
 import shutil
+import tempfile
 import time as _time
 from contextlib import contextmanager
 from pathlib import Path
@@ -67,6 +68,15 @@ def results_root(path: str | Path | None) -> Path:
     if not os.access(probe, os.W_OK | os.X_OK):
         raise ConfigError("--results", None, f"results directory '{root}' is not writable: "
                           f"permission denied on '{probe}'")
+    # os.access trusts the mode bits, which root passes everywhere; a
+    # directory made and removed at once asks the filesystem itself (/proc,
+    # a read-only mount, a full quota), so a refused root fails here, before
+    # any run starts, not as a traceback at the first run directory.
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".psph-writable-", dir=probe))
+    except OSError as exc:
+        raise ConfigError("--results", None, f"results directory '{root}' is not writable: "
+                          f"cannot make a directory in '{probe}' ({exc.strerror})") from None
     return root
 
 

@@ -102,6 +102,34 @@ def test_unwritable_results_dir(cli, tmp_path):
     assert res.exit_code == 2 and "not writable" in res.output
 
 
+def test_results_dir_the_filesystem_refuses(cli, tmp_path, monkeypatch):
+    """A root whose mode bits allow writing (as they do for root anywhere) but
+    whose filesystem refuses (/proc, a read-only mount): exit 2 before any run,
+    one message naming --results and the OS's reason, nothing written."""
+    import errno
+    import tempfile
+
+    def refuse(*args, **kwargs):
+        raise OSError(errno.EROFS, "Read-only file system")
+
+    monkeypatch.setattr(tempfile, "mkdtemp", refuse)
+    res = cli("run", CONFIGS / "sod.yaml", "--results", tmp_path / "r")
+    assert res.exit_code == 2, res.output
+    assert "--results" in res.output and "not writable" in res.output
+    assert "(Read-only file system)" in res.output and "Traceback" not in res.output
+    assert not (tmp_path / "r").exists()
+
+
+def test_neighbour_count_must_stay_below_the_particle_count(cli, tmp_path):
+    """neighbours >= particles.n would hold every particle in one support (1e9
+    once asked a 2048^3 search grid and died of a MemoryError): exit 2."""
+    res = cli("run", CONFIGS / "gresho.yaml", "--scheme", "mpm", "--set", "neighbours.mpm=1e9",
+              "--results", tmp_path / "r")
+    assert res.exit_code == 2, res.output
+    assert "neighbours.mpm" in res.output and "below particles.n = 1024" in res.output
+    assert not (tmp_path / "r").exists()
+
+
 def test_exact_json(cli):
     res = cli("exact", CONFIGS / "sod.yaml", "--json", "--points", "5")
     assert res.exit_code == 0, res.output
