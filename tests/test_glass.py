@@ -98,21 +98,22 @@ def test_glass_density_scatter_is_small_and_unordered(made):
 
 
 def test_interrupted_write_leaves_no_cached_file(tmp_path, monkeypatch):
-    cfg = _scene("gresho", tmp_path, "particles.n=20", "glass.t_max=0.05")
-    path = glass.glass_path(cfg, 20)
+    # 64 particles: the scene's 40 neighbours must stay below particles.n
+    cfg = _scene("gresho", tmp_path, "particles.n=64", "glass.t_max=0.05")
+    path = glass.glass_path(cfg, 64)
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(io.snapshots, "_write_particle_group", interrupted)
     with pytest.raises(KeyboardInterrupt):
-        glass.unit_glass(cfg, 20)
+        glass.unit_glass(cfg, 64)
     assert not path.exists()
     assert list(path.parent.iterdir()) == []  # the temporary file is gone too
     monkeypatch.undo()
-    _, info = glass.unit_glass(cfg, 20)
+    _, info = glass.unit_glass(cfg, 64)
     assert path.is_file() and not info["reused"]
-    assert glass.unit_glass(cfg, 20)[1]["reused"]
+    assert glass.unit_glass(cfg, 64)[1]["reused"]
 
 
 def test_json_reports_the_glass_count(cli, tmp_path):
