@@ -366,8 +366,8 @@ def sweep(config: Path = typer.Argument(None, metavar="CONFIG", help="a sweep YA
         state = "complete" if out.get("complete", True) else "INCOMPLETE"
         if not out.get("complete", True) and out.get("pending"):
             # Say why: a --scheme run of a sweep leaves the other schemes' runs to do.
-            why = (", those of the schemes --scheme did not pick" if scheme and out["ran"] + out["skipped"]
-                   == out["runs"] and not out["failed"] else "")
+            mine_done = out["ran"] + out["skipped"] == out["runs"] and not out["failed"]
+            why = ", those of the schemes --scheme did not pick" if scheme and mine_done else ""
             state += f": {out['pending']} of its {out['expected']} runs not done{why}"
         typer.echo(f"sweep {out['name']} ({state}): {out['runs']} runs, {out['ran']} ran, "
                    f"{out['skipped']} already done, {out['failed']} failed -> {out['index']}")
