@@ -170,6 +170,9 @@ RUNS = (
     # artificial viscosity, the physical viscosity only): standard
     # weakly-compressible SPH, the class of the suite's MPM at alpha = 0.
     PeerRun("tg", "wcsph", "wcsph", None, ("--nx", "50"), label="WCSPH as it ships, 50^2"),
+    # ... and its default, the transport-velocity formulation (Adami et al.
+    # 2013: background pressure p0 on the particles' transport velocity only).
+    PeerRun("tg", "tvf", "tvf", None, ("--nx", "50"), label="TVF as it ships, 50^2"),
     PeerRun("tg", "SPH", "sph", None, ("--solver", "SPH", "--tvf", "0", "--dx", "0.02"),
             label="standard SPH, 50^2 (Adami et al. 2012)", code="jaxsph"),
     PeerRun("tg", "SPH", "tvf", None, ("--solver", "SPH", "--tvf", "1", "--dx", "0.02"),

@@ -188,7 +188,9 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
         peers=(PeerRow("tg/edac", "PySPH EDAC (its own Taylor–Green example), 50², "
                                   "make peers"),
                PeerRow("tg/wcsph", "PySPH WCSPH (the same example: Tait, α = 0, physical "
-                                   "viscosity only), 50², make peers")),
+                                   "viscosity only), 50², make peers"),
+               PeerRow("tg/tvf", "PySPH TVF (the same example's default: transport "
+                                 "velocity), 50², make peers")),
     ),
     Scene(
         "sedov", "Sedov–Taylor blast (2D)", "sedov.yaml",
