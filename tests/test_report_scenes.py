@@ -225,9 +225,12 @@ def test_every_scene_entry_is_consistent():
     """Every anchor names known variants and metrics; every run resolves."""
     for sc in scenes.SCENES.values():
         keys = {m.key for m in sc.metrics}
-        for a in sc.anchors:
-            assert set(a.variants) <= set(scene_model.VARIANT) and set(a.values) <= keys
+        for a in (*sc.anchors, *sc.counterparts):
+            judged = set(a.values) if isinstance(a, scene_model.Anchor) else set(a.metrics)
+            assert set(a.variants) <= set(scene_model.VARIANT) and judged <= keys
             assert a.n in (sc.default_n, *sc.full_n, *sc.ladder)
+        # a counterpart is a row of the scene's table too
+        assert {c.peer for c in sc.counterparts} <= {p.run for p in sc.peers}
         runs = scenes.scene_runs(sc)
         assert len({r.id for r in runs}) == len(runs)
         for r in runs:
@@ -295,6 +298,29 @@ def test_pysph_run_here_joins_the_table_ladder_and_glance(tmp_path):
     glance = text[text.index("## Verdicts at a glance"):text.index("## Paper tables")]
     # both GSPH settings at 64^2 (1.0 * 4096^-0.3 and HLLC's) are above 0.01: missed
     assert "Against PySPH run here (`make peers`): 0 as accurate or more, 2 less accurate" \
+        in glance
+
+
+def test_a_counterpart_without_an_anchor_is_judged_against_its_run(tmp_path):
+    """PySPH's GSPH on KH has no quoted anchor; its make peers run judges the
+    suite's GSPH settings at 100^2 (growth rate nearer the linear 2.832 is
+    more accurate), with its own lines and in the scene's tally."""
+    root = tmp_path / "results"
+    plan = _tree(root, full=True)  # the suite's GSPH settings grow at 2.0
+    rd = root / "peers" / "pysph" / "kh" / "gsph_nx100"
+    rd.mkdir(parents=True)
+    (rd / "score.json").write_text(json.dumps({
+        "code": "pysph", "case": "kh", "scheme": "gsph", "setting": "gsph_nx100",
+        "status": "done", "metrics": {"growth_rate": 1.455, "growth_rate_linear": 2.832},
+        "n_particles": 10000, "wall_s": 993.0}))
+    (rd / "DONE").write_text("{}")
+    text = render(gather(plan, root, full=True))[0]["REPORT.md"].decode()
+    for label in (scene_model.VARIANT["gsph"].label, scene_model.VARIANT["gsph_hllc"].label):
+        assert (f"{label} at 100² against PySPH's GSPH as run here: growth rate 2 is 0.832 "
+                "from the exact 2.832, ≤ PySPH's GSPH's 1.377 (1.455): as accurate or more"
+                ) in text
+    glance = text[text.index("## Verdicts at a glance"):text.index("## Paper tables")]
+    assert "Against PySPH run here (`make peers`): 2 as accurate or more, 0 less accurate" \
         in glance
 
 

@@ -4,7 +4,8 @@ The data of the 2D scene battery's studies (issue #15): a scheme's setting
 (:class:`Variant`, the defaults and main variants every scene runs), a
 metric and how it is judged (:class:`Metric`), a quoted PySPH anchor
 (:class:`Anchor`), a ``make peers`` run shown beside the suite's
-(:class:`PeerRow`), a scene (:class:`Scene`) and a planned run's role
+(:class:`PeerRow`) and one judged without a quoted anchor
+(:class:`Counterpart`), a scene (:class:`Scene`) and a planned run's role
 (:class:`SceneRun`); and the verdict against an anchor (:func:`judge`,
 :func:`verdict_text`), which the scene studies (``report.studies.scenes``)
 and the comparison with PySPH run here (``report.scene_peers``) share.
@@ -111,6 +112,19 @@ class PeerRow:
 
 
 @dataclass(frozen=True)
+class Counterpart:
+    """A ``make peers`` run of the suite's ``variants``' own scheme class that
+    no quoted anchor stands for (PySPH's GSPH on KH, its WCSPH on
+    Taylor-Green): the suite's runs at ``n`` are judged against its measured
+    values of ``metrics``, as against an anchor's peer run, and nothing else."""
+
+    peer: str                   # case/setting under results/peers/pysph/
+    variants: tuple[str, ...]   # the suite's variants of its class
+    n: int                      # the particles.n that meets its resolution
+    metrics: tuple[str, ...]    # metric keys it is judged on
+
+
+@dataclass(frozen=True)
 class Scene:
     """One scene of the battery: everything its study needs, as data."""
 
@@ -135,6 +149,7 @@ class Scene:
     #: up to its floor, so its "alpha >= 0.1" runs never see alpha = 1).
     switch_start: str = "max"
     peers: tuple[PeerRow, ...] = ()  # PySPH's example run by make peers
+    counterparts: tuple[Counterpart, ...] = ()  # ... those judged without an anchor
 
     @property
     def variants(self) -> tuple[Variant, ...]:

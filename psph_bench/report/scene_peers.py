@@ -94,31 +94,49 @@ def _score_notes(r: dict) -> list[str]:
 def peer_verdict_lines(sc: Scene, g: Gathered, done: dict) -> tuple[list[str], dict]:
     """The suite's runs at an anchor's count judged against the values PySPH
     gave when run here (``make peers``), metric by metric, as the quoted
-    anchors judge them, and their own tally (apart from the quoted one's)."""
+    anchors judge them, then those of a counterpart's variants and count
+    against its run (``Scene.counterparts``), and their own tally (apart
+    from the quoted one's)."""
     lines = []
     tally = dict.fromkeys(VERDICT_WORDS, 0)
-    for a in sc.anchors:
-        r = done.get(a.peer) if a.peer else None
+    # (peer run, the suite's variants, their count, the metrics judged, whose
+    # values they are, and the run's name in the line)
+    against = [(a.peer, a.variants, a.n, tuple(a.values), "the measured PySPH", "PySPH")
+               for a in sc.anchors if a.peer]
+    for c in sc.counterparts:
+        name = f"PySPH's {_peer_scheme(sc, c.peer)}"
+        against.append((c.peer, c.variants, c.n, c.metrics, name, name))
+    for peer, variants, n, keys, whose, name in against:
+        r = done.get(peer)
         if r is None or r["status"] != "done":
             continue
         pm = r.get("metrics") or {}
         for spec in scene_specs(sc, g):
             side = spec.side
-            if side.n != a.n or side.variant not in a.variants:
+            if side.n != n or side.variant not in variants:
                 continue
             s = g.entries[spec.id].summary
             if s is None or s["status"] in NO_RESULT:
                 continue
             m = metrics_of(g.entries[spec.id])
             judged = [mt for mt in sc.metrics
-                      if mt.key in a.values and value_of(pm.get(mt.key)) is not None]
+                      if mt.key in keys and value_of(pm.get(mt.key)) is not None]
             said = [verdict_text(mt, value_of(m.get(mt.key)), value_of(pm.get(mt.key)),
-                                 exact_of(mt, m), "the measured PySPH") for mt in judged]
+                                 exact_of(mt, m), whose) for mt in judged]
             for mt in judged:
                 w = judge(mt, value_of(m.get(mt.key)), value_of(pm.get(mt.key)), exact_of(mt, m))
                 if w in tally:
                     tally[w] += 1
             if said:
                 lines.append(f"{spec.label} at {lattice_label(s.get('n_particles') or side.n)} "
-                             f"against PySPH as run here: " + "; ".join(said) + ".")
+                             f"against {name} as run here: " + "; ".join(said) + ".")
     return lines, tally
+
+
+def _peer_scheme(sc: Scene, peer: str) -> str:
+    """A counterpart's scheme as its row names it (the label's first words
+    after "PySPH"), else its setting."""
+    for row in sc.peers:
+        if row.run == peer and row.label.startswith("PySPH "):
+            return row.label[len("PySPH "):].split(" (")[0].split(",")[0]
+    return peer.split("/")[-1]

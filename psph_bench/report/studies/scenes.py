@@ -38,6 +38,7 @@ from psph_bench.report.scene_model import (
     VARIANT,
     VERDICT_WORDS,
     Anchor,
+    Counterpart,
     Metric,
     PeerRow,
     Scene,
@@ -142,6 +143,8 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
                PeerRow("kh/mpm_a0.1_nx100", "PySPH MPM (α ≥ 0.1), 100², make peers"),
                PeerRow("kh/gsph_nx100", "PySPH GSPH (as it ships, no anchor), 100², "
                                         "make peers")),
+        counterparts=(Counterpart("kh/gsph_nx100", ("gsph", "gsph_hllc"), 10000,
+                                  ("growth_rate",)),),
     ),
     Scene(
         "noh", "Noh implosion (2D)", "noh.yaml",
@@ -191,6 +194,9 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
                                    "viscosity only), 50², make peers"),
                PeerRow("tg/tvf", "PySPH TVF (the same example's default: transport "
                                  "velocity), 50², make peers")),
+        # PySPH's standard weakly compressible SPH: the class of MPM at alpha = 0.
+        counterparts=(Counterpart("tg/wcsph", ("mpm_a0",), 2500,
+                                  ("decay_rate_error", "l1_u", "max_density_error")),),
     ),
     Scene(
         "sedov", "Sedov–Taylor blast (2D)", "sedov.yaml",
