@@ -349,6 +349,38 @@ def test_a_scheme_subset_says_what_is_left_of_the_sweep(cli, write_yaml, tmp_pat
     assert out["complete"] and (out["expected"], out["pending"], out["ran"]) == (2, 0, 1)
 
 
+def test_a_second_interrupt_during_the_abort_leaves_a_clean_abort():
+    """Ctrl-C twice (or `timeout -s INT`, which signals the process and its
+    group) cut the first abort short after its pool's shutdown; the sweep's
+    own abort then met the shut-down pool, whose _processes is None: an
+    AttributeError traceback instead of exit 130 and an index marked
+    interrupted. The pool is let go first now, and a later abort is a no-op."""
+    import concurrent.futures as cf
+    import multiprocessing
+    import time
+
+    from psph_bench.sweeps import execute
+
+    local = execute._Local(1)
+    local.pool = cf.ProcessPoolExecutor(max_workers=1,
+                                        mp_context=multiprocessing.get_context("spawn"))
+    fut = local.pool.submit(time.sleep, 30)
+    procs = []
+    while not procs:  # the worker is up
+        procs = list((local.pool._processes or {}).values())
+        time.sleep(0.05)
+    local.pool.shutdown(wait=False, cancel_futures=True)  # the cut-short abort's first step
+    assert local.pool._processes is None
+    try:
+        local.abort([fut])  # the sweep's own abort: no AttributeError
+        assert local.pool is None
+        local.abort([fut])  # ... and the executor's __exit__ after it
+    finally:
+        for p in procs:
+            p.terminate()
+            p.join(timeout=5)
+
+
 def test_interrupt_leaves_an_index_of_finished_runs_only(write_yaml, tmp_path, monkeypatch):
     spec = _small_sweep(write_yaml, name="cut", ns="[100, 110, 120]")
     root = tmp_path / "res"

@@ -193,15 +193,19 @@ class _Local:
     def abort(self, futures) -> None:
         for f in futures:
             f.cancel()
-        if self.pool is not None:
-            procs = list(getattr(self.pool, "_processes", {}).values())
-            self.pool.shutdown(wait=False, cancel_futures=True)
+        # The pool is let go first, so that an abort cut short by a second
+        # Ctrl-C (or the same interrupt delivered twice, as `timeout -s INT`
+        # does: to the process and to its group) leaves a later abort
+        # nothing to do; a shut-down pool's _processes is None.
+        pool, self.pool = self.pool, None
+        if pool is not None:
+            procs = list((getattr(pool, "_processes", None) or {}).values())
+            pool.shutdown(wait=False, cancel_futures=True)
             for p in procs:  # running tasks: stop them (their run directories lack DONE)
                 if p.is_alive():
                     p.terminate()
             for p in procs:
                 p.join(timeout=5)
-            self.pool = None
 
     def close(self) -> None:
         if self.pool is not None:
@@ -283,9 +287,9 @@ class _Dask:
             self.close()
 
     def close(self) -> None:
-        if self.client is not None:
-            self.client.close()
-            self.client = None
+        client, self.client = self.client, None  # let go first, as _Local.abort does
+        if client is not None:
+            client.close()
 
 
 def check_workers(workers: int | None, scheduler: str | None) -> None:
