@@ -393,7 +393,14 @@ def report(results: Path = typer.Option(None, "--results", metavar="DIR", help=R
     if workers is not None and workers < 1:
         raise ConfigError("--workers", None, f"must be >= 1, got {workers}")
     root = results_root(results)  # checked writable, created only when written
-    missing = build_report(root, run_missing=run_missing, full=full, workers=workers, quiet=quiet)
+    try:
+        missing = build_report(root, run_missing=run_missing, full=full, workers=workers,
+                               quiet=quiet)
+    except KeyboardInterrupt:
+        typer.echo("interrupted: finished runs are kept (each with its DONE); the report's "
+                   "tables, figures and REPORT.md are written only once every run is done; "
+                   "rerun the same command to finish the rest", err=True)
+        raise typer.Exit(130) from None
     if missing:
         typer.echo("error: runs the report needs are missing (nothing was overwritten); "
                    "rerun with --run-missing:", err=True)

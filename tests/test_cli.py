@@ -121,6 +121,22 @@ def test_interrupted_run_says_what_was_kept(cli, tmp_path, monkeypatch):
     assert "kept the finished runs: sod/mpm" in res.output and "no DONE" in res.output
 
 
+def test_interrupted_report_says_what_was_kept(cli, tmp_path, monkeypatch):
+    """Ctrl-C during psph report --run-missing: exit 130 and one line (it was
+    click's bare exit, no word of what was kept), nothing of the report written."""
+    from psph_bench import report
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(report, "build_report", interrupted)
+    res = cli("report", "--run-missing", "--results", tmp_path / "r", "--quiet")
+    assert res.exit_code == 130, res.output
+    assert "interrupted: finished runs are kept" in res.output
+    assert "rerun the same command" in res.output and "Traceback" not in res.output
+    assert not (tmp_path / "r" / "REPORT.md").exists()
+
+
 # --- item 1: where paths and the results root resolve
 
 def test_default_results_root_rule(tmp_path):
