@@ -115,6 +115,11 @@ def list_cmd(keys: bool = typer.Option(False, "--keys/--no-keys",
             typer.echo(f"  {key:28s} {json.dumps(default):24s} {shown}")
 
 
+#: psph exact's largest profile: far finer than any run's particles, and a
+#: few tens of MB of JSON.
+MAX_EXACT_POINTS = 1_000_000
+
+
 @app.command(epilog=_epilog("psph exact configs/sod.yaml --points 5 --json"))
 @_guard
 def exact(config: Path = typer.Argument(..., metavar="CONFIG", help="a riemann-case config"),
@@ -132,8 +137,8 @@ def exact(config: Path = typer.Argument(..., metavar="CONFIG", help="a riemann-c
     from psph_bench.errors import Infeasible
     from psph_bench.exact.riemann import exact_json
 
-    if points < 2:
-        raise ConfigError("--points", None, f"needs at least 2 points, got {points}")
+    if not 2 <= points <= MAX_EXACT_POINTS:  # 1e8 points would print gigabytes of JSON
+        raise ConfigError("--points", None, f"must be in [2, {MAX_EXACT_POINTS}], got {points}")
     if plot is not None:
         _check_figure_path(plot, "--plot")
     cfg = config_mod.load(config, set_)

@@ -142,6 +142,7 @@ CORPUS: list[tuple[str | None, str, int, tuple[str, ...]]] = [
     (None, f"run {SOD} --results {{root}}/file/sub", 2, ("not writable",)),
     (None, f"exact {SETTLING}", 2, ("riemann",)),
     (None, f"exact {SOD} --points 1", 2, ("--points",)),
+    (None, f"exact {SOD} --points 100000000", 2, ("--points", "[2, 1000000]")),
     (None, f"exact {SOD} --plot {{root}}/x.gif", 2, ("--plot", "must end in")),
     (None, "plot {root} --out {root}/x.gif", 2, ("--out",)),
     (None, "run", 2, ("CONFIG",)),
