@@ -12,7 +12,7 @@ _PKG = Path(__file__).resolve().parent
 # Modules and packages (top level of psph_bench) that present numbers but never
 # change them: editing them neither invalidates finished runs nor the compiled cache.
 PRESENTATION = {"report", "sweeps", "peers", "figures.py", "scene_figures.py", "cli.py", "bench.py", "progress.py",
-                "scene_cost.py", "plot.py", "__init__.py"}
+                "scene_cost.py", "plot.py", "resources.py", "__init__.py"}
 
 
 def solver_sources() -> list[Path]:

@@ -300,10 +300,12 @@ def run(config: Path = typer.Argument(..., metavar="CONFIG", help="case config Y
     """Run the case for each scheme it lists (or those named)."""
     from psph_bench import config as config_mod
     from psph_bench.progress import Progress
+    from psph_bench.resources import check_memory
     from psph_bench.runner import results_root, run_dir_for, run_one
 
     cfg = config_mod.load(config, set_)
     names = _schemes_for(cfg, scheme, str(config))
+    check_memory(cfg, names, "--set" if set_ else str(config))
     root = results_root(results)
     finished: list[str] = []
     for name in names:

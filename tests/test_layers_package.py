@@ -20,7 +20,8 @@ PKG = Path(__file__).resolve().parent.parent / "psph_bench"
 LAYERS: list[tuple[str, ...]] = [
     ("psph_bench.errors",),
     ("psph_bench.kernels", "psph_bench.eos", "psph_bench.exact", "psph_bench.boundaries",
-     "psph_bench.dissipation", "psph_bench.viscosity", "psph_bench.io", "psph_bench.progress", "psph_bench.lattice"),
+     "psph_bench.dissipation", "psph_bench.viscosity", "psph_bench.io", "psph_bench.progress", "psph_bench.lattice",
+     "psph_bench.resources"),
     ("psph_bench.neighbours", "psph_bench.density", "psph_bench.particles",
      "psph_bench.analysis"),
     ("psph_bench.solver",),

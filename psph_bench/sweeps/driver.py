@@ -25,6 +25,7 @@ import sys
 from pathlib import Path
 
 from psph_bench.config import REPO_ROOT, ConfigError
+from psph_bench.resources import check_memory
 from psph_bench.sweeps.execute import Executor, RunTask, check_workers
 from psph_bench.sweeps.expand import Point, expand, make_point, set_run_dirs
 from psph_bench.sweeps.index import SweepState, frame, rel
@@ -164,6 +165,9 @@ def run_sweep(config: str | Path | None, neighbours: str | None = None,
     if not mine:
         raise ConfigError("--scheme", None, f"sweep {sweep.name} runs none of "
                           f"{', '.join(sweep.selected)}")
+    if scheduler is None:  # a cluster's workers have their own memory
+        for p in mine:  # every point before any runs: one too big refuses the sweep
+            check_memory(p.cfg, (p.scheme,), f"sweep {sweep.name} ({p.label})")
     with Executor(workers, scheduler) as ex:
         root = results_root(root)  # nothing has been written before this point
         state = SweepState(sweep, root, points)
