@@ -217,7 +217,8 @@ def fig_shock(panels: list[dict], info: dict, title: str) -> Figure:
                     ax.set_title(
                         head
                         + (f"\nr²(ρ) = {r2:.4f}{tag}" if r2 is not None else f"\n{p['status']}"),
-                        pad=8 + 10 * (1 + max(lv for *_, lv in _wave_tags(waves, lo, hi))),
+                        pad=8 + 10 * (1 + max((lv for *_, lv in _wave_tags(waves, lo, hi)),
+                                              default=-1)),
                     )
                 else:
                     r2 = (p.get("metrics") or {}).get("r2_u")
@@ -328,7 +329,8 @@ def _wave_backdrop(ax, lo: float, hi: float, window, waves: list[dict]) -> None:
     ax.axvspan(window[1], hi, color="#cccccc", alpha=0.45, lw=0)
     for w in waves:
         for xv in {w["x_head"], w["x_tail"]}:
-            ax.axvline(xv, color="#555555", lw=0.8, ls=(0, (2, 2)), zorder=1)
+            if lo <= xv <= hi:  # a wave past the domain (a run asked too late) is not drawn
+                ax.axvline(xv, color="#555555", lw=0.8, ls=(0, (2, 2)), zorder=1)
     ax.grid(axis="x", visible=False)
 
 
@@ -341,13 +343,16 @@ def _wave_labels(ax, tagged: list[tuple[float, str, int]]) -> None:
 
 
 def _wave_tags(waves: list[dict], lo: float, hi: float) -> list[tuple[float, str, int]]:
-    """(x, tag, text level) of every wave position; close tags go on higher levels."""
+    """(x, tag, text level) of every wave position inside [lo, hi]; close tags
+    go on higher levels. (A tag a billion widths out, from an infeasible run
+    asked for t = 1e9, once overflowed matplotlib's text raster.)"""
     tags: list[tuple[float, str]] = []
     for w in waves:
         if w["kind"] == "rarefaction":
             tags += [(w["x_head"], "RH"), (w["x_tail"], "RT")]
         else:
             tags.append((w["x_head"], "CD" if w["kind"] == "contact" else "SW"))
+    tags = [(xv, tag) for xv, tag in tags if lo <= xv <= hi]
     out = []
     ends: list[float] = []  # per text level, the x of its last tag
     gap = 0.045 * (hi - lo)

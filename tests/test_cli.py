@@ -137,6 +137,23 @@ def test_interrupted_report_says_what_was_kept(cli, tmp_path, monkeypatch):
     assert not (tmp_path / "r" / "REPORT.md").exists()
 
 
+def test_exact_plot_with_every_wave_past_the_domain(cli, tmp_path):
+    """At t = 1e9 every wave is a billion widths out: the figure draws the
+    uniform star state, no wave line or tag (a tag that far out overflowed
+    matplotlib's text raster: a RuntimeError traceback); the infeasible run
+    of that t_end plots the same way."""
+    out = tmp_path / "late.png"
+    res = cli("exact", SOD, "--set", "t_end=1e9", "--plot", out)
+    assert res.exit_code == 0, res.output
+    assert out.read_bytes().startswith(b"\x89PNG")
+    res = cli("run", SOD, "--scheme", "mpm", "--set", "t_end=1e9", "--results", tmp_path / "r",
+              "--json", "--quiet")
+    run = json.loads(res.stdout.strip().splitlines()[-1])
+    assert run["status"] == "infeasible"
+    res = cli("plot", run["run_dir"], "--out", tmp_path / "run.png")
+    assert res.exit_code == 0, res.output
+
+
 # --- item 1: where paths and the results root resolve
 
 def test_default_results_root_rule(tmp_path):
