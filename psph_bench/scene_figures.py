@@ -26,8 +26,14 @@ def scene_info(cfg: dict) -> dict:
             "gamma": float(cfg["gamma"])}
 
 
+#: The narrowest scene figure, inches: one run's panel alone (psph plot RUN)
+#: at 3.6 inches cut off its title and its legend's row.
+MIN_WIDTH = 6.4
+
+
 def _scene_axes(rows: int, n: int, width: float = 3.6, height: float = 2.7, extra: int = 0):
-    fig, axes = plt.subplots(rows, n + extra, figsize=(width * (n + extra), height * rows + 0.9),
+    fig, axes = plt.subplots(rows, n + extra,
+                             figsize=(max(width * (n + extra), MIN_WIDTH), height * rows + 0.9),
                              squeeze=False)
     return fig, axes
 
@@ -120,6 +126,7 @@ def _radial_density(panels: list[dict], info: dict, title: str, exact,
     drawings). A run that stopped early is drawn against the answer at its
     last snapshot's time, not at t_end."""
     t = info["t"]
+    early = False  # a panel drawn at its last snapshot's time, before t
     with style():
         fig, axes = _scene_axes(1, len(panels), height=3.2)
         for j, p in enumerate(panels):
@@ -131,6 +138,7 @@ def _radial_density(panels: list[dict], info: dict, title: str, exact,
                 _missing(ax, p)
             tp = p.get("time")
             tp = tp if tp is not None and 0.0 < tp < t else t
+            early = early or tp < t
             ax.plot(*exact(tp), color=EXACT_COLOUR, lw=1.1, zorder=3)
             ax.axvline(shock_radius(tp), color="#555555", lw=0.8, ls=(0, (2, 2)), zorder=1)
             ax.set_xlim(0.0, r_max)
@@ -141,7 +149,8 @@ def _radial_density(panels: list[dict], info: dict, title: str, exact,
                 ax.set_ylabel("density ρ")
         handles = [Line2D([], [], color=EXACT_COLOUR, lw=1.2, label=exact_label),
                    Line2D([], [], color="#555555", lw=0.8, ls=(0, (2, 2)),
-                          label=f"exact shock radius ({shock_radius(t):.3f} at t = {t:g})")]
+                          label=("exact shock radius at each panel's time" if early else
+                                 f"exact shock radius ({shock_radius(t):.3f} at t = {t:g})"))]
         handles += [Line2D([], [], ls="none", marker=".", ms=8, color=colour(s),
                            label=f"{label(s)} particles")
                     for s in dict.fromkeys(p["scheme"] for p in panels if p.get("x") is not None)]
