@@ -197,7 +197,9 @@ def _plot_exact(sol, cfg: dict, path: Path) -> None:
     _write_figure(fig, path, "--plot")
 
 
-@app.command(epilog=_epilog("psph plot results/runs/sod/mpm/* --out sod_mpm.png"))
+@app.command(epilog=_epilog("psph plot results/runs/sod/mpm/<hash> --out sod_mpm.png (the run "
+                            "directory psph run prints; several runs of one problem are drawn "
+                            "side by side)"))
 @_guard
 def plot(runs: list[Path] = typer.Argument(..., metavar="RUN_DIR...",
                                            help="completed run directories"),
