@@ -119,6 +119,7 @@ class Counterpart:
     values of ``metrics``, as against an anchor's peer run, and nothing else."""
 
     peer: str                   # case/setting under results/peers/pysph/
+    scheme: str                 # PySPH's scheme, as the verdict lines name it
     variants: tuple[str, ...]   # the suite's variants of its class
     n: int                      # the particles.n that meets its resolution
     metrics: tuple[str, ...]    # metric keys it is judged on

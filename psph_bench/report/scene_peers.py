@@ -104,7 +104,7 @@ def peer_verdict_lines(sc: Scene, g: Gathered, done: dict) -> tuple[list[str], d
     against = [(a.peer, a.variants, a.n, tuple(a.values), "the measured PySPH", "PySPH")
                for a in sc.anchors if a.peer]
     for c in sc.counterparts:
-        name = f"PySPH's {_peer_scheme(sc, c.peer)}"
+        name = f"PySPH's {c.scheme}"
         against.append((c.peer, c.variants, c.n, c.metrics, name, name))
     for peer, variants, n, keys, whose, name in against:
         r = done.get(peer)
@@ -131,12 +131,3 @@ def peer_verdict_lines(sc: Scene, g: Gathered, done: dict) -> tuple[list[str], d
                 lines.append(f"{spec.label} at {lattice_label(s.get('n_particles') or side.n)} "
                              f"against {name} as run here: " + "; ".join(said) + ".")
     return lines, tally
-
-
-def _peer_scheme(sc: Scene, peer: str) -> str:
-    """A counterpart's scheme as its row names it (the label's first words
-    after "PySPH"), else its setting."""
-    for row in sc.peers:
-        if row.run == peer and row.label.startswith("PySPH "):
-            return row.label[len("PySPH "):].split(" (")[0].split(",")[0]
-    return peer.split("/")[-1]

@@ -143,7 +143,7 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
                PeerRow("kh/mpm_a0.1_nx100", "PySPH MPM (α ≥ 0.1), 100², make peers"),
                PeerRow("kh/gsph_nx100", "PySPH GSPH (as it ships, no anchor), 100², "
                                         "make peers")),
-        counterparts=(Counterpart("kh/gsph_nx100", ("gsph", "gsph_hllc"), 10000,
+        counterparts=(Counterpart("kh/gsph_nx100", "GSPH", ("gsph", "gsph_hllc"), 10000,
                                   ("growth_rate",)),),
     ),
     Scene(
@@ -195,7 +195,7 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
                PeerRow("tg/tvf", "PySPH TVF (the same example's default: transport "
                                  "velocity), 50², make peers")),
         # PySPH's standard weakly compressible SPH: the class of MPM at alpha = 0.
-        counterparts=(Counterpart("tg/wcsph", ("mpm_a0",), 2500,
+        counterparts=(Counterpart("tg/wcsph", "WCSPH", ("mpm_a0",), 2500,
                                   ("decay_rate_error", "l1_u", "max_density_error")),),
     ),
     Scene(
