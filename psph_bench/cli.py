@@ -307,7 +307,9 @@ def run(config: Path = typer.Argument(..., metavar="CONFIG", help="case config Y
 
     cfg = config_mod.load(config, set_)
     names = _schemes_for(cfg, scheme, str(config))
-    check_memory(cfg, names, "--set" if set_ else str(config))
+    # the need follows particles.n and the neighbour counts: name whoever set them
+    sized = any(o.split("=", 1)[0].strip().startswith(("particles", "neighbours")) for o in set_)
+    check_memory(cfg, names, "--set" if sized else str(config))
     root = results_root(results)
     finished: list[str] = []
     for name in names:

@@ -186,6 +186,8 @@ def fig_shock(panels: list[dict], info: dict, title: str) -> Figure:
     xe = np.linspace(lo, hi, 4001)
     rho_e, u_e, _, _ = sol.sample(xe, t, x0)
     waves = sol.wave_positions(t, x0)
+    tagged = _wave_tags(waves, lo, hi)  # the tags above the top row, and their levels
+    pad = 8 + 10 * (1 + max((lv for *_, lv in tagged), default=-1))
     with style():
         fig, axes = plt.subplots(  # one panel alone is widened to hold the legend
             2, n, figsize=(max(4.3 * n, 7.0), 6.6), sharex=True, sharey="row", squeeze=False
@@ -217,8 +219,7 @@ def fig_shock(panels: list[dict], info: dict, title: str) -> Figure:
                     ax.set_title(
                         head
                         + (f"\nr²(ρ) = {r2:.4f}{tag}" if r2 is not None else f"\n{p['status']}"),
-                        pad=8 + 10 * (1 + max((lv for *_, lv in _wave_tags(waves, lo, hi)),
-                                              default=-1)),
+                        pad=pad,
                     )
                 else:
                     r2 = (p.get("metrics") or {}).get("r2_u")
@@ -239,7 +240,6 @@ def fig_shock(panels: list[dict], info: dict, title: str) -> Figure:
                 if i == 1:
                     ax.set_xlabel("x")
         # wave labels on the top row, above the axes
-        tagged = _wave_tags(waves, lo, hi)
         for ax in axes[0, :]:
             _wave_labels(ax, tagged)
         for ax in axes.ravel():

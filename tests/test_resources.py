@@ -47,3 +47,8 @@ def test_run_and_sweep_refuse_what_the_machine_cannot_hold(cli, tmp_path, monkey
     assert res.exit_code == 2, res.output
     assert "neighbours=20" in res.output and "640 GB" in res.output
     assert not (tmp_path / "r").exists()
+    # a count the case file sets is the file's, whatever else --set changes
+    big = tmp_path / "big.yaml"
+    big.write_text("case: gresho\ndimension: 2\nparticles: {n: 1000000000}\n")
+    res = cli("run", big, "--scheme", "mpm", "--set", "t_end=0.1", "--results", tmp_path / "r")
+    assert res.exit_code == 2 and f"error: {big}: key 'particles.n'" in res.output, res.output

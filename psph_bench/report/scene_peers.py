@@ -42,6 +42,7 @@ def peer_rows(sc: Scene, done: dict, root) -> tuple[list[dict], list[str]]:
     other row with what its score noted. ``done``: :func:`peer_results` of
     the results ``root``."""
     recs, lines, row_notes = [], [], []
+    anchored = {a.peer for a in sc.anchors}
     for row in sc.peers:
         r = done.get(row.run)
         if r is None:
@@ -62,7 +63,7 @@ def peer_rows(sc: Scene, done: dict, root) -> tuple[list[dict], list[str]]:
         notes = _score_notes(r)
         # An anchor's run says its notes in the anchor's line; another row's
         # notes follow those lines: why a cell of it may be empty (a vortex lost).
-        if notes and row.run not in {a.peer for a in sc.anchors}:
+        if notes and row.run not in anchored:
             row_notes.append(f"{row.label} ({path_under(r['score_file'], root)}): the score "
                              "notes: " + "; ".join(notes) + ".")
     for a in sc.anchors:
