@@ -186,7 +186,9 @@ class Range:
             return f"must be a finite number, got {v!r}"
         what = self.text if self.text[0] in "<>" else f"in {self.text}"
         note = f" ({self.note})" if self.note else ""
-        return f"must be {what}{note}, got {v!r}"
+        # inf passes "> 0" as a comparison; say what it failed (contains: finite).
+        finite = "a finite number " if isinstance(v, float) and not math.isfinite(v) else ""
+        return f"must be {finite}{what}{note}, got {v!r}"
 
 
 _INTERVAL = re.compile(r"^([\[(])\s*(\S+)\s*,\s*(\S+)\s*([\])])$")

@@ -271,6 +271,7 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
                 and not math.isfinite(history[record_cols[0]][-1])):
             record_row(s, last=True)
 
+    particles = None
     with compile_timer() as compile_acc:
         try:
             particles = case.setup(cfg, scheme)
@@ -332,7 +333,11 @@ def run_one(cfg: dict, scheme: str, root: Path, force: bool = False,
         write_snap(sim, len(snaps), status, {"status_reason": reason,
                                              "metrics": _flat_metrics(metrics)})
     steps = sim.step_count if sim is not None else 0
-    n = sim.n if sim is not None else int(cfg["particles"]["n"])
+    # A run that failed in its set-up has no sim; where its particles were
+    # made (a pre-pass that failed), their count, not the count asked (a
+    # lattice cut to Noh's disc holds a few more).
+    n = (sim.n if sim is not None else len(particles.m) if particles is not None
+         else int(cfg["particles"]["n"]))
     ngb_mean, ngb_std = sim.neighbour_count() if sim is not None else (float("nan"),) * 2
     summary = {
         "case": cfg["case"], "config": cfg["_name"], "scheme": scheme, "status": status,

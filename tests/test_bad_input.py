@@ -103,6 +103,12 @@ CORPUS: list[tuple[str | None, str, int, tuple[str, ...]]] = [
     (None, f"run {GRESHO} --set glass.settle_ke_ratio=2", 2,
      ("--set", "glass.settle_ke_ratio", "(0, 1]")),
     (None, f"run {GRESHO} --set glass.seed=-1", 2, ("--set", "glass.seed", ">= 0")),
+    # the glass's own neighbour count below its particles (1e9: a MemoryError before)
+    (None, f"run {GRESHO} --set lattice=glass --set glass.neighbours=1e9", 2,
+     ("--set", "glass.neighbours", "below the glass's particle count, 1024")),
+    (None, f"run {SQUARE} --set lattice=glass --set particles.n=448 --set glass.neighbours=300",
+     2, ("glass.neighbours", "256 (from particles.n = 448)")),
+    (None, f"run {SOD} --set t_end=1e400", 2, ("--set", "t_end", "finite number > 0", "inf")),
     (None, f"run {GRESHO} --set glass.sead=1", 2, ("--set", "glass.sead", "unknown key")),
     (None, f"run {SETTLING} --set glass.seed=2", 2, ("--set", "glass", "does not apply")),
     (None, f"run {KH} --set lattice=3", 2, ("--set", "lattice", "must be a string")),

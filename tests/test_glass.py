@@ -132,6 +132,39 @@ def test_json_reports_the_glass_count(cli, tmp_path):
     assert io.read_snapshot(Path(s["run_dir"]) / s["snapshots"][0])["x"].shape == (250, 2)
 
 
+def test_glass_neighbours_checked_only_on_a_glass():
+    """glass.neighbours is held below the glass's count only where a glass is made."""
+    config.load(CONFIGS / "gresho.yaml", ["glass.neighbours=1e9"])  # a lattice: not read
+    with pytest.raises(config.ConfigError) as err:
+        config.load(CONFIGS / "gresho.yaml", ["lattice=glass", "particles.n=64",
+                                              "glass.neighbours=64"])
+    assert err.value.key == "glass.neighbours"
+    config.load(CONFIGS / "gresho.yaml", ["lattice=glass", "particles.n=64",
+                                          "glass.neighbours=63"])
+
+
+def test_lattice_shape_refuses_the_glass():
+    """A glass is no lattice: asking one of its shape is an error, not a hexagon
+    (Taylor-Green's start once took that hexagon and called it a glass)."""
+    with pytest.raises(ValueError, match="glass"):
+        lattice_shape(256, "glass")
+
+
+def test_taylor_green_starts_on_the_glass(made):
+    """lattice: glass gives Taylor-Green the glass itself, with its record in the metrics."""
+    from psph_bench.cases import taylor_green as tg_case
+
+    root, _, x, info = made
+    cfg = _scene("taylor_green", root, f"particles.n={N}")
+    xs, ids = tg_case.positions(cfg)
+    np.testing.assert_array_equal(xs, x[ids])
+    p = tg_case.setup(cfg, "mpm")
+    assert p.x.shape == (N, 2) and p.info["lattice"] == "glass"
+    lat = config.load(CONFIGS / "taylor_green.yaml", [f"particles.n={N}"])
+    np.testing.assert_array_equal(tg_case.positions(lat)[0],
+                                  square_lattice(16, 16)[tg_case.positions(lat)[1]])
+
+
 def test_square_glass_layout(made):
     """One glass scaled into the square (density 4) and its part outside (density 1)."""
     root, _, x, _ = made

@@ -98,6 +98,16 @@ def test_waves_reaching_walls_infeasible(tmp_path):
     assert s["status"] == "infeasible" and "wall" in s["status_reason"]
 
 
+def test_set_up_failure_reports_the_particles_made(tmp_path):
+    """P-SPH refusing Noh's lattice at 3 neighbours fails in the solver's set-up,
+    after the case made its 4421 particles (the disc holds more than the 4418
+    asked): the summary counts those, not particles.n."""
+    cfg = config.load(CONFIGS / "noh.yaml", ["neighbours.psph=3"])
+    s = run_one(cfg, "psph", tmp_path)
+    assert s["status"] == "infeasible" and s["steps"] == 0, s["status_reason"]
+    assert cfg["particles"]["n"] == 4418 and s["n_particles"] == 4421
+
+
 def test_timeout_guard(tmp_path):
     cfg = config.load(CONFIGS / "sod.yaml", ["particles.n=100", "run.max_wall_s=0.001"])
     s = run_one(cfg, "mpm", tmp_path)

@@ -221,9 +221,21 @@ def test_sedov_refuses_a_blast_that_reaches_the_box():
         sedov_case.setup(_cfg("sedov", "t_end=0.3"), "mpm")
 
 
+def test_sedov_refuses_a_blast_still_in_its_deposit():
+    """r_s below two deposit supports (four spacings) is infeasible: at 64^2, 4
+    dx = 0.0625, and r_s = 1.1538 (E t^2)^(1/4) is 0.0546 at E = 5e-4 (the
+    preset's t = 0.1), 0.0718 at E = 1.5e-3."""
+    from psph_bench.cases import sedov as sedov_case
+    from psph_bench.errors import Infeasible
+
+    with pytest.raises(Infeasible, match="has not left the particles"):
+        sedov_case.setup(_cfg("sedov", "energy=5e-4"), "mpm")
+    sedov_case.setup(_cfg("sedov", "energy=1.5e-3"), "mpm")
+
+
 def test_sedov_smoke(cli, tmp_path):
     res = cli("run", CONFIGS / "sedov.yaml", "--scheme", "mpm", "--results", tmp_path, "--json",
-              "--quiet", "--set", "particles.n=256", "--set", "t_end=0.01")
+              "--quiet", "--set", "particles.n=1024", "--set", "t_end=0.02")
     assert res.exit_code == 0, res.output
     s = json.loads(res.output.strip().splitlines()[-1])
     assert s["status"] in ("stable", "inaccurate"), s["status_reason"]

@@ -333,7 +333,7 @@ SEDOV = REPO / "configs" / "sedov.yaml"
 
 @pytest.mark.parametrize("config, sets", [
     (NOH, ("particles.n=1200", "t_end=0.1")),
-    (SEDOV, ("particles.n=256", "t_end=0.02")),
+    (SEDOV, ("particles.n=1024", "t_end=0.02")),
     (REPO / "configs" / "gresho.yaml", ("particles.n=256", "t_end=0.05")),
     (REPO / "configs" / "square.yaml", ("particles.n=448", "t_end=0.05")),
 ])

@@ -23,8 +23,8 @@ from psph_bench.neighbours import spatial_order
 from psph_bench.solver import Particles
 
 __all__ = ["BOX", "LATTICES", "SCENE_KEYS", "SCENE_REQUIRED", "SCENE_RANGES", "lattice_shape",
-           "unit_box_lattice", "unit_box_start", "start_info", "check_2d", "cell_order",
-           "gas_in_unit_box"]
+           "unit_box_lattice", "unit_box_start", "start_info", "check_2d", "check_glass",
+           "cell_order", "gas_in_unit_box"]
 
 BOX = (1.0, 1.0)
 #: The starts a scene may take (``lattice`` key): two lattices and the glass.
@@ -49,6 +49,8 @@ def lattice_shape(n: int, kind: str) -> tuple[int, int]:
     if kind == "square":
         s = max(2, int(round(math.sqrt(n))))
         return s, s
+    if kind != "hexagonal":  # a glass is no lattice: unit_box_start makes it
+        raise ValueError(f"no lattice {kind!r} (square | hexagonal)")
     ny = max(2, 2 * int(round(math.sqrt(2.0 * n / math.sqrt(3.0)) / 2.0)))
     return max(1, int(round(n / ny))), ny
 
@@ -83,13 +85,29 @@ def start_info(cfg: dict, n: int | None = None) -> dict:
     return out
 
 
-def check_2d(cfg: dict, err, name: str, min_particles: int) -> None:
-    """The scenes are 2D; ``particles.n`` must give at least ``min_particles``."""
+def check_2d(cfg: dict, err, name: str, min_particles: int, n_glass: int | None = None) -> None:
+    """The scenes are 2D; ``particles.n`` must give at least ``min_particles``;
+    a glass start (:func:`check_glass`) has ``n_glass`` particles (default
+    particles.n)."""
     if cfg["dimension"] != 2:
         raise err("dimension", f"the {name} case is 2D (dimension: 2), got {cfg['dimension']}")
     if cfg["particles"]["n"] < min_particles:
         raise err("particles.n", f"the {name} case needs at least {min_particles} particles, "
                   f"got {cfg['particles']['n']}")
+    check_glass(cfg, err, cfg["particles"]["n"] if n_glass is None else n_glass)
+
+
+def check_glass(cfg: dict, err, n_glass: int) -> None:
+    """On ``lattice: glass``, the settle's ``glass.neighbours`` below the
+    glass's ``n_glass`` particles, as config.py holds each scheme's count
+    below particles.n: a support holding the whole glass is no kernel
+    estimate, and 1e9 asked a 2048^3 search grid (a MemoryError)."""
+    if cfg["lattice"] != "glass":
+        return
+    ngb = cfg["glass"]["neighbours"]
+    if ngb >= n_glass:
+        raise err("glass.neighbours", f"must be below the glass's particle count, {n_glass} "
+                  f"(from particles.n = {cfg['particles']['n']}), got {ngb!r}")
 
 
 def cell_order(x: np.ndarray, spacing: float) -> np.ndarray:

@@ -10,7 +10,8 @@ ndspmhd and PySPH weight it; every scheme gets the same start), ideal gas
 
 No wave may reach the box by t_end (the periodic images would meet): a run
 whose exact shock radius at t_end plus two spacings reaches the box edge is
-infeasible. Exact: the self-similar solution of
+infeasible, and so is one whose shock is still within two deposit supports
+(four spacings) of the centre. Exact: the self-similar solution of
 :mod:`psph_bench.exact.sedov` (r_s = 1.1538 (E t^2/rho0)^(1/4), 0.365 at
 t = 0.1 for E = 1).
 
@@ -61,6 +62,11 @@ P_COLD = 1.0e-6
 HALF = 0.5
 #: Support of the deposit's weight, in lattice spacings.
 DEPOSIT_SUPPORT = 2.0
+#: The exact shock must lie beyond this many deposit supports at t_end (4
+#: spacings; the preset's r_s is 23, the coarsest report run's 5.8): closer
+#: in, the binned peak and front (bins one spacing wide) measure the deposit,
+#: not a blast (E = 1e-300 put r_s at 1e-76 and scored "no shock front").
+MIN_RADIUS_SUPPORTS = 2.0
 GATE_RADIUS = 0.03
 
 
@@ -94,6 +100,13 @@ def setup(cfg: dict, scheme: str) -> Particles:
     if rs + 2.0 * dx >= HALF:
         raise Infeasible(f"the exact shock reaches r = {rs:.3g} by t_end = {cfg['t_end']:g}: "
                          f"within two spacings of the box edge {HALF} (its images would meet)",
+                         t=0.0)
+    if rs < MIN_RADIUS_SUPPORTS * DEPOSIT_SUPPORT * dx:
+        raise Infeasible(f"the exact shock is at r = {rs:.3g} at t_end = {cfg['t_end']:g}: "
+                         f"inside {MIN_RADIUS_SUPPORTS:g} deposit supports "
+                         f"({MIN_RADIUS_SUPPORTS * DEPOSIT_SUPPORT:g} spacings, "
+                         f"{MIN_RADIUS_SUPPORTS * DEPOSIT_SUPPORT * dx:.3g}): the blast has not "
+                         "left the particles that hold its energy (energy, t_end, particles.n)",
                          t=0.0)
     m = np.full(n, RHO0 * (2.0 * HALF) ** 2 / n)
     e = np.full(n, P_COLD / ((cfg["gamma"] - 1.0) * RHO0))

@@ -58,7 +58,7 @@ GATE_V_RMS = 0.1
 
 
 def validate(cfg: dict, err) -> None:
-    check_2d(cfg, err, NAME, MIN_PARTICLES)
+    check_2d(cfg, err, NAME, MIN_PARTICLES, glass_count(cfg["particles"]["n"]))
     if cfg["lattice"] not in STARTS:
         raise err("lattice", "the square case starts on two square lattices or one glass "
                   f"(lattice: {' | '.join(STARTS)}), got {cfg['lattice']!r}")

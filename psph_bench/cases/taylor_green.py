@@ -22,7 +22,7 @@ varies by about Ma^2 = 1 %):
   grows with it: all three schemes lose the vortex by t = 0.3 on it
   (docs/scenes.md gives the numbers).
 
-Particles: a lattice of the unit box (``lattice``), the exact velocity at
+Particles: a lattice or a glass of the unit box (``lattice``), the exact velocity at
 t = 0 and the exact pressure p(x, 0) at the start: under ``linear`` in the
 masses, m_i = (rho0 + p(x_i, 0)/c0^2)/n (the summed density then carries
 p); under ``ideal_gas`` in the energies, equal masses rho0/n and e_i = (P0 +
@@ -68,7 +68,8 @@ from psph_bench.cases.scene_box import (
     SCENE_REQUIRED,
     cell_order,
     check_2d,
-    unit_box_lattice,
+    start_info,
+    unit_box_start,
 )
 from psph_bench.eos import EOS_NAMES, Linear
 from psph_bench.exact import taylor_green as exact_tg
@@ -114,8 +115,8 @@ def sound_speed() -> float:
 
 
 def positions(cfg: dict) -> tuple[np.ndarray, np.ndarray]:
-    """The lattice in cell order and each site's lattice index."""
-    x = unit_box_lattice(cfg["particles"]["n"], cfg["lattice"])
+    """The lattice (or glass) in cell order and each site's lattice index."""
+    x = unit_box_start(cfg)
     ids = cell_order(x, 1.0 / np.sqrt(x.shape[0]))
     return x[ids], ids
 
@@ -174,7 +175,7 @@ def analyse(final: dict, initial: dict, cfg: dict, history: dict) -> dict:
                 "max_density_error_run": float(np.nanmax(drho)) if drho.size else float("nan"),
                 "amplitude_t": [float(v) for v in t[ok][keep]],
                 "amplitude": [float(v) for v in A[ok][keep]],
-                "lattice": cfg["lattice"], "eos": cfg["eos"]})
+                **start_info(cfg), "eos": cfg["eos"]})
     return out
 
 
