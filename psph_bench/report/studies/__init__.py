@@ -24,6 +24,7 @@ from psph_bench.report.studies import (
     scene_neighbours,
     scene_tradeoff,
     scenes,
+    sedov_scaling,
     shock_errors,
     stability,
     sweep_listings,
@@ -50,6 +51,7 @@ STUDIES: list[Study] = [
     scenes.study("square"),  # extra_scene_square
     scenes.study("kelvin_helmholtz"),  # extra_scene_kelvin_helmholtz
     scenes.study("sedov"),  # extra_scene_sedov
+    sedov_scaling.STUDY,  # extra_sedov_scaling: Sedov at E = 0.5 and t = 0.05 against its scaling
     scenes.study("noh"),  # extra_scene_noh
     scenes.study("taylor_green"),  # extra_scene_taylor_green
     pysph_h.STUDY,  # extra_h_<scene>: Gresho and KH against h, the suite and PySPH (--full)
