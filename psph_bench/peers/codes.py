@@ -52,6 +52,13 @@ PYSPH_KERNEL_FACTOR = 1.2
 SCENE_KERNEL_FACTORS = (1.18, 1.19, 1.21, 1.22)
 
 
+def kernel_factor_setting(setting: str, kernel_factor: float) -> str:
+    """The name of ``setting``'s peer run at another kernel_factor: ``<setting>_k<K>``
+    (at PySPH's own 1.2, ``setting`` itself). The driver names the runs so and
+    the report's h study reads them back by it."""
+    return setting if kernel_factor == PYSPH_KERNEL_FACTOR else f"{setting}_k{kernel_factor}"
+
+
 def pysph_gaussian_neighbours(kernel_factor: float, dim: int) -> float:
     """The suite's neighbour count (n V_d H^d) of PySPH's Gaussian, which
     reaches 3h, at h = kernel_factor times the spacing: 40.7 in 2D at 1.2."""

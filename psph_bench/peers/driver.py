@@ -62,7 +62,15 @@ from psph_bench import config as config_mod
 from psph_bench import io
 from psph_bench.cases import CASES
 from psph_bench.config import CONFIG_DIR, REPO_ROOT
-from psph_bench.peers.codes import CODES, PEERS_DIR, SCENE_KERNEL_FACTORS, Env, PeerRun, command
+from psph_bench.peers.codes import (
+    CODES,
+    PEERS_DIR,
+    SCENE_KERNEL_FACTORS,
+    Env,
+    PeerRun,
+    command,
+    kernel_factor_setting,
+)
 from psph_bench.peers.paired import (
     KH_SCHEMES,
     PAIRS,
@@ -126,7 +134,7 @@ RUNS = (
             label="MPM at alpha1 >= 0.1, 100^2"),
     # ... and at kernel factors around the example's 1.2 (the scenes' h
     # study: how much the growth rate moves with h alone).
-    *(PeerRun("kh", "mpm", f"mpm_a0.1_nx100_k{k}", None,
+    *(PeerRun("kh", "mpm", kernel_factor_setting("mpm_a0.1_nx100", k), None,
               ("--nx", "100", "--tf", "1.5", "--pfreq", "10", "--alpha1", "0.1"),
               label=f"MPM at alpha1 >= 0.1, 100^2, kernel_factor {k}", kernel_factor=k)
       for k in SCENE_KERNEL_FACTORS),
@@ -150,7 +158,7 @@ RUNS = (
     # ... and MPM at alpha1 >= 0.1, 64^2, at kernel factors around the
     # example's 1.2 (neighbour counts pi (3K)^2 = 39.4 to 42.1): how much L1
     # moves with h alone, beside the suite's runs at the same counts.
-    *(PeerRun("gresho", "mpm", f"mpm_a0.1_64_k{k}", None,
+    *(PeerRun("gresho", "mpm", kernel_factor_setting("mpm_a0.1_64", k), None,
               ("--ic", "ic.npz", "--tf", "1", "--alpha1", "0.1"),
               label=f"MPM at alpha1 >= 0.1, 64^2, kernel_factor {k}",
               start=("particles.n=4096",), kernel_factor=k)

@@ -35,6 +35,7 @@ from psph_bench.figures import EXACT_COLOUR, SCHEME_COLOURS, style
 from psph_bench.peers.codes import (
     PYSPH_KERNEL_FACTOR,
     SCENE_KERNEL_FACTORS,
+    kernel_factor_setting,
     pysph_gaussian_neighbours,
 )
 from psph_bench.report.gathering import path_under, summary_relpath
@@ -104,7 +105,7 @@ def study_runs() -> list[RunSpec]:
 
 
 def _peer_setting(band: Band, k: float) -> str:
-    return band.peer + ("" if k == PYSPH_KERNEL_FACTOR else f"_k{k}")
+    return kernel_factor_setting(band.peer, k)
 
 
 def frame(b: Build, band: Band, done: dict) -> pd.DataFrame | None:

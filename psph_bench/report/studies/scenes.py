@@ -442,7 +442,7 @@ def build_scene(sc: Scene, b: Build) -> None:
         b.figure(fig_name, fig, f"{sc.title}: each scheme's default at the highest particle "
                  f"count this build ran{also} (particles as points; exact answer as the "
                  "black line).")
-    full_counts = ", ".join(lattice_label(n) for n in dict.fromkeys((*sc.full_n, *sc.ladder))
+    full_counts = ", ".join(_count_text(sc, g, n) for n in dict.fromkeys((*sc.full_n, *sc.ladder))
                             if n != sc.default_n)
     met, tied, missed = tally["met"], tally["tied"], tally["missed"]
     verdict = (f"Against PySPH's quoted anchors: {met} metric(s) as accurate or more, "
@@ -462,7 +462,7 @@ def build_scene(sc: Scene, b: Build) -> None:
              *p_lines,
              *m_lines,
              psph_line(sc, g),
-             f"Default build: {lattice_label(sc.default_n)}; the full build "
+             f"Default build: {_count_text(sc, g, sc.default_n)}; the full build "
              f"(`make report-full`) adds {full_counts}. The PySPH anchors are quoted from "
              "issue #15 (PySPH 1.0b2 runs made outside this project, one thread), not suite "
              "runs; a verdict is given only at the anchor's particle count. Rows marked "
@@ -485,6 +485,16 @@ def build_scene(sc: Scene, b: Build) -> None:
                   verdict=f"{verdict} {psph_line(sc, g)}"))
     if sc.ladder:
         build_ladder(sc, b, done)
+
+
+def _count_text(sc: Scene, g: Gathered, n: int) -> str:
+    """A count asked, and the count its runs used where that differs (the
+    table's N: a lattice cut to Noh's disc holds a few more than asked)."""
+    used = {s["n_particles"] for spec in scene_specs(sc, g) if spec.side.n == n
+            for s in [g.entries[spec.id].summary] if s and s.get("n_particles")}
+    if len(used) == 1 and used != {n}:
+        return f"{lattice_label(n)} asked ({used.pop()} used)"
+    return lattice_label(n)
 
 
 def _alpha_range() -> str:
