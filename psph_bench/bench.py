@@ -189,10 +189,35 @@ def main(argv: list[str] | None = None) -> int:
     from psph_bench.io import atomic_write_text, code_version
 
     doc = {"date": stamp, "code_version": code_version(), "cpu_count": os.cpu_count(),
-           "rows": rows}
+           "environment": environment(), "rows": rows}
     atomic_write_text(out / f"{stamp}.json", json.dumps(doc, indent=1))
     print(f"wrote {out / (stamp + '.json')}")
     return 0
+
+
+def environment() -> dict:
+    """What the timings also depend on besides the code: the CPU and the
+    compiler's and array library's versions (the same code ran 2x slower on
+    the 2-core machine of 2026-12-24 afternoon than that morning's, under
+    numba 0.61 as under 0.68: the machine, not the libraries)."""
+    import platform
+    from importlib.metadata import PackageNotFoundError, version
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            names = [ln.split(":", 1)[1].strip() for ln in f if ln.startswith("model name")]
+        if names:
+            cpu = names[0]
+    except OSError:
+        pass
+    out = {"cpu": cpu, "python": platform.python_version()}
+    for pkg in ("numpy", "numba", "llvmlite"):
+        try:
+            out[pkg] = version(pkg)
+        except PackageNotFoundError:
+            out[pkg] = None
+    return out
 
 
 if __name__ == "__main__":

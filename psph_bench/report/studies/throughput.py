@@ -30,13 +30,18 @@ def extra_throughput(root: Path) -> Extra | None:
             **{f"{k} (s)": v for k, v in r.get("phase_s", {}).items()},
             "I/O per snapshot (s)": r.get("io_s_per_snapshot"),
         })
+    notes = ["Particle updates/s = N x steps / solver-loop seconds, compile excluded; pairs/s "
+             "the same for listed pairs; each row a fresh process. 'cold' = an empty numba "
+             "cache; the phases are neighbour search, density-H solve, force, integration."]
+    env = doc.get("environment")
+    if env:
+        notes.append("Measured on " + ", ".join(f"{k} {v}" for k, v in env.items() if v)
+                     + f", {doc.get('cpu_count')} cores: compare these rates only with "
+                     "timings from the same machine.")
     return Extra(
         "throughput",
         f"Extra: throughput (`make bench`, {files[-1].name}, code {doc.get('code_version')})",
-        pd.DataFrame.from_records(recs),
-        ["Particle updates/s = N x steps / solver-loop seconds, compile excluded; pairs/s the "
-         "same for listed pairs; each row a fresh process. 'cold' = an empty numba cache; "
-         "the phases are neighbour search, density-H solve, force, integration."],
+        pd.DataFrame.from_records(recs), notes,
     )
 
 def extra_scene_cost(root: Path) -> Extra | None:
