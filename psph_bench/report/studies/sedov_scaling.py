@@ -28,7 +28,13 @@ from psph_bench.figures import SCHEME_COLOURS, style
 from psph_bench.report.gathering import summary_relpath
 from psph_bench.report.model import Extra, extra_fmt, scheme_label
 from psph_bench.report.plan import NO_RESULT, RunSpec
-from psph_bench.report.scene_model import DEFAULTS, lattice_label, metrics_of, value_of
+from psph_bench.report.scene_model import (
+    DEFAULTS,
+    SceneRun,
+    lattice_label,
+    metrics_of,
+    value_of,
+)
 from psph_bench.report.studies.scenes import SCENES, scene_runs
 from psph_bench.report.study import Build, Study
 
@@ -69,8 +75,17 @@ def study_runs() -> list[RunSpec]:
 
 
 def _key(spec: RunSpec) -> tuple[str, str, int]:
-    return ((spec.side.variant, BASE.key, spec.side.n) if spec.role.startswith("scene_")
+    """(variant, change, n): a base run is the scene's own (its side a SceneRun)."""
+    return ((spec.side.variant, BASE.key, spec.side.n) if isinstance(spec.side, SceneRun)
             else spec.side)
+
+
+def _radii(e) -> tuple[float | None, float | None, float | None]:
+    """(peak radius, exact r_s, front) of a run with a result; Nones otherwise."""
+    s = e.summary if e is not None else None
+    m = metrics_of(e) if s and s["status"] not in NO_RESULT else {}
+    return tuple(value_of(m.get(k)) for k in ("shock_radius", "shock_radius_exact",
+                                                "shock_radius_front"))
 
 
 def _pct(v: float | None) -> float | None:
@@ -90,14 +105,10 @@ def frame(b: Build) -> pd.DataFrame | None:
         s = e.summary
         if s is None and not b.g.full and n != SCENES["sedov"].default_n:
             continue  # the full build's count, not made here
-        m = metrics_of(e) if s and s["status"] not in NO_RESULT else {}
-        r, rx = value_of(m.get("shock_radius")), value_of(m.get("shock_radius_exact"))
-        base = runs.get((variant, BASE.key, n))
-        mb = metrics_of(base) if base and base.summary and base.summary["status"] not in NO_RESULT else {}
-        rb, rbx = value_of(mb.get("shock_radius")), value_of(mb.get("shock_radius_exact"))
+        r, rx, front = _radii(e)
+        rb, rbx, _ = _radii(runs.get((variant, BASE.key, n)))
         ratio = r / rb if r is not None and rb else None
         ratio_x = rx / rbx if rx is not None and rbx else None
-        front = value_of(m.get("shock_radius_front"))
         recs.append({
             "scheme": scheme_label(variant), "N": lattice_label(n), "change": labels[change],
             "status": (s or {}).get("status", "not run"),
@@ -130,11 +141,11 @@ def verdicts(df: pd.DataFrame) -> list[str]:
             out.append(f"{scheme} at {n}: no radius measured ({why}).")
             continue
         worst_r = max(rad, key=abs)
-        text = (f"{scheme} at {n}: the peak radius is within 3 % of the exact r_s in "
+        text = (f"{scheme} at {n}: the peak radius is within {100 * BAR:g} % of the exact r_s in "
                 f"{sum(map(_within, rad))} of {len(rad)} (E, t) (worst {worst_r:+.1f} %)")
         if sca:
             worst_s = max(sca, key=abs)
-            text += (f"; its ratio to E = 1, t = 0.1 follows the exact scaling within 3 % in "
+            text += (f"; its ratio to {BASE.label} follows the exact scaling within {100 * BAR:g} % in "
                      f"{sum(map(_within, sca))} of {len(sca)} changes (worst {worst_s:+.1f} %)")
         out.append(text + ".")
     return out
