@@ -1,4 +1,4 @@
-"""Throughput benchmark (``make bench``): writes results/bench/<date>.json.
+"""Throughput benchmark (``make bench``): writes results/bench/<date>T<time>.json.
 
 Per scheme and dimension: particle updates per second (N x steps / solver
 loop seconds), pair interactions per second (ordered pairs inside the force
@@ -185,10 +185,15 @@ def main(argv: list[str] | None = None) -> int:
                     print(json.dumps(r), flush=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    stamp = _dt.datetime.now().strftime("%Y-%m-%d")
+    # Named to the second: a name by date alone let a second bench on the
+    # same day overwrite the first (2026-12-24's morning machine's numbers).
+    # The names still sort by time, after the older date-only ones.
+    now = _dt.datetime.now()
+    stamp = now.strftime("%Y-%m-%dT%H%M%S")
     from psph_bench.io import atomic_write_text, code_version
 
-    doc = {"date": stamp, "code_version": code_version(), "cpu_count": os.cpu_count(),
+    doc = {"date": now.strftime("%Y-%m-%d"), "time": now.strftime("%H:%M:%S"),
+           "code_version": code_version(), "cpu_count": os.cpu_count(),
            "environment": environment(), "rows": rows}
     atomic_write_text(out / f"{stamp}.json", json.dumps(doc, indent=1))
     print(f"wrote {out / (stamp + '.json')}")
@@ -197,9 +202,9 @@ def main(argv: list[str] | None = None) -> int:
 
 def environment() -> dict:
     """What the timings also depend on besides the code: the CPU and the
-    compiler's and array library's versions (the same code ran 2x slower on
-    the 2-core machine of 2026-12-24 afternoon than that morning's, under
-    numba 0.61 as under 0.68: the machine, not the libraries)."""
+    compiler's and array library's versions. The same code can run 2x
+    slower on another machine of the same class (docs/scenes.md has the
+    measurement), so a rate means little without these."""
     import platform
     from importlib.metadata import PackageNotFoundError, version
 

@@ -186,7 +186,8 @@ class Range:
             return f"must be a finite number, got {v!r}"
         what = self.text if self.text[0] in "<>" else f"in {self.text}"
         note = f" ({self.note})" if self.note else ""
-        # inf passes "> 0" as a comparison; say what it failed (contains: finite).
+        # inf passes "> 0" as a comparison, so "must be > 0, got inf" named the
+        # wrong rule: contains() refused it for not being finite. Say so.
         finite = "a finite number " if isinstance(v, float) and not math.isfinite(v) else ""
         return f"must be {finite}{what}{note}, got {v!r}"
 

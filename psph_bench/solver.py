@@ -198,7 +198,20 @@ def _dt_limits(H, vsig, a, cfl, force):
         s = 0.0
         for d in range(a.shape[1]):
             s += a[i, d] * a[i, d]
-        dt_force = min(dt_force, force * np.sqrt(h / max(np.sqrt(s), 1e-300)))
+        norm = np.sqrt(s)
+        if norm == np.inf:
+            # |a| past 1e154 overflows its square: a finite |a| read as inf
+            # made this limit 0 (Taylor-Green at viscosity = 1e300 stepped by
+            # 0 until its wall-clock guard). Scaled only here, so every
+            # other step's limit keeps its bits.
+            big = 0.0
+            for d in range(a.shape[1]):
+                big = max(big, abs(a[i, d]))
+            s = 0.0
+            for d in range(a.shape[1]):
+                s += (a[i, d] / big) * (a[i, d] / big)
+            norm = big * np.sqrt(s)
+        dt_force = min(dt_force, force * np.sqrt(h / max(norm, 1e-300)))
     return dt_cfl, dt_force
 
 
@@ -276,6 +289,8 @@ class Simulation:
         if self.nu > 0.0:  # only a viscous case has (and reports) the diffusion limit
             self.dt_binding["viscous"] = 0
         self.dt_viscous = np.inf
+        if self.nu > 0.0:
+            self._check_viscous_steps()
         self.newton_iters = 0
         # Verlet-skin reuse of the neighbour list: open boxes (with mirror
         # ghosts) and periodic boxes without walls (image shifts follow the
@@ -471,6 +486,26 @@ class Simulation:
             raise Unstable(f"{self.n_at_bound} particles ({100 * frac:.1f} %) at the H bound "
                            f"(density.h_bound = {self.cfg['density']['h_bound']})", t=self.t)
 
+    def _check_viscous_steps(self) -> None:
+        """Infeasible when the diffusion limit alone needs more than
+        time.max_steps steps to reach t_end, whatever the flow does.
+
+        Every step is at most C_NU (min H / 2)^2 / nu and H never passes
+        H_hi (density.h_bound times its start), so t_end needs at least
+        t_end over that bound's value at H_hi: a bound, not a projection (the
+        real steps are shorter). Taylor-Green at viscosity = 1e300 ran to its
+        wall-clock guard at 1e-304 a step.
+        """
+        dt_max = ns_viscosity.time_step(self.H_hi, self.nu)
+        need = float(self.cfg["t_end"]) / dt_max
+        max_steps = int(self.cfg["time"]["max_steps"])
+        if not need <= max_steps:
+            raise Infeasible(f"viscosity = {self.nu:.4g} bounds every step by the diffusion "
+                             f"limit, at most {dt_max:.3g} even at H's upper bound "
+                             f"(density.h_bound), so t_end = {self.cfg['t_end']:g} needs at "
+                             f"least {need:.3g} steps, more than time.max_steps = "
+                             f"{max_steps}", t=0.0)
+
     # --- time step --------------------------------------------------------------
     def timestep(self) -> float:
         tc = self.cfg["time"]
@@ -493,6 +528,13 @@ class Simulation:
     def step(self, t_stop: float) -> None:
         """Advance one KDK step, landing exactly on ``t_stop`` if it is near."""
         dt, which = self.timestep()
+        if not self.t + dt > self.t:
+            # A step that leaves t where it is (0, NaN, or below t's last bit)
+            # repeats forever; the collapse test below cannot see it when the
+            # first step is already such a step.
+            cls = Infeasible if self.step_count == 0 else Unstable
+            raise cls(f"the time step {dt:.3g} ({which} criterion) does not advance "
+                      f"t = {self.t:.6g}", t=self.t)
         if self.dt0 is None:
             self.dt0 = dt
         if dt < float(self.cfg["stability"]["min_dt_fraction"]) * self.dt0:

@@ -30,3 +30,34 @@ def test_throughput_note_names_the_machine(tmp_path):
     doc.pop("environment")
     (tmp_path / "bench" / "2026-12-24.json").write_text(json.dumps(doc))
     assert len(extra_throughput(tmp_path).notes) == 1  # an older JSON: no such note
+
+
+def test_a_second_bench_on_a_day_is_the_newest_and_keeps_the_first(tmp_path, monkeypatch):
+    """Named by date alone, the afternoon's bench overwrote the morning's.
+    Named to the second, both stay, and the report reads the later one
+    (after an older date-only name of the same day too)."""
+    import datetime as dt
+
+    from psph_bench import bench
+
+    (tmp_path / "bench").mkdir()
+    (tmp_path / "bench" / "2026-12-24.json").write_text(json.dumps(
+        {"date": "2026-12-24", "code_version": "old", "rows": []}))
+
+    class Clock(dt.datetime):
+        now_at = [dt.datetime(2026, 12, 24, 9, 30, 5), dt.datetime(2026, 12, 24, 15, 2, 0)]
+
+        @classmethod
+        def now(cls, tz=None):
+            return cls.now_at.pop(0)
+
+    monkeypatch.setattr(bench._dt, "datetime", Clock)
+    monkeypatch.setattr(bench, "_subprocess", lambda *a, **k: {"error": "not measured"})
+    for _ in range(2):
+        assert bench.main(["--out", str(tmp_path / "bench"), "--cases", "sod1d",
+                           "--schemes", "mpm", "--threads", "1", "--no-cold"]) == 0
+    names = sorted(p.name for p in (tmp_path / "bench").glob("*.json"))
+    assert names == ["2026-12-24.json", "2026-12-24T093005.json", "2026-12-24T150200.json"]
+    doc = json.loads((tmp_path / "bench" / names[-1]).read_text())
+    assert doc["date"] == "2026-12-24" and doc["time"] == "15:02:00"
+    assert "2026-12-24T150200.json" in extra_throughput(tmp_path).title

@@ -184,3 +184,19 @@ def test_report_missing_commands_carry_results(cli, tmp_path):
     lines = [ln.strip() for ln in res.output.splitlines() if ln.strip().startswith("psph ")]
     assert lines and all(f"--results {new}" in ln for ln in lines)
     assert not new.exists()
+
+
+def test_progress_lines_say_how_long_the_rest_takes(capsys, monkeypatch):
+    """Off a terminal each line in between gives the time left at the rate
+    since the first update (which carries the compile, so it is left out)."""
+    from psph_bench import progress as progress_mod
+
+    clock = iter([0.0, 100.0, 110.0, 120.0])
+    monkeypatch.setattr(progress_mod.time, "perf_counter", lambda: next(clock))
+    with Progress("tg/mpm", every_s=10.0) as bar:
+        bar.update(1e-3)   # t = 100: the first step, after 100 s of compile
+        bar.update(0.101)  # t = 110: 10 % in 10 s, so 90 % in 90 s
+    err = capsys.readouterr().err
+    # one update only: the whole elapsed time is the rate
+    assert "[tg/mpm]   0.1 % (100 s, about 9.99e+04 s left at this rate)" in err, err
+    assert "[tg/mpm]  10.1 % (110 s, about 89.9 s left at this rate)" in err, err

@@ -163,3 +163,35 @@ def test_cold_run_keeps_compile_out_of_the_loop_time(tmp_path):
     s = json.loads(out.stdout.strip().splitlines()[-1])
     assert s["compile_s"] > 1.0  # it really compiled
     assert 0.0 < s["wall_s"] and s["wall_s"] + s["compile_s"] <= s["total_s"]
+
+
+@pytest.mark.parametrize("from_step, status", [(0, "infeasible"), (3, "unstable")])
+def test_a_step_that_does_not_advance_t_ends_the_run(tmp_path, monkeypatch, from_step, status):
+    """A time step of 0 repeats forever, and the collapse test (dt below a
+    fraction of the first dt) is blind when the first step is already 0:
+    such a run sat at 0.0 % until its wall-clock guard."""
+    from psph_bench.solver import Simulation
+
+    real = Simulation.timestep
+
+    def stalled(self):
+        dt, which = real(self)
+        return (0.0, "force") if self.step_count >= from_step else (dt, which)
+
+    monkeypatch.setattr(Simulation, "timestep", stalled)
+    s = run_one(config.load(CONFIGS / "sod.yaml", SMALL), "mpm", tmp_path)
+    assert s["status"] == status and s["steps"] == from_step, s["status_reason"]
+    assert "does not advance" in s["status_reason"]
+
+
+def test_force_limit_of_an_acceleration_whose_square_overflows():
+    """|a| = 1.4e200 squared is inf: the limit read 0 and stepped by 0."""
+    from psph_bench.solver import _dt_limits
+
+    H = np.array([0.2, 0.2])
+    vsig = np.ones(2)
+    a = np.array([[1e200, 1e200], [3.0, 4.0]])
+    _, dt_force = _dt_limits(H, vsig, a, 0.3, 0.25)
+    assert dt_force == pytest.approx(0.25 * np.sqrt(0.1 / (np.sqrt(2) * 1e200)), rel=1e-14)
+    _, dt_small = _dt_limits(H[1:], vsig[1:], a[1:], 0.3, 0.25)
+    assert dt_small == 0.25 * np.sqrt(0.1 / 5.0)  # the ordinary path, bit for bit

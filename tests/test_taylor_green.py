@@ -20,10 +20,13 @@ from psph_bench.cases import CASES
 from psph_bench.cases import taylor_green as tg_case
 from psph_bench.config import ConfigError
 from psph_bench.density import eta_for_neighbours
+from psph_bench.errors import Infeasible
 from psph_bench.exact import taylor_green
 from psph_bench.kernels import KERNEL_IDS
 from psph_bench.lattice import square_lattice
+from psph_bench.runner import run_one
 from psph_bench.schemes import SCHEMES
+from psph_bench.solver import Simulation
 from tests.conftest import CONFIGS
 
 RE, NU = 100.0, 0.01
@@ -313,3 +316,43 @@ def test_the_viscous_loop_at_nu_zero_changes_nothing_in_an_inviscid_scene():
 
     row = scene_cost._gresho_viscous_term()
     assert row["identical"] and row["all_terms_us"] > 0.0
+
+
+def test_a_viscosity_no_step_budget_can_reach_t_end_is_infeasible(tmp_path):
+    """viscosity = 1e300 stepped by 0 (an overflowed |a|) until the 900 s
+    guard. The diffusion limit at H's upper bound is a bound on every step,
+    so the run is refused before its first step; one just inside the budget
+    still starts."""
+    cfg = config.load(CONFIGS / "taylor_green.yaml", ["viscosity=1e300"])
+    s = run_one(cfg, "mpm", tmp_path)
+    assert s["status"] == "infeasible" and s["steps"] == 0, s["status_reason"]
+    assert "time.max_steps = 1000000" in s["status_reason"]
+    # the bound at H_hi: C_NU (h_bound H0 / 2)^2 / nu; with max_steps just at
+    # or above t_end over it, the run starts (and its guard ends it)
+    sim_cfg = config.load(CONFIGS / "taylor_green.yaml", ["particles.n=144", "viscosity=1e4",
+                                                          "t_end=0.01"])
+    one = config.for_scheme(sim_cfg, "mpm")
+    one["_glass"] = {"root": str(tmp_path), "base": config.defaults()}
+    sim = Simulation(one, SCHEMES["mpm"], CASES["taylor_green"].setup(one, "mpm"))
+    need = 0.01 / viscosity.time_step(sim.H_hi, 1e4)
+    for max_steps, refused in ((math.ceil(need), False), (math.floor(need) - 1, True)):
+        one["time"]["max_steps"] = max_steps
+        try:
+            Simulation(one, SCHEMES["mpm"], CASES["taylor_green"].setup(one, "mpm"))
+            assert not refused, max_steps
+        except Infeasible as out:
+            assert refused and "needs at least" in out.reason, max_steps
+
+
+def test_decay_fit_of_times_that_do_not_spread_is_nan_without_warnings():
+    """Times all equal, or so small their squares underflow (a run of
+    1e-304 steps), made np.polyfit warn and LAPACK print to the terminal."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for t in (np.full(5, 0.3), np.arange(5) * 1e-304):
+            assert math.isnan(scenes.fit_amplitude_rate(t, np.exp(-t)))
+            assert math.isnan(scenes.fit_growth_rate(t, np.exp(t))["rate"])
+    t = np.linspace(0, 1, 9)
+    assert scenes.fit_amplitude_rate(t, np.exp(-2 * t)) == pytest.approx(-2, rel=1e-12)

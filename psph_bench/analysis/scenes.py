@@ -340,8 +340,8 @@ def fit_growth_rate(t, M, *, t_min: float = 0.2, growth: float = 10.0,
             idx = idx[: stop[0] + 1]
     if idx.size < 3:
         return {"rate": float("nan"), "t_start": float("nan"), "t_stop": float("nan"), "n": int(idx.size)}
-    slope = np.polyfit(t[idx], np.log(M[idx]), 1)[0]
-    return {"rate": float(slope), "t_start": float(t[idx[0]]), "t_stop": float(t[idx[-1]]),
+    slope = _slope(t[idx], np.log(M[idx]))
+    return {"rate": slope, "t_start": float(t[idx[0]]), "t_stop": float(t[idx[-1]]),
             "n": int(idx.size)}
 
 
@@ -397,6 +397,20 @@ def square_metrics(x, v, P, dense, *, P0: float = 2.5, side: float = 0.5,
 AMPLITUDE_FLOOR = 0.01
 
 
+def _slope(x, y) -> float:
+    """Least-squares slope of y against x; NaN where the x do not spread.
+
+    np.polyfit scales its columns by their norms: times that are all equal,
+    or so small that their squares underflow (a run whose steps were 1e-304
+    long), gave NaN with a RuntimeWarning and LAPACK's "DLASCL parameter
+    had an illegal value" on the terminal.
+    """
+    x = np.asarray(x, dtype=float)
+    if not (np.ptp(x) > 0.0 and np.sqrt(np.sum(x * x)) > 0.0):
+        return float("nan")
+    return float(np.polyfit(x, y, 1)[0])
+
+
 def _log_slope(t, y, t_min: float, floor: float) -> tuple[float, float]:
     """Least-squares slope of ln y against t over the decay window, and the
     time the window was cut (NaN when it runs to the last sample).
@@ -414,7 +428,7 @@ def _log_slope(t, y, t_min: float, floor: float) -> tuple[float, float]:
     cut = int(low[0]) if low.size else t.size
     if cut < 2:
         return float("nan"), float(t[cut]) if cut < t.size else float("nan")
-    slope = float(np.polyfit(t[:cut], np.log(y[:cut]), 1)[0])
+    slope = _slope(t[:cut], np.log(y[:cut]))
     return slope, float(t[cut]) if cut < t.size else float("nan")
 
 

@@ -30,7 +30,7 @@ from psph_bench.cases.scene_box import (
     SCENE_RANGES,
     SCENE_REQUIRED,
     cell_order,
-    check_2d,
+    check_start,
     gas_in_unit_box,
     start_info,
     unit_box_start,
@@ -49,7 +49,7 @@ CENTRE = (0.5, 0.5)
 
 
 def validate(cfg: dict, err) -> None:
-    check_2d(cfg, err, NAME, MIN_PARTICLES)
+    check_start(cfg, err, NAME, MIN_PARTICLES)
 
 
 def positions(cfg: dict) -> tuple[np.ndarray, np.ndarray]:

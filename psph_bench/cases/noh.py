@@ -62,7 +62,7 @@ from psph_bench.analysis.scenes import noh_metrics
 from psph_bench.cases.scene_box import (
     SCENE_RANGES,
     SCENE_REQUIRED,
-    check_2d,
+    check_start,
     lattice_shape,
 )
 from psph_bench.density import eta_for_neighbours
@@ -98,7 +98,7 @@ GATE_RADIUS = 0.10
 
 
 def validate(cfg: dict, err) -> None:
-    check_2d(cfg, err, NAME, MIN_PARTICLES)
+    check_start(cfg, err, NAME, MIN_PARTICLES)
     if cfg["lattice"] not in STARTS:
         raise err("lattice", f"the noh case starts on a lattice cut to its disc (lattice: "
                   f"{' | '.join(STARTS)}), got {cfg['lattice']!r}")

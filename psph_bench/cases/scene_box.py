@@ -23,7 +23,7 @@ from psph_bench.neighbours import spatial_order
 from psph_bench.solver import Particles
 
 __all__ = ["BOX", "LATTICES", "SCENE_KEYS", "SCENE_REQUIRED", "SCENE_RANGES", "lattice_shape",
-           "unit_box_lattice", "unit_box_start", "start_info", "check_2d", "check_glass",
+           "unit_box_lattice", "unit_box_start", "start_info", "check_start", "check_glass",
            "cell_order", "gas_in_unit_box"]
 
 BOX = (1.0, 1.0)
@@ -85,10 +85,10 @@ def start_info(cfg: dict, n: int | None = None) -> dict:
     return out
 
 
-def check_2d(cfg: dict, err, name: str, min_particles: int, n_glass: int | None = None) -> None:
-    """The scenes are 2D; ``particles.n`` must give at least ``min_particles``;
-    a glass start (:func:`check_glass`) has ``n_glass`` particles (default
-    particles.n)."""
+def check_start(cfg: dict, err, name: str, min_particles: int, n_glass: int | None = None) -> None:
+    """The start a scene asks for can be made: the scenes are 2D;
+    ``particles.n`` must give at least ``min_particles``; a glass start
+    (:func:`check_glass`) has ``n_glass`` particles (default particles.n)."""
     if cfg["dimension"] != 2:
         raise err("dimension", f"the {name} case is 2D (dimension: 2), got {cfg['dimension']}")
     if cfg["particles"]["n"] < min_particles:

@@ -41,7 +41,7 @@ from psph_bench.analysis.scenes import sedov_metrics
 from psph_bench.cases.scene_box import (
     SCENE_KEYS,
     SCENE_RANGES,
-    check_2d,
+    check_start,
     start_info,
     unit_box_start,
 )
@@ -71,7 +71,7 @@ GATE_RADIUS = 0.03
 
 
 def validate(cfg: dict, err) -> None:
-    check_2d(cfg, err, NAME, MIN_PARTICLES)
+    check_start(cfg, err, NAME, MIN_PARTICLES)
 
 
 def positions(cfg: dict) -> tuple[np.ndarray, np.ndarray, float]:

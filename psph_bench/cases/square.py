@@ -38,7 +38,7 @@ from psph_bench.cases.scene_box import (
     SCENE_RANGES,
     SCENE_REQUIRED,
     cell_order,
-    check_2d,
+    check_start,
     gas_in_unit_box,
     start_info,
     unit_box_start,
@@ -58,7 +58,7 @@ GATE_V_RMS = 0.1
 
 
 def validate(cfg: dict, err) -> None:
-    check_2d(cfg, err, NAME, MIN_PARTICLES, glass_count(cfg["particles"]["n"]))
+    check_start(cfg, err, NAME, MIN_PARTICLES, glass_count(cfg["particles"]["n"]))
     if cfg["lattice"] not in STARTS:
         raise err("lattice", "the square case starts on two square lattices or one glass "
                   f"(lattice: {' | '.join(STARTS)}), got {cfg['lattice']!r}")

@@ -67,7 +67,7 @@ from psph_bench.cases.scene_box import (
     SCENE_RANGES,
     SCENE_REQUIRED,
     cell_order,
-    check_2d,
+    check_start,
     start_info,
     unit_box_start,
 )
@@ -96,7 +96,7 @@ SERIES_POINTS = 200
 
 
 def validate(cfg: dict, err) -> None:
-    check_2d(cfg, err, NAME, MIN_PARTICLES)
+    check_start(cfg, err, NAME, MIN_PARTICLES)
 
 
 def reynolds(cfg: dict) -> float:

@@ -1,4 +1,4 @@
-"""Throughput and scene cost from ``make bench`` (results/bench/<date>.json,
+"""Throughput and scene cost from ``make bench`` (results/bench/<date>T<time>.json,
 results/tables/scene_cost.csv), shown when they exist."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from psph_bench.report.study import Build, Study
 
 
 def extra_throughput(root: Path) -> Extra | None:
-    """The newest ``make bench`` JSON (results/bench/<date>.json), as a table."""
+    """The newest ``make bench`` JSON (results/bench/<date>T<time>.json), as a table."""
     files = sorted((root / "bench").glob("*.json"))
     if not files:
         return None
