@@ -52,6 +52,27 @@ class _Loader(yaml.SafeLoader):
     """
 
 
+def _no_duplicate_keys(loader, node, deep=False):
+    """A mapping with a key given twice is an error: YAML keeps the last
+    silently, so ``gamma: 1.4`` above ``gamma: 1.6`` ran at 1.6 unannounced."""
+    seen = set()
+    for key_node, _ in node.value:
+        if key_node.tag == "tag:yaml.org,2002:merge":
+            continue  # "<<" merges override by design
+        key = loader.construct_object(key_node, deep=True)
+        try:
+            dup = key in seen
+        except TypeError:
+            break  # an unhashable key: SafeLoader's own error says so
+        if dup:
+            raise yaml.constructor.ConstructorError(
+                "while reading a mapping", node.start_mark,
+                f"the key {key!r} is given twice", key_node.start_mark)
+        seen.add(key)
+    return yaml.SafeLoader.construct_yaml_map(loader, node)
+
+
+_Loader.add_constructor("tag:yaml.org,2002:map", _no_duplicate_keys)
 _Loader.yaml_implicit_resolvers = {k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
 _Loader.add_implicit_resolver(
     "tag:yaml.org,2002:float",
@@ -237,6 +258,8 @@ def load_yaml(path: Path) -> dict:
         raise ConfigError(str(path), None, "is a directory, not a config file")
     try:
         data = read_yaml(path.read_text())
+    except OSError as exc:  # not a permission problem, which the CLI's check catches
+        raise ConfigError(str(path), None, f"cannot be read: {exc.strerror or exc}") from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark
         line = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
@@ -302,6 +325,26 @@ def _type_ok(value: Any, default: Any) -> bool:
     return True
 
 
+#: Integers are stored as 64-bit (HDF5 attributes, numba): a larger one
+#: passed every range check and crashed writing the first snapshot.
+INT_MAX = 2**63 - 1
+
+
+def _check_size(value: Any, default: Any, source: str, dotted: str) -> None:
+    """An integer must fit 64 bits, and one given for a number must fit a float."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        return
+    if isinstance(default, int) and not isinstance(default, bool) and abs(value) > INT_MAX:
+        raise ConfigError(source, dotted, f"must be a 64-bit integer (at most {INT_MAX} in "
+                                          f"size), got one of {len(str(abs(value)))} digits")
+    if isinstance(default, float):
+        try:
+            float(value)
+        except OverflowError:
+            raise ConfigError(source, dotted, f"must be a finite number, got an integer of "
+                                              f"{len(str(abs(value)))} digits") from None
+
+
 def _type_name(default: Any) -> str:
     for t, name in ((bool, "a boolean"), (float, "a number"), (int, "an integer"),
                     (str, "a string"), (list, "a list"), (dict, "a mapping")):
@@ -353,6 +396,7 @@ def _merge(base: dict, over: dict, source: str, prefix: str = "",
         if not _type_ok(value, default):
             raise ConfigError(source, dotted,
                               f"must be {_type_name(default)}, got {value!r}")
+        _check_size(value, default, source, dotted)
         if dotted in FREE_DICTS:
             base[key] = {**default, **copy.deepcopy(value)}  # per-scheme entries merge
             if origins is not None:

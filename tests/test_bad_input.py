@@ -153,6 +153,22 @@ CORPUS: list[tuple[str | None, str, int, tuple[str, ...]]] = [
     (None, "plot {root} --out {root}/x.gif", 2, ("--out",)),
     (None, "run", 2, ("CONFIG",)),
     (None, "frobnicate", 2, ("frobnicate",)),
+    # --- 2026-12-24 fuzzing: integers past 64 bits crashed writing the first
+    # snapshot (OverflowError, a partial run directory); a key given twice
+    # ran silently with the last; an OS error reading the file was a crash
+    (None, f"run {SOD} --set time.max_steps=99999999999999999999999", 2,
+     ("--set", "time.max_steps", "64-bit integer")),
+    (None, f"run {SOD} --set density.max_iter=9223372036854775808", 2,
+     ("density.max_iter", "64-bit integer")),
+    (None, f"run {SETTLING} --set seed=-99999999999999999999", 2, ("seed", "64-bit")),
+    (None, f"run {SOD} --set t_end=1{'0' * 400}", 2, ("t_end", "finite number", "401 digits")),
+    (RIEMANN + "gamma: 1.4\ngamma: 1.6\n", "exact {cfg}", 2,
+     ("line 5", "'gamma' is given twice")),
+    (None, f"run {SOD} --set 'left={{{{rho: 1, u: 0, p: 1, rho: 2}}}}'", 2,
+     ("--set", "left", "'rho' is given twice")),
+    (None, "exact /proc/self/mem", 2, ("/proc/self/mem", "cannot be read")),
+    (None, f"exact {SOD} --set gamma=1.0000000001", 2,
+     ("no exact solution", "1.0000000001", "did not converge")),
 ]
 
 

@@ -195,3 +195,13 @@ def test_force_limit_of_an_acceleration_whose_square_overflows():
     assert dt_force == pytest.approx(0.25 * np.sqrt(0.1 / (np.sqrt(2) * 1e200)), rel=1e-14)
     _, dt_small = _dt_limits(H[1:], vsig[1:], a[1:], 0.3, 0.25)
     assert dt_small == 0.25 * np.sqrt(0.1 / 5.0)  # the ordinary path, bit for bit
+
+
+def test_states_the_exact_solver_cannot_solve_are_infeasible(tmp_path):
+    """gamma = 1 + 1e-10 left the star-state iteration unconverged: a
+    RuntimeError (exit 1) and a run directory without DONE. Like vacuum, it
+    leaves nothing to score against."""
+    cfg = config.load(CONFIGS / "sod.yaml", SMALL + ["gamma=1.0000000001"])
+    s = run_one(cfg, "mpm", tmp_path)
+    assert s["status"] == "infeasible" and s["steps"] == 0
+    assert "no exact solution" in s["status_reason"] and "1.0000000001" in s["status_reason"]

@@ -12,7 +12,7 @@ import numpy as np
 
 from psph_bench.analysis.metrics import shock_tube_metrics
 from psph_bench.errors import Infeasible
-from psph_bench.exact.riemann import VacuumError, solve
+from psph_bench.exact.riemann import NoConvergence, VacuumError, solve
 from psph_bench.solver import Particles
 
 NAME = "riemann"
@@ -54,6 +54,11 @@ def exact(cfg: dict):
         return solve(left, right, cfg["gamma"])
     except VacuumError as exc:
         raise Infeasible(f"the exact solution generates vacuum: {exc}", t=0.0) from None
+    except NoConvergence as exc:
+        # gamma = 1 + 1e-10 or |u| = 1e300: a crash (exit 1) before, with no
+        # word of the states; there is nothing to score against.
+        raise Infeasible(f"no exact solution for these states and gamma = {cfg['gamma']!r}: "
+                         f"{exc}", t=0.0) from None
 
 
 def profile(cfg: dict, x: np.ndarray):

@@ -31,6 +31,7 @@ import numpy as np
 from numba import njit
 
 __all__ = [
+    "NoConvergence",
     "VacuumError",
     "Wave",
     "RiemannSolution",
@@ -45,6 +46,11 @@ __all__ = [
 
 class VacuumError(ValueError):
     """The Riemann problem generates vacuum (the pressure positivity condition fails)."""
+
+
+class NoConvergence(RuntimeError):
+    """The star-state iteration did not converge (gamma -> 1, velocities near
+    the float range): no exact solution to score against."""
 
 
 # --------------------------------------------------------------------------------------
@@ -597,7 +603,7 @@ def solve(left, right, gamma: float, tol: float = 1e-12) -> RiemannSolution:
     resid = abs(fL + fR + du)
     scale = cL + cR + abs(uL) + abs(uR)
     if not (p_star > 0.0 and math.isfinite(u_star)) or resid > max(1e-8, 10.0 * tol) * scale:
-        raise RuntimeError(
+        raise NoConvergence(
             f"exact Riemann solver did not converge: p*={p_star}, residual {resid:.3g}"
         )
     return RiemannSolution(gamma, (rhoL, uL, pL), (rhoR, uR, pR), p_star, u_star)
