@@ -276,6 +276,17 @@ def _format_summary(s: dict) -> str:
 
 RESULTS_HELP = ("results root (default: the repository's results/ inside the repository, "
                 "./results elsewhere)")
+def _results_dir(raw: str | None) -> Path | None:
+    """``--results`` as a path; an empty one is refused. Read as a Path by the
+    option itself, "" became "." and wrote runs into the current directory."""
+    if raw is None:
+        return None
+    if not raw.strip():
+        raise ConfigError("--results", None, "is empty (give a directory, or leave the "
+                          "option out for the default results root)")
+    return Path(raw)
+
+
 SCHEME_HELP = "only this scheme (repeatable: --scheme mpm --scheme gsph)"
 SET_HELP = "override a config key, YAML value (repeatable: --set particles.n=400)"
 
@@ -293,7 +304,7 @@ def run(config: Path = typer.Argument(..., metavar="CONFIG", help="case config Y
                                       "directory; psph list names the presets)"),
         scheme: list[str] = typer.Option([], "--scheme", metavar="NAME", help=SCHEME_HELP),
         set_: list[str] = typer.Option([], "--set", metavar="KEY=VALUE", help=SET_HELP),
-        results: Path = typer.Option(None, "--results", metavar="DIR", help=RESULTS_HELP),
+        results: str = typer.Option(None, "--results", metavar="DIR", help=RESULTS_HELP),
         force: bool = typer.Option(False, "--force/--no-force", help="rerun even if DONE"),
         json_out: bool = typer.Option(False, "--json/--no-json",
                                       help="one JSON object per run on stdout"),
@@ -310,7 +321,7 @@ def run(config: Path = typer.Argument(..., metavar="CONFIG", help="case config Y
     # the need follows particles.n and the neighbour counts: name whoever set them
     sized = any(o.split("=", 1)[0].strip().startswith(("particles", "neighbours")) for o in set_)
     check_memory(cfg, names, "--set" if sized else str(config))
-    root = results_root(results)
+    root = results_root(_results_dir(results))
     finished: list[str] = []
     for name in names:
         try:
@@ -348,7 +359,7 @@ def sweep(config: Path = typer.Argument(None, metavar="CONFIG", help="a sweep YA
                                       help="local worker processes (default: cores)"),
           scheduler: str = typer.Option(None, "--scheduler", metavar="ADDRESS",
                                         help="Dask scheduler address (tcp://host:8786)"),
-          results: Path = typer.Option(None, "--results", metavar="DIR", help=RESULTS_HELP),
+          results: str = typer.Option(None, "--results", metavar="DIR", help=RESULTS_HELP),
           json_out: bool = typer.Option(False, "--json/--no-json",
                                         help="print one JSON object at the end"),
           quiet: bool = typer.Option(False, "--quiet/--no-quiet", help="no progress output")
@@ -366,7 +377,7 @@ def sweep(config: Path = typer.Argument(None, metavar="CONFIG", help="a sweep YA
     # the results root only once all of it is valid.
     try:
         out = run_sweep(config, neighbours=neighbours, schemes=scheme, overrides=set_,
-                        workers=workers, scheduler=scheduler, root=results, quiet=quiet)
+                        workers=workers, scheduler=scheduler, root=_results_dir(results), quiet=quiet)
     except KeyboardInterrupt:
         typer.echo("interrupted: finished runs are kept; rerun the same command to finish "
                    "the rest", err=True)
@@ -388,7 +399,7 @@ def sweep(config: Path = typer.Argument(None, metavar="CONFIG", help="a sweep YA
 
 @app.command(epilog=_epilog("psph report --run-missing --workers 2"))
 @_guard
-def report(results: Path = typer.Option(None, "--results", metavar="DIR", help=RESULTS_HELP),
+def report(results: str = typer.Option(None, "--results", metavar="DIR", help=RESULTS_HELP),
            run_missing: bool = typer.Option(False, "--run-missing/--no-run-missing",
                                             help="run what is missing first"),
            full: bool = typer.Option(False, "--full/--no-full",
@@ -400,10 +411,10 @@ def report(results: Path = typer.Option(None, "--results", metavar="DIR", help=R
     """Regenerate Tables 1-6, the figures and REPORT.md from runs on disk."""
     from psph_bench.report import build_report  # lazy: see the module docstring
     from psph_bench.runner import results_root  # lazy: see the module docstring
+    from psph_bench.sweeps.execute import check_workers
 
-    if workers is not None and workers < 1:
-        raise ConfigError("--workers", None, f"must be >= 1, got {workers}")
-    root = results_root(results)  # checked writable, created only when written
+    check_workers(workers, None)
+    root = results_root(_results_dir(results))  # checked writable, created only when written
     try:
         missing = build_report(root, run_missing=run_missing, full=full, workers=workers,
                                quiet=quiet)

@@ -53,7 +53,13 @@ class Run:
     def snapshot(self, which: int) -> dict | None:
         names = self.summary.get("snapshots") or []
         p = self.path / names[which] if names else None
-        return io.read_snapshot(p) if p is not None and p.exists() else None
+        if p is None or not p.exists():
+            return None
+        try:
+            return io.read_snapshot(p)
+        except (OSError, KeyError) as exc:  # truncated or not HDF5, a dataset missing
+            raise ConfigError(str(p), None, f"unreadable snapshot in a finished run "
+                                            f"directory: {exc}") from None
 
 
 def load(path: Path) -> Run:
@@ -63,8 +69,18 @@ def load(path: Path) -> Run:
     try:
         summary = json.loads((path / "summary.json").read_text())
         cfg = yaml.safe_load((path / "config.resolved.yaml").read_text())
-    except (OSError, ValueError, yaml.YAMLError) as exc:
+    except yaml.YAMLError as exc:
+        # one line, as every refusal is: the YAML error's own text spans five
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark else ""
+        raise ConfigError(str(path / "config.resolved.yaml"), None,
+                          f"unreadable run configuration{where}") from None
+    except (OSError, ValueError) as exc:
         raise ConfigError(str(path), None, f"unreadable run directory: {exc}") from None
+    for name, got in (("summary.json", summary), ("config.resolved.yaml", cfg)):
+        if not isinstance(got, dict):  # truncated to nothing, or not a mapping
+            raise ConfigError(str(path / name), None, "a finished run's file that is not a "
+                                                      f"mapping (got {type(got).__name__})")
     return Run(path, summary, cfg)
 
 

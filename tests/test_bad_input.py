@@ -81,7 +81,7 @@ CORPUS: list[tuple[str | None, str, int, tuple[str, ...]]] = [
     (None, f"run {CONFIGS / 'paper_values.yaml'}", 2, ("case", "missing")),
     # --- item 6: sweep and report refuse before creating anything
     (None, "sweep --results {new}", 2, ("--neighbours",)),
-    (None, f"sweep {SWEEP} --workers 0 --results {{new}}", 2, ("--workers", ">= 1")),
+    (None, f"sweep {SWEEP} --workers 0 --results {{new}}", 2, ("--workers", "[1, 256]")),
     (None, f"sweep {SWEEP} --set =1 --results {{new}}", 2, ("--set", "key is empty")),
     (None, "sweep /nonexistent.yaml --results {new}", 2, ("not found",)),
     (None, "sweep --neighbours 10..5 --results {new}", 2, ("--neighbours",)),
@@ -92,7 +92,7 @@ CORPUS: list[tuple[str | None, str, int, tuple[str, ...]]] = [
     (f"name: bad\nbase: {SOD}\nschemes: [psph]\ngrid:\n  psph.eta: [-1]\n",
      "sweep {cfg} --scheme psph --results {new}", 2, ("psph.eta", ">= 0")),
     (None, f"sweep {SWEEP} --set seed=-1 --results {{new}}", 2, ("seed", ">= 0")),
-    (None, "report --workers 0 --results {new}", 2, ("--workers", ">= 1")),
+    (None, "report --workers 0 --results {new}", 2, ("--workers", "[1, 256]")),
     (None, "report --results {new}", 2, ("missing", "--results")),
     # --- issue 15: the periodic scenes' key (lattice) and geometry
     (None, f"run {GRESHO} --set lattice=crystal", 2,
@@ -169,6 +169,25 @@ CORPUS: list[tuple[str | None, str, int, tuple[str, ...]]] = [
     (None, "exact /proc/self/mem", 2, ("/proc/self/mem", "cannot be read")),
     (None, f"exact {SOD} --set gamma=1.0000000001", 2,
      ("no exact solution", "1.0000000001", "did not converge")),
+    # "" read as a Path was ".", and an empty scheduler as none: both ran
+    (None, f"run {SOD} --scheme mpm --results ''", 2, ("--results", "is empty")),
+    (None, f"sweep {SOD} --neighbours 4..5 --scheduler '' --results {{new}}", 2,
+     ("--scheduler", "is empty")),
+    # a malformed address: refused before a Client exists (its exit traceback)
+    (None, f"sweep {SOD} --neighbours 4..5 --scheduler garbage --results {{new}}", 2,
+     ("--scheduler", "'garbage' is not a Dask scheduler address", "missing port")),
+    (None, f"sweep {SOD} --neighbours 4..5 --scheduler http://localhost:8786 --results {{new}}",
+     2, ("--scheduler", "unknown address scheme 'http'")),
+    (None, f"sweep {SOD} --neighbours 4..5 --workers 99999999999999999999 --results {{new}}", 2,
+     ("--workers", "[1, 256]")),
+    (None, f"sweep {SOD} --neighbours 2..1e300:1e-300 --results {{new}}", 2,
+     ("--neighbours", "more than 1e308", "1000")),
+    (None, f"sweep {SOD} --neighbours 2..3:0.0001 --results {{new}}", 2,
+     ("--neighbours", "1e+04 values")),
+    (None, f"sweep {SOD} --neighbours 2..5/5000 --results {{new}}", 2,
+     ("--neighbours", "asks 5000 values")),
+    ("name: g\nbase: configs/sod.yaml\ngrid: [1, 2]\n", "sweep {cfg} --results {new}", 2,
+     ("grid", "must be a mapping", "got a list")),
 ]
 
 

@@ -55,3 +55,28 @@ def test_bad_input_exits_2_and_writes_nothing(cli, runs, tmp_path, make_args, wo
     assert res.exit_code == 2 and words in res.output, res.output
     assert "Traceback" not in res.output
     assert not list(tmp_path.glob("x.*"))
+
+
+def _damaged(run, tmp_path, name, damage):
+    import shutil
+
+    d = tmp_path / f"damaged_{name.replace('.', '_')}"
+    shutil.copytree(run, d)
+    damage(d / name)
+    return d
+
+
+@pytest.mark.parametrize("name,damage,words", [
+    ("snapshot_0001.hdf5", lambda p: p.write_bytes(p.read_bytes()[:100]), "unreadable snapshot"),
+    ("config.resolved.yaml", lambda p: p.write_text(""), "not a mapping"),
+    ("config.resolved.yaml", lambda p: p.write_text("a: [\n"), "unreadable run configuration"),
+    ("summary.json", lambda p: p.write_text("[]"), "not a mapping"),
+], ids=["truncated-snapshot", "empty-config", "garbage-config", "list-summary"])
+def test_a_damaged_finished_run_is_refused_in_one_line(cli, runs, tmp_path, name, damage, words):
+    """A finished run (DONE present) with a damaged file was a traceback (an
+    h5py OSError, a TypeError in the case's plot) or a five-line YAML error."""
+    d = _damaged(runs["n100"], tmp_path, name, damage)
+    res = cli("plot", d, "--out", tmp_path / "x.png")
+    assert res.exit_code == 2 and words in res.output and name in res.output, res.output
+    assert "Traceback" not in res.output and len(res.output.strip().splitlines()) == 1
+    assert not list(tmp_path.glob("x.*"))

@@ -554,3 +554,16 @@ def test_make_peers_succeeds_when_a_peer_crashes_on_its_own_set_up(monkeypatch, 
     monkeypatch.setitem(driver.CODES, "pysph", dataclasses.replace(
         fake, version=lambda python: (_ for _ in ()).throw(LookupError("no PySPH"))))
     assert driver.main(args) == 1
+
+
+@pytest.mark.parametrize("field,words", [("short", "has shape (10,)"), ("bytes", "not numbers")])
+def test_a_field_that_is_not_a_number_per_particle(cli, tmp_path, field, words):
+    """Densities cut to 10 entries for 90 particles, or stored as strings,
+    reached the metrics and crashed there (IndexError, ValueError)."""
+    p = tmp_path / "bad.hdf5"
+    p.write_bytes((DATA / "psph_sod_1d.hdf5").read_bytes())
+    with h5py.File(p, "r+") as f:
+        d = f["PartType0/Densities"][...]
+        del f["PartType0/Densities"]
+        f["PartType0/Densities"] = d[:10] if field == "short" else np.array([b"a"] * len(d))
+    _bad(cli("score", p, "--case", SOD), "bad.hdf5", words)

@@ -111,6 +111,24 @@ def load_case(case: str | Path, overrides: list[str] | None = None) -> dict:
     return cfg
 
 
+def _check_arrays(snap: Snapshot, path: str) -> None:
+    """Every field a number per particle (ConfigError if not): densities cut
+    to 10 entries for 90 particles, or stored as strings, reached the
+    metrics and crashed there (IndexError, ValueError)."""
+    n = snap.n
+    for name in ("pos", "vel", "rho", "p", "u", "m", "h", "H"):
+        a = getattr(snap, name)
+        if a is None:
+            continue
+        a = np.asarray(a)
+        if a.dtype.kind not in "fiu":
+            raise ConfigError(path, None, f"its {name} field holds {a.dtype} values, not numbers")
+        want = (n, snap.dim) if name in ("pos", "vel") else (n,)
+        if a.shape != want:
+            raise ConfigError(path, None, f"its {name} field has shape {a.shape}, but the file "
+                                          f"has {n} particles in {snap.dim}D (shape {want})")
+
+
 def _check_match(snap: Snapshot, cfg: dict, path: str) -> list[str]:
     """Dimension and domain of the snapshot against the case (ConfigError if not)."""
     notes: list[str] = []
@@ -373,6 +391,7 @@ def score_files(files: list[str | Path], case: str | Path,
     cfg = load_case(case, overrides)
     snaps = [(str(f), read(f)) for f in files]
     for path, snap in snaps:  # all mismatches before any work
+        _check_arrays(snap, path)
         _check_match(snap, cfg, path)
         if cfg["case"] == "riemann":
             _thermo(snap, float(cfg["gamma"]), path)

@@ -238,6 +238,7 @@ class _Dask:
         except ImportError:  # pragma: no cover - a declared dependency
             raise ConfigError("--scheduler", None, "needs dask.distributed "
                               "(pip install distributed)") from None
+        _check_address(address)
         try:
             self.client = Client(address, timeout="5s", set_as_default=False)
         except Exception as exc:
@@ -292,9 +293,37 @@ class _Dask:
             client.close()
 
 
+def _check_address(address: str) -> None:
+    """A malformed address is refused before a Client exists: a Client that
+    failed to start still closed itself at exit, 10 s later, with a
+    traceback after the error line ("garbage", "http://host:8786")."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+    from distributed.comm.registry import get_backend
+
+    try:
+        scheme, loc = parse_address(address)
+        get_backend(scheme)
+        if scheme in ("tcp", "tls"):
+            parse_host_port(loc)
+    except (ValueError, TypeError) as exc:
+        raise ConfigError("--scheduler", None, f"'{address}' is not a Dask scheduler address "
+                          f"({exc}); give tcp://HOST:PORT") from None
+
+
+#: The most local worker processes: one process per worker, and a count past a
+#: C int (99999999999999999999) crashed the pool after the sweep's files were written.
+MAX_WORKERS = 256
+
+
 def check_workers(workers: int | None, scheduler: str | None) -> None:
-    if workers is not None and workers < 1:
-        raise ConfigError("--workers", None, f"must be >= 1, got {workers}")
+    if workers is not None and not 1 <= workers <= MAX_WORKERS:
+        raise ConfigError("--workers", None, f"must be in [1, {MAX_WORKERS}] (local "
+                          f"processes), got {workers}")
+    if scheduler is not None and not scheduler.strip():
+        # "" is falsy: it ran the sweep on local workers, which an unreachable
+        # or mistyped scheduler must never do.
+        raise ConfigError("--scheduler", None, "is empty (give a Dask scheduler address, "
+                          "tcp://HOST:PORT)")
     if workers is not None and scheduler:
         raise ConfigError("--workers", None, "give --workers (local pool) or --scheduler "
                           "(Dask), not both")

@@ -16,6 +16,10 @@ from psph_bench.config import ConfigError
 
 #: Values an ``A..B`` range without a step or count gives (about).
 LOG_COUNT = 12
+#: The most values one range may give: every value is at least one run, and
+#: ``2..1e300:1e-300`` asked more steps than a float holds (an OverflowError),
+#: ``2..3:0.0001`` ten thousand runs after a minute of expanding.
+MAX_VALUES = 1000
 #: The accepted forms in one line, for option help and error messages.
 RANGE_FORMS = "A..B, A..B:STEP or A..B/N"
 #: Help text of a range option (``psph sweep --neighbours``).
@@ -89,7 +93,12 @@ def parse_range(text: str, source: str = "--neighbours", key: str | None = None,
         step = _number(step_tok, source, key, text)
         if not step > 0:
             raise _bad(source, key, text, f"has a step that is not > 0 ({step})")
-        n = int(math.floor((b - a) / step * (1 + 1e-12) + 1e-9)) + 1
+        span = (b - a) / step * (1 + 1e-12) + 1e-9  # inf for 2..1e300:1e-300
+        if not span < MAX_VALUES:
+            many = f"{span + 1:.3g}" if math.isfinite(span) else "more than 1e308"
+            raise _bad(source, key, text, f"gives {many} values, more than the "
+                       f"{MAX_VALUES} one range may give")
+        n = int(math.floor(span)) + 1
         if ints and isinstance(step, int):
             return [a + k * step for k in range(n)]
         return [round(a + k * step, 12) for k in range(n)]
@@ -99,6 +108,9 @@ def parse_range(text: str, source: str = "--neighbours", key: str | None = None,
         if not isinstance(c, int) or c < 1:
             raise _bad(source, key, text, f"has a count after '/' that is not an integer >= 1 "
                        f"({count_tok.strip()})")
+        if c > MAX_VALUES:
+            raise _bad(source, key, text, f"asks {c} values, more than the {MAX_VALUES} "
+                       "one range may give")
         count = c
     if a == b or count == 1:
         return [a]

@@ -339,7 +339,11 @@ def _parse_part(d: dict, defaults: dict, source: str, rel: Path | None, label: s
         for s in sch:
             check_scheme(s, schemes, source, f"{pre}schemes")
     grid = merged.get("grid")
-    if not isinstance(grid, dict) or not grid:
+    if grid is not None and not isinstance(grid, dict):
+        # grid: [1, 2] was called "empty", which it is not
+        raise ConfigError(source, f"{pre}grid", f"must be a mapping of axes to values "
+                          f"(e.g. neighbours: [10, 20, 40]), got a {type(grid).__name__}")
+    if not grid:
         raise ConfigError(source, f"{pre}grid",
                           "empty grid: give at least one axis (e.g. neighbours: [10, 20, 40])")
     axes = [_parse_axis(k, v, source, schemes) for k, v in grid.items()]
