@@ -276,6 +276,10 @@ def _format_summary(s: dict) -> str:
 
 RESULTS_HELP = ("results root (default: the repository's results/ inside the repository, "
                 "./results elsewhere)")
+SCHEME_HELP = "only this scheme (repeatable: --scheme mpm --scheme gsph)"
+SET_HELP = "override a config key, YAML value (repeatable: --set particles.n=400)"
+
+
 def _results_dir(raw: str | None) -> Path | None:
     """``--results`` as a path; an empty one is refused. Read as a Path by the
     option itself, "" became "." and wrote runs into the current directory."""
@@ -285,10 +289,6 @@ def _results_dir(raw: str | None) -> Path | None:
         raise ConfigError("--results", None, "is empty (give a directory, or leave the "
                           "option out for the default results root)")
     return Path(raw)
-
-
-SCHEME_HELP = "only this scheme (repeatable: --scheme mpm --scheme gsph)"
-SET_HELP = "override a config key, YAML value (repeatable: --set particles.n=400)"
 
 
 def _strict_json(obj) -> str:
@@ -377,7 +377,8 @@ def sweep(config: Path = typer.Argument(None, metavar="CONFIG", help="a sweep YA
     # the results root only once all of it is valid.
     try:
         out = run_sweep(config, neighbours=neighbours, schemes=scheme, overrides=set_,
-                        workers=workers, scheduler=scheduler, root=_results_dir(results), quiet=quiet)
+                        workers=workers, scheduler=scheduler, root=_results_dir(results),
+                        quiet=quiet)
     except KeyboardInterrupt:
         typer.echo("interrupted: finished runs are kept; rerun the same command to finish "
                    "the rest", err=True)
