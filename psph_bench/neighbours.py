@@ -74,12 +74,16 @@ class NeighbourList(NamedTuple):
     nbr : (npairs,) int32 (``NBR``), neighbour index j (into all N particles)
     dx : (npairs, dim) float64, x_i - x_j with the periodic image applied
     r : (npairs,) float64, |dx|
+    shift : (npairs, dim) int8 or None, each entry's image shift s (box
+        lengths per axis, 0 on open axes) relative to the positions as given,
+        so that dx = (x_i - x_j) + s L; only from ``build(shifts=True)``
     """
 
     start: np.ndarray
     nbr: np.ndarray
     dx: np.ndarray
     r: np.ndarray
+    shift: np.ndarray | None = None
 
 
 # --------------------------------------------------------------------------
@@ -94,19 +98,24 @@ def _wrap_positions(xp, lo, Lbox, per):
     """Positions with periodic slots wrapped into [lo, lo + L); others as given.
 
     Particles already inside the box are copied bit for bit, so for them
-    dx = (x_i - x_j) + s L holds with the caller's positions.
+    dx = (x_i - x_j) + s L holds with the caller's positions. Also returns
+    the whole box lengths taken off (kw, per slot), which turn a shift
+    relative to the wrapped positions into one relative to the given ones.
     """
     N = xp.shape[0]
     xw = np.empty((N, 3))
+    kw = np.zeros((N, 3), np.int64)
     for i in range(N):
         for a in range(3):
             xa = xp[i, a]
             if per[a]:
                 u = (xa - lo[a]) / Lbox[a]
                 if u < 0.0 or u >= 1.0:
-                    xa = xa - math.floor(u) * Lbox[a]
+                    k = math.floor(u)
+                    xa = xa - k * Lbox[a]
+                    kw[i, a] = np.int64(k)
             xw[i, a] = xa
-    return xw
+    return xw, kw
 
 
 @njit(cache=True)
@@ -322,15 +331,23 @@ def _sort_candidates(nk, key0, qv0, key, qv, runs):
 
 @njit(cache=True, parallel=True)
 def _fill(
-    n_query, nchunk, maxc, xs, Hs, js, cstart, nc, m, tc, tk, shimg, kappa, bits, start, nbr, dx, r
+    n_query, nchunk, maxc, xs, Hs, js, cstart, nc, m, tc, tk, shimg, kappa, bits, start, nbr, dx, r,
+    kw, shift
 ):
     """Pass 2: rows. The cell's candidates are sorted by key once, so every
-    row of the cell comes out in (j, image) order without a per-row sort."""
+    row of the cell comes out in (j, image) order without a per-row sort.
+
+    With ``shift`` of one row per entry (not zero rows), each entry's image
+    shift is written too, relative to the caller's positions: the key's
+    field s, less i's wrap count kw, plus j's (dx = (xw_i - xw_j) + s L and
+    xw = x - kw L)."""
     ncell = cstart.size - 1
     dim = dx.shape[1]
     mask = (1 << (3 * bits)) - 1
     B = (1 << (bits - 1)) - 1
+    fmask = (1 << bits) - 1
     zimg = (B << (2 * bits)) | (B << bits) | B
+    with_shift = shift.shape[0] > 0
     for ch in prange(nchunk):
         key0 = np.empty(maxc, np.int64)
         qv0 = np.empty(maxc, np.int64)
@@ -343,6 +360,7 @@ def _fill(
         sx = np.empty((3, maxc))
         sh = np.empty((3, maxc))
         sH = np.empty(maxc)
+        cs = np.zeros((3, maxc if with_shift else 0), np.int64)
         for c in range(ch * ncell // nchunk, (ch + 1) * ncell // nchunk):
             if cstart[c + 1] == cstart[c]:
                 continue
@@ -351,6 +369,11 @@ def _fill(
             for t in range(nk):
                 sj[t] = key[t] >> (3 * bits)
             _load(nk, key, qv, xs, Hs, shimg, mask, sx, sh, sH)
+            if with_shift:  # each candidate's s plus j's wrap count; a row takes off i's
+                for slot in range(3 - dim, 3):
+                    for t in range(nk):
+                        f = (key[t] >> (bits * (2 - slot))) & fmask
+                        cs[slot, t] = f - B + kw[sj[t], slot]
             for p in range(cstart[c], cstart[c + 1]):
                 i = js[p]
                 if i >= n_query:
@@ -393,6 +416,18 @@ def _fill(
                     else:
                         dx[e, 0] = d2
                     r[e] = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+                if with_shift:  # a loop of its own: the one above stays as tight
+                    k1, k2 = kw[i, 1], kw[i, 2]
+                    if dim == 2:
+                        for u in range(n):
+                            t = acc[u]
+                            shift[off + u, 0] = cs[1, t] - k1
+                            shift[off + u, 1] = cs[2, t] - k2
+                    else:
+                        for u in range(n):
+                            t = acc[u]
+                            for a in range(dim):
+                                shift[off + u, a] = cs[3 - dim + a, t] - kw[i, 3 - dim + a]
 
 
 @njit(cache=True)
@@ -605,6 +640,7 @@ class ListBuffers:
         self.nbr = np.empty(0, NBR)
         self.dx = np.empty((0, 1))
         self.r = np.empty(0)
+        self.shift = np.empty((0, 1), np.int8)
 
     def take(self, npairs: int, dim: int):
         """Views of npairs entries (C-contiguous, as fresh arrays would be)."""
@@ -615,9 +651,16 @@ class ListBuffers:
             self.r = np.empty(cap)
         return self.nbr[:npairs], self.dx[:npairs], self.r[:npairs]
 
+    def take_shift(self, npairs: int, dim: int) -> np.ndarray:
+        """A view of npairs image-shift rows (int8), grown as ``take`` grows."""
+        if self.shift.shape[0] < npairs or self.shift.shape[1] != dim:
+            self.shift = np.empty((npairs + npairs // 4 + 64, dim), np.int8)
+        return self.shift[:npairs]
+
 
 def _prepare(x, H, kappa, box_lo, box_hi, periodic, n_query):
-    """Validate; return wrapped 3-slot positions and per-slot box data."""
+    """Validate; return wrapped 3-slot positions, their wrap counts and
+    per-slot box data."""
     x = np.asarray(x, dtype=np.float64)
     if x.ndim == 1:
         x = x[:, None]
@@ -650,8 +693,8 @@ def _prepare(x, H, kappa, box_lo, box_hi, periodic, n_query):
     Lbox[sl] = hi - lo
     per3[sl] = per
     Lsh[sl] = np.where(per, hi - lo, 0.0)
-    xw = _wrap_positions(xp, lo3, Lbox, per3)
-    return xw, H, float(kappa), lo3, Lbox, Lsh, per3, dim, n_query
+    xw, kw = _wrap_positions(xp, lo3, Lbox, per3)
+    return xw, kw, H, float(kappa), lo3, Lbox, Lsh, per3, dim, n_query
 
 
 def _grid(N, R, dim, Lbox, Lsh, per):
@@ -711,6 +754,7 @@ def build(
     periodic: Sequence[bool] | np.ndarray,
     n_query: int | None = None,
     out: ListBuffers | None = None,
+    shifts: bool = False,
 ) -> NeighbourList:
     """Neighbour list by compiled cell lists.
 
@@ -727,6 +771,11 @@ def build(
     out : ListBuffers, storage to write the entries into (the list returned
         is then a view of it, valid until ``out`` serves another build);
         default fresh arrays. Not used by the 1D sorted sweep.
+    shifts : bool, also give each entry's image shift (``NeighbourList.shift``),
+        which a caller that keeps the list across steps in a periodic box
+        needs to refresh it (``reuse_periodic``); written in the fill pass,
+        where it costs a few per cent of a build instead of a pass of its own.
+        Not with the 1D sorted sweep (an open tube has no images).
 
     Returns
     -------
@@ -737,7 +786,7 @@ def build(
     """
     if (
         isinstance(x, np.ndarray) and x.ndim == 2 and x.shape[1] == 1 and x.shape[0] > 0
-        and not bool(np.asarray(periodic).reshape(-1)[0])
+        and not bool(np.asarray(periodic).reshape(-1)[0]) and not shifts
     ):
         # 1D open tube (every shock-tube step): the sorted sweep, with only
         # the cheap checks, since this runs once per step.
@@ -747,13 +796,14 @@ def build(
         xc = np.ascontiguousarray(x[:, 0], dtype=np.float64)
         Hc = np.ascontiguousarray(H, dtype=np.float64)
         return _build_sorted(xc, Hc, float(kappa), nq)
-    xw, H, kappa, lo, Lbox, Lsh, per, dim, n_query = _prepare(
+    xw, kw, H, kappa, lo, Lbox, Lsh, per, dim, n_query = _prepare(
         x, H, kappa, box_lo, box_hi, periodic, n_query
     )
     N = xw.shape[0]
     if n_query == 0:
         return NeighbourList(
-            np.zeros(1, np.int64), np.empty(0, NBR), np.empty((0, dim)), np.empty(0)
+            np.zeros(1, np.int64), np.empty(0, NBR), np.empty((0, dim)), np.empty(0),
+            np.empty((0, dim), np.int8) if shifts else None
         )
     nc, m, tc, tk, shimg, bits = _grid(N, kappa * float(H.max()), dim, Lbox, Lsh, per)
     if (N << (3 * bits)) >= 2**62 or N >= 2**31:
@@ -769,10 +819,12 @@ def build(
     npairs = int(start[-1])
     if out is None:
         nbr, dx, r = np.empty(npairs, NBR), np.empty((npairs, dim)), np.empty(npairs)
+        shift = np.empty((npairs if shifts else 0, dim), np.int8)
     else:
         nbr, dx, r = out.take(npairs, dim)
-    _fill(n_query, *args, start, nbr, dx, r)
-    return NeighbourList(start, nbr, dx, r)
+        shift = out.take_shift(npairs, dim) if shifts else np.empty((0, dim), np.int8)
+    _fill(n_query, *args, start, nbr, dx, r, kw, shift)
+    return NeighbourList(start, nbr, dx, r, shift if shifts else None)
 
 
 def brute_force(
@@ -789,7 +841,7 @@ def brute_force(
     Every pair and every image shift s with |x_i - x_j + s L| < kappa
     max(H_i, H_j) on each periodic axis is tested explicitly.
     """
-    xw, H, kappa, lo, Lbox, Lsh, per, dim, n_query = _prepare(
+    xw, kw, H, kappa, lo, Lbox, Lsh, per, dim, n_query = _prepare(
         x, H, kappa, box_lo, box_hi, periodic, n_query
     )
     return NeighbourList(*_brute(n_query, xw, H, kappa, Lsh, per, dim))
@@ -870,26 +922,6 @@ def reuse_open(x, x0, H_need, H_build, kappa, src, wall, x_ext, start, nbr, dx, 
     return True
 
 
-@njit(cache=True, parallel=True)
-def image_shifts(x0, start, nbr, dx, L, s):
-    """Write into ``s`` (int8, one row per entry: shifts are a few box
-    lengths at most, and the pass that reads them every step is
-    memory-bound) each entry's image shift
-    (an integer per axis) in a list built at positions x0.
-
-    dx = (x0_i - x0_j) + s L on the axes with L > 0 (periodic; 0 elsewhere), so
-    s = rint((dx - (x0_i - x0_j)) / L): exact, since |s| is a small integer
-    and the rounding error of dx is far below L/2.
-    """
-    n, dim = start.shape[0] - 1, x0.shape[1]
-    for i in prange(n):  # rows are disjoint
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            for a in range(dim):
-                s[k, a] = (np.int64(np.rint((dx[k, a] - (x0[i, a] - x0[j, a])) / L[a]))
-                           if L[a] > 0.0 else 0)
-
-
 # Stand-ins for the wrap counts and box of an open box (never read there).
 _NO_WRAP = np.zeros((0, 0), np.int64)
 _NO_BOX = np.zeros(0)
@@ -923,8 +955,7 @@ def _skin_holds(x, x0, dwrap, L, H_need, H_build, kappa, periodic):
 
 
 @njit(cache=True, parallel=True)
-def reuse_periodic(x, x0, dwrap, H_need, H_build, kappa, L, hi, start, nbr, shift, shift_ready,
-                   dx, r):
+def reuse_periodic(x, x0, dwrap, H_need, H_build, kappa, L, hi, start, nbr, shift, dx, r):
     """``reuse_open`` for a periodic box without ghosts.
 
     Particles wrapped since the build (``dwrap``: box lengths subtracted per
@@ -936,10 +967,9 @@ def reuse_periodic(x, x0, dwrap, H_need, H_build, kappa, L, hi, start, nbr, shif
     list's numbers bit for bit. Rows stay in a fresh list's order (j, then
     shift, lexicographic): every image of one j in row i has its shift moved
     by the same integer vector, which keeps their order.
+    ``shift`` is the build's (``build(shifts=True)``), relative to x0.
     Returns False (nothing written) when the test fails or a position sits
-    on the upper face (a fresh build would wrap it to the lower one). On the
-    first reuse (``shift_ready`` False) ``shift`` is filled from the build's
-    dx first (``image_shifts``), so a list never reused costs nothing extra.
+    on the upper face (a fresh build would wrap it to the lower one).
     """
     n, dim = x.shape
     for i in range(n):
@@ -948,8 +978,6 @@ def reuse_periodic(x, x0, dwrap, H_need, H_build, kappa, L, hi, start, nbr, shif
                 return False
     if not _skin_holds(x, x0, dwrap, L, H_need, H_build, kappa, True):
         return False
-    if not shift_ready:
-        image_shifts(x0, start, nbr, dx, L, shift)
     # The axes spelt out (dim is 1 to 3): a loop over them cost this pass,
     # which runs every step, a third more on Gresho 64^2.
     L0 = L[0]

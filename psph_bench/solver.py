@@ -46,8 +46,6 @@ class _KeptList(NamedTuple):
     wall: np.ndarray     # the wall each ghost is reflected in
     nl: neighbours.NeighbourList
     wraps0: np.ndarray | None = None  # periodic: wrap counts at the build
-    shift: np.ndarray | None = None   # periodic: image shift of every entry
-    shift_ready: bool = False         # periodic: shift filled (at the first reuse)
 
 
 @njit(cache=True)
@@ -346,10 +344,7 @@ class Simulation:
             if keep.wraps0 is not None:
                 if neighbours.reuse_periodic(self.x, keep.x0, self.wraps - keep.wraps0, H_search,
                                              keep.H_build, kappa, self._L, self.box_hi,
-                                             nl.start, nl.nbr, keep.shift, keep.shift_ready,
-                                             nl.dx, nl.r):
-                    if not keep.shift_ready:
-                        self._kept = keep._replace(shift_ready=True)
+                                             nl.start, nl.nbr, nl.shift, nl.dx, nl.r):
                     self.list_reuses += 1
                     return self.x, nl
             else:
@@ -365,17 +360,20 @@ class Simulation:
         x_ext = self._extend(self.x, depth)
         # Alternate two storages: this build never overwrites the list of the
         # previous one (ListBuffers says why they are kept at all).
+        # A list kept in a periodic box is refreshed through its entries'
+        # image shifts, which the build writes as it goes.
+        kept_periodic = self.skin > 0.0 and any(self.periodic)
         nl = neighbours.build(x_ext, self.ghost(H_build), kappa, self.box_lo, self.box_hi,
                               self.periodic, n_query=self.n,
-                              out=self._list_buffers[self.list_builds % 2])
+                              out=self._list_buffers[self.list_builds % 2],
+                              shifts=kept_periodic)
         self.list_builds += 1
         self._kept = None
-        if self.skin > 0.0 and not any(self.periodic):
-            self._kept = _KeptList(self.x.copy(), H_build, self.src, self.wall, nl)
-        elif self.skin > 0.0:
+        if kept_periodic:
             self._kept = _KeptList(self.x.copy(), H_build, self.src, self.wall, nl,
-                                   self.wraps.copy(),
-                                   np.empty((nl.nbr.shape[0], self.dim), dtype=np.int8))
+                                   self.wraps.copy())
+        elif self.skin > 0.0:
+            self._kept = _KeptList(self.x.copy(), H_build, self.src, self.wall, nl)
         return x_ext, nl
 
     def ghost(self, q: np.ndarray, parity: float = 1.0) -> np.ndarray:

@@ -21,6 +21,9 @@ def _rows(nl):
 
 def _assert_same(a, b):
     for name, u, v in zip(nbs.NeighbourList._fields, a, b, strict=True):
+        if u is None or v is None:  # shift: only when asked for
+            assert u is v, name
+            continue
         assert u.shape == v.shape, name
         assert u.dtype == v.dtype, name
         np.testing.assert_array_equal(u, v, err_msg=name)
@@ -272,7 +275,7 @@ def test_kept_list_covers_moved_particles_or_is_refused():
         H_need = H * (1.0 + 0.05 * rng.random(n))
         x_ext = np.empty_like(x)
         kept = nbs.NeighbourList(nl.start.copy(), nl.nbr.copy(), nl.dx.copy(), nl.r.copy())
-        if not nbs.reuse_open(x, x0, H_need, Hb, 1.0, src, wall, x_ext, *kept):
+        if not nbs.reuse_open(x, x0, H_need, Hb, 1.0, src, wall, x_ext, *kept[:4]):
             refused += 1
             continue
         accepted += 1
@@ -289,6 +292,42 @@ def test_kept_list_covers_moved_particles_or_is_refused():
     assert accepted >= 2 and refused >= 1
 
 
+def _shifts_from_dx(x, nl, L):
+    """Each entry's image shift, read back from its dx: s = rint((dx - (x_i -
+    x_j)) / L) on the periodic axes (exact: |s| is a small integer and dx's
+    rounding error is far below L/2)."""
+    i = _rows(nl)
+    d = nl.dx - (x[i] - x[nl.nbr])
+    return np.where(L > 0, np.rint(d / np.where(L > 0, L, 1.0)), 0).astype(np.int8)
+
+
+@pytest.mark.parametrize("H0", [0.05, 0.3])  # 0.3: reach > L/2, rows hold images of one j
+@pytest.mark.parametrize("periodic", [(True, True), (True, False)])
+def test_build_gives_image_shifts_of_the_given_positions(H0, periodic):
+    """build(shifts=True): each entry's shift, relative to the positions as
+    given (some outside the box, which the build wraps first), is the one its
+    dx holds; the list itself is the list without shifts, bit for bit."""
+    rng = np.random.default_rng(4)
+    n, box = 400, np.array([1.0, 0.7])
+    x = rng.random((n, 2)) * box
+    x[:20, 0] += 1.0     # a box length beyond the upper x face
+    x[20:40, 0] -= 2.0   # two below the lower one
+    x[40:50, 0] = box[0]  # on the upper face: wrapped to the lower one
+    H = np.full(n, H0) * (1.0 + 0.5 * rng.random(n))
+    L = np.where(periodic, box, 0.0)
+    buf = nbs.ListBuffers()
+    for out in (None, buf, buf):  # fresh arrays, then a buffer (grown, then reused)
+        nl = nbs.build(x, H, 1.0, np.zeros(2), box, periodic, out=out, shifts=True)
+        plain = nbs.build(x, H, 1.0, np.zeros(2), box, periodic)
+        assert plain.shift is None
+        for a, b in zip(nl[:4], plain[:4], strict=True):
+            assert np.array_equal(a, b)
+        assert nl.shift.dtype == np.int8 and nl.shift.shape == nl.dx.shape
+        assert np.array_equal(nl.shift, _shifts_from_dx(x, nl, L))
+        assert np.any(nl.shift[:, 0] != 0)  # the wrapped particles at least
+        assert np.any(nl.shift[:, 1] != 0) == periodic[1]
+
+
 @pytest.mark.parametrize("H0", [0.05, 0.3])  # 0.3: reach > L/2, rows hold images of one j
 def test_kept_periodic_list_follows_wraps_bit_for_bit(H0):
     """reuse_periodic: after moves that wrap particles, each kept row, less the
@@ -303,11 +342,10 @@ def test_kept_periodic_list_follows_wraps_bit_for_bit(H0):
     x0[10:20, 1] = 1e-5         # next to the lower y face
     H = np.full(n, H0) * (1.0 + 0.5 * rng.random(n))
     Hb = H * 1.4
-    nl = nbs.build(x0, Hb, 1.0, lo, box, (True, True))
-    # int8, as the solver keeps them; every entry must be written
-    shift = np.full((nl.nbr.shape[0], 2), -99, np.int8)
-    nbs.image_shifts(x0, nl.start, nl.nbr, nl.dx, L, shift)
-    assert not np.any(shift == -99)
+    nl = nbs.build(x0, Hb, 1.0, lo, box, (True, True), shifts=True)
+    shift = nl.shift
+    assert shift.dtype == np.int8 and shift.shape == nl.dx.shape
+    assert np.array_equal(shift, _shifts_from_dx(x0, nl, L))
     refused = accepted = wrapped = 0
     dup = any(np.any(np.diff(nl.nbr[nl.start[i]:nl.start[i + 1]]) == 0) for i in range(n))
     assert dup == (H0 > 0.2)
@@ -320,13 +358,12 @@ def test_kept_periodic_list_follows_wraps_bit_for_bit(H0):
         wrapped += int(np.any(dwrap != 0))
         H_need = H * (1.0 + 0.05 * rng.random(n))
         kept = nbs.NeighbourList(nl.start.copy(), nl.nbr.copy(), nl.dx.copy(), nl.r.copy())
-        ready = accepted % 2 == 1  # alternately: shifts given, or filled by the first reuse
-        sh = shift.copy() if ready else np.full_like(shift, -99)
+        sh = shift.copy()
         if not nbs.reuse_periodic(x, x0, dwrap, H_need, Hb, 1.0, L, box, kept.start, kept.nbr,
-                                  sh, ready, kept.dx, kept.r):
+                                  sh, kept.dx, kept.r):
             refused += 1
             continue
-        assert np.array_equal(sh, shift)
+        assert np.array_equal(sh, shift)  # read, never written
         accepted += 1
         ref = nbs.build(x, H_need, 1.0, lo, box, (True, True))
         for i in range(n):
@@ -372,13 +409,14 @@ def test_list_buffers_give_a_fresh_build_bit_for_bit():
     kept = []
     for k, H0 in enumerate((0.05, 0.12, 0.04)):
         H = H0 * (1.0 + 0.3 * rng.random(400))
-        got = nbs.build(x, H, 1.0, lo, hi, per, out=bufs[k % 2])
-        ref = nbs.build(x, H, 1.0, lo, hi, per)
+        got = nbs.build(x, H, 1.0, lo, hi, per, out=bufs[k % 2], shifts=True)
+        ref = nbs.build(x, H, 1.0, lo, hi, per, shifts=True)
         for a, b in zip(got, ref, strict=True):
             assert a.tobytes() == b.tobytes() and a.shape == b.shape
         assert got.dx.flags.c_contiguous
         kept.append((got, ref))
     first = kept[0][0]  # buffer 0 served build 2 since
     assert np.shares_memory(first.nbr, kept[2][0].nbr)
+    assert np.shares_memory(first.shift, kept[2][0].shift)
     prev, ref1 = kept[1]  # buffer 1: untouched by build 2
     assert prev.nbr.tobytes() == ref1.nbr.tobytes() and prev.r.tobytes() == ref1.r.tobytes()
