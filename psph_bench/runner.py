@@ -87,10 +87,19 @@ def run_dir_for(cfg: dict, scheme: str, root: Path) -> tuple[Path, dict]:
 
 
 def load_summary(run_dir: Path) -> dict | None:
-    """The summary of a completed run (None unless DONE exists)."""
+    """The summary of a completed run (None unless DONE exists and the summary reads).
+
+    A summary that is missing, truncated or not a JSON mapping (a disk filled,
+    a hand edit) makes the run incomplete, as a missing DONE does: it is
+    redone, where reading it was a traceback from ``psph run``.
+    """
     if not (run_dir / "DONE").exists():
         return None
-    return json.loads((run_dir / "summary.json").read_text())
+    try:
+        summary = json.loads((run_dir / "summary.json").read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return None
+    return summary if isinstance(summary, dict) else None
 
 
 @contextmanager

@@ -56,6 +56,19 @@ def test_incomplete_directory_is_redone(tmp_path):
     assert not s.get("reused") and (run_dir / "DONE").exists()
 
 
+@pytest.mark.parametrize("damage", [b'{"case": "riemann", "sta', b"", b"\xff\xfe", b"[1, 2]"])
+def test_done_run_with_a_damaged_summary_is_redone(tmp_path, damage):
+    """DONE with a truncated, empty, undecodable or non-mapping summary.json
+    is an incomplete run (redone), not a traceback from load_summary."""
+    cfg = config.load(CONFIGS / "sod.yaml", SMALL)
+    first = run_one(cfg, "mpm", tmp_path)
+    run_dir, _ = run_dir_for(cfg, "mpm", tmp_path)
+    (run_dir / "summary.json").write_bytes(damage)
+    again = run_one(cfg, "mpm", tmp_path)
+    assert not again.get("reused") and again["hash"] == first["hash"]
+    assert json.loads((run_dir / "summary.json").read_text())["status"] == first["status"]
+
+
 def test_interrupted_run_leaves_no_done(tmp_path, monkeypatch):
     from psph_bench import solver
 
