@@ -165,8 +165,13 @@ RANGES: dict[str, str] = {
     "density.max_iter": ">= 1",
     "density.h_bound": "> 1",
     "analysis.window_fraction": "[0, 0.5)",
-    "analysis.grid_points": ">= 10",
-    "analysis.gr_bins": ">= 1",
+    # Upper bounds so that a typo is refused up front, not a MemoryError after
+    # the run: the width fits' grid costs about 1 KB a point (16 sub-samples,
+    # each field), so 1e6 points is ~1 GiB; g(r)'s pair count takes time in
+    # proportion to its bins (1e4: 3 s on 980 particles, 1e6: 4 min) and its
+    # bins are written to summary.json.
+    "analysis.grid_points": "[10, 1000000]; about 1 KB of memory a point",
+    "analysis.gr_bins": "[1, 10000]",
     "stability.energy_tol": "> 0",
     "stability.ke_max": "> 0",
     "stability.min_dt_fraction": "[0, 1)",
