@@ -194,6 +194,21 @@ CORPUS: list[tuple[str | None, str, int, tuple[str, ...]]] = [
      ("--set", "analysis.grid_points", "[10, 1000000]", "1 KB")),
     (None, f"run {SETTLING} --set analysis.gr_bins=1000000000000", 2,
      ("--set", "analysis.gr_bins", "[1, 10000]")),
+    # a tube whose length, mass or spacing is no float: inf positions ran 'inaccurate'
+    # with RuntimeWarnings; a state with no particle crashed the width fits after the run
+    (None, f"run {SOD} --set domain=[-1e308,1e308]", 2,
+     ("--set", "domain", "hi - lo", "overflows a float")),
+    (None, f"run {SOD} --set domain=[-1e-310,1e-310]", 2,
+     ("--set", "domain", "spacing", "smallest normal float")),
+    (None, f"run {SOD} --set left.rho=1e300", 2,
+     ("--set", "left.rho", "the right state gets no particle", "particles.n = 720")),
+    (None, f"run {SOD} --set right.rho=1e-300", 2,
+     ("--set", "right.rho", "the right state gets no particle")),
+    (None, f"run {SOD} --set left.rho=1e300 --set domain=[-1e10,1e10]", 2,
+     ("--set", "left.rho", "the tube's mass", "overflows a float")),
+    ("case: riemann\nleft: {rho: 1.0e+300, u: 0.0, p: 1.0}\nright: {rho: 0.125, u: 0.0, p: 0.1}\n",
+     "run {cfg}", 2,
+     ("case.yaml", "left.rho", "the right state gets no particle")),
 ]
 
 

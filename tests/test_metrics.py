@@ -83,6 +83,18 @@ def test_fitted_sigma_of_jumps_and_kink(sod, x400, sigma):
     assert abs(feats[2]["sigma"] / sigma - 1.0) < 0.05
 
 
+def test_fits_whose_squares_overflow_give_no_width():
+    """Sod with its densities scaled by 1e300: legal states, but the width fits'
+    Jacobian products are inf and scipy raised a ValueError after the run.
+    The fit now reports method "overflow" and no width (None in the metrics)."""
+    big = solve((1e300, 0.0, 1.0), (1.25e299, 0.0, 0.1), GAMMA)
+    x = np.linspace(DOMAIN[0], DOMAIN[1], 400)
+    rho = smoothed(big, x, 0.005)
+    feats = feature_widths(x, rho, big, T, X0, "rho", WINDOW)
+    assert {d["method"] for d in feats} == {"overflow"}
+    assert all(d["width"] is None and d["sigma"] is None for d in feats)
+
+
 def test_fitted_shift(sod, x400):
     sigma, delta = 0.005, 0.003
     rho = smoothed(sod, x400, sigma, delta)

@@ -202,18 +202,26 @@ def _fit(model: _ConvolvedExact, xs, fs, L, spacing):
         starts.append(min(2.0 * spacing, 0.5 * model.sigma_max))
     best = None
     for s0 in starts:
-        res = least_squares(
-            resid,
-            x0=[min(s0, 0.99 * model.sigma_max), 0.0],
-            bounds=(lb, ub),
-            x_scale=[L / 100.0, L / 100.0],
-            xtol=1e-10,
-            ftol=1e-12,
-            gtol=1e-12,
-            max_nfev=400,
-        )
+        try:
+            res = least_squares(
+                resid,
+                x0=[min(s0, 0.99 * model.sigma_max), 0.0],
+                bounds=(lb, ub),
+                x_scale=[L / 100.0, L / 100.0],
+                xtol=1e-10,
+                ftol=1e-12,
+                gtol=1e-12,
+                max_nfev=400,
+            )
+        except ValueError:
+            # The fit's squares overflow (a field of ~1e200: its Jacobian
+            # products are inf and scipy refuses them, a traceback after the
+            # run). No width is measurable from this start.
+            continue
         if best is None or res.cost < best.cost:
             best = res
+    if best is None:
+        return math.nan, math.nan
     return float(best.x[0]), float(best.x[1])
 
 
@@ -282,7 +290,8 @@ def feature_widths(
         the blip FWHM), ``sigma`` (None for a blip), ``delta`` (fitted shift;
         for a blip the offset of the half-maximum centre), ``delta_spacings``
         (None without ``spacing``), ``method`` ("fit" | "blip" | "none": the
-        feature lies outside the window or its interval holds < 3 particles),
+        feature lies outside the window or its interval holds < 3 particles |
+        "overflow": the fit's squares overflow float64, so no width),
         ``blip_amplitude`` (max |f - f_exact| / |f_exact|, None for a fit),
         ``n_points``. Values are Python floats or None.
     """
@@ -342,6 +351,9 @@ def feature_widths(
             rec.update(method="blip", width=fwhm, delta=delta, blip_amplitude=float(amp))
         else:
             sigma, delta = _fit(model, xs, fs, b - a, spacing)
+            if math.isnan(sigma):  # every start overflowed: no width, and it says so
+                rec.update(method="overflow")
+                continue
             rec.update(method="fit", sigma=sigma, width=WIDTH_FACTOR * sigma, delta=delta)
         if spacing:
             rec["delta_spacings"] = float(rec["delta"] / spacing)

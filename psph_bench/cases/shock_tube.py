@@ -8,6 +8,9 @@ states with a tanh over that many dense-side spacings (every scheme alike).
 
 from __future__ import annotations
 
+import math
+import sys
+
 import numpy as np
 
 from psph_bench.analysis.metrics import shock_tube_metrics
@@ -41,6 +44,47 @@ def validate(cfg: dict, err) -> None:
         raise err("domain", f"inverted or empty domain [{lo}, {hi}]")
     if not lo < cfg["x0"] < hi:
         raise err("x0", f"x0 = {cfg['x0']} lies outside the domain [{lo}, {hi}]")
+    _check_tube_floats(cfg, err)
+
+
+def _set_last(err, keys: tuple[str, ...], problem: str):
+    """The error naming whichever of ``keys`` was set last (a sweep over
+    ``--set`` over the file): the value that made the others wrong."""
+    rank = {"sweep": 2, "--set": 1}
+    return max((err(k, problem) for k in keys), key=lambda e: rank.get(e.source, 0))
+
+
+def _check_tube_floats(cfg: dict, err) -> None:
+    """The set-up's numbers must be floats: the tube's length, its mass and
+    the particle spacing, and each state must get particles.
+
+    domain [-1e308, 1e308] has a length of inf (the run went on to NaN
+    positions, 'inaccurate' with RuntimeWarnings); left.rho = 1e300 puts all
+    of Sod's mass on the left, so the right state had no particle and the
+    width fits met infs (a scipy traceback after the run).
+    """
+    lo, hi = cfg["domain"]
+    x0, n = cfg["x0"], cfg["particles"]["n"]
+    if not math.isfinite(hi - lo):
+        raise err("domain", f"its length hi - lo = {hi!r} - ({lo!r}) overflows a float")
+    (rl, _, _), (rr, _, _) = states(cfg)
+    shares = {"left": rl * (x0 - lo), "right": rr * (hi - x0)}
+    total = shares["left"] + shares["right"]
+    if not math.isfinite(total):
+        raise _set_last(err, ("left.rho", "right.rho", "domain"),
+                        f"the tube's mass left.rho (x0 - lo) + right.rho (hi - x0) overflows a "
+                        f"float (rho {rl!r} | {rr!r} on [{lo}, {x0}] | [{x0}, {hi}])")
+    spacing = total / n / max(rl, rr)
+    if spacing < sys.float_info.min:
+        raise err("domain", f"its dense-side particle spacing, {spacing:.3g}, is below the "
+                            f"smallest normal float ({sys.float_info.min:.3g})")
+    for side, share in shares.items():
+        if n * share / total < 0.5:  # particle k sits at mass (k + 1/2) m
+            raise _set_last(err, ("left.rho", "right.rho"),
+                            f"the {side} state gets no particle: its mass is {share / total:.3g} "
+                            f"of the tube's, less than one of particles.n = {n} (left.rho "
+                            f"{rl!r}, right.rho {rr!r}; bring the densities closer or raise "
+                            f"particles.n)")
 
 
 def states(cfg: dict):
@@ -154,6 +198,12 @@ def quality(metrics: dict, cfg: dict, history: dict) -> tuple[bool, str]:
     r2 = metrics.get("r2_rho")
     gate = cfg["stability"]["r2_min"]
     if r2 is None or not np.isfinite(r2):
+        scale = max(cfg["left"]["rho"], cfg["right"]["rho"])
+        if not math.isfinite(scale * scale * cfg["particles"]["n"]):
+            # rho = 1e200 on both sides: legal, but r2's and the fits' sums
+            # of squares overflow float64; the run's status says so.
+            return False, (f"r2(rho) could not be computed: densities of {scale:.3g} overflow "
+                           "float64 in its sums of squares (and in the width fits)")
         return False, "r2(rho) could not be computed"
     if r2 < gate:
         return False, f"r2(rho) = {r2:.4f} below the quality gate {gate}"
