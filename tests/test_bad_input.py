@@ -209,6 +209,13 @@ CORPUS: list[tuple[str | None, str, int, tuple[str, ...]]] = [
     ("case: riemann\nleft: {rho: 1.0e+300, u: 0.0, p: 1.0}\nright: {rho: 0.125, u: 0.0, p: 0.1}\n",
      "run {cfg}", 2,
      ("case.yaml", "left.rho", "the right state gets no particle")),
+    # settling boxes whose spacing^4 is no normal float: 1e+-300 crashed the neighbour
+    # grid, 1e150 ran with its order parameter's angles all 90 degrees
+    (None, f"run {SETTLING} --set box=[1e-300,1e-300]", 2,
+     ("--set", "box", "mean particle spacing", "[1.22e-77, 1.16e+77]")),
+    (None, f"run {SETTLING} --set box=[1e300,1e300]", 2, ("--set", "box", "spacing^4")),
+    ("case: settling\ndimension: 2\nbox: [1.0e+150, 1.0e+150]\n", "run {cfg}", 2,
+     ("case.yaml", "box", "spacing^4")),
 ]
 
 

@@ -9,6 +9,9 @@ and final states measures how far each scheme orders the particles.
 
 from __future__ import annotations
 
+import math
+import sys
+
 import numpy as np
 
 from psph_bench.analysis.order import lattice_floor, order_parameter, rdf
@@ -27,6 +30,11 @@ REQUIRED: dict[str, tuple[str, ...]] = {}
 #: Fewest particles: the order parameter needs each particle's 6 nearest
 #: neighbours (analysis.order).
 MIN_PARTICLES = 7
+#: The mean particle spacing a box may give: the order parameter's lattice
+#: angle multiplies two squared lengths, so spacing^4 must be a normal float
+#: (boxes of 1e-300 and 1e300 crashed the neighbour grid, and one of 1e150
+#: ran with every angle 90 degrees, its squares' product inf).
+SPACING_RANGE = (sys.float_info.min ** 0.25, sys.float_info.max ** 0.25)
 #: Ranges of this case's keys (config.py's notation); the box in :func:`validate`.
 RANGES = {"rho0": "> 0", "c0": "> 0", "damping_time": ">= 0; 0 = no damping",
           "seed": ">= 0; numpy's generators take no negative seed"}
@@ -41,6 +49,13 @@ def validate(cfg: dict, err) -> None:
         raise err("box", f"must list {d} side lengths (dimension {d}), got {box!r}")
     if not all(b > 0 for b in box):
         raise err("box", f"side lengths must be > 0, got {box}")
+    # In logs: the volume of a box of 1e300 sides overflows, of 1e-300 underflows.
+    spacing = math.exp((sum(math.log(b) for b in box) - math.log(cfg["particles"]["n"])) / d)
+    lo, hi = SPACING_RANGE
+    if not lo <= spacing <= hi:
+        raise err("box", f"its mean particle spacing (V / particles.n)^(1/{d}) = {spacing:.3g} "
+                         f"is outside [{lo:.3g}, {hi:.3g}]: the order parameter multiplies "
+                         "squared lengths, a spacing^4 that must be a normal float")
     if cfg["particles"]["n"] < MIN_PARTICLES:
         raise err("particles.n", f"the settling case needs at least {MIN_PARTICLES} particles "
                   f"(the order parameter reads 6 neighbours each), got {cfg['particles']['n']}")
