@@ -254,3 +254,13 @@ def test_metric_notes_cover_every_scene():
     assert set(scenes.METRIC_NOTES) == {"gresho", "noh", "sedov", "kelvin_helmholtz", "square",
                                         "taylor_green"}
     assert all(len(v) > 100 for v in scenes.METRIC_NOTES.values())
+
+
+@pytest.mark.parametrize("x,y,want", [
+    ([0.0, 1.0, 2.0], [1.0, 3.0, 5.0], 2.0),
+    ([1.0, 1.0, 1.0], [1.0, 2.0, 3.0], math.nan),  # no spread
+    ([0.0, 1e-304, 2e-304], [1.0, 2.0, 3.0], math.nan),  # squares underflow: polyfit's NaN
+])
+def test_slope_is_nan_where_the_times_do_not_spread(x, y, want):
+    got = scenes._slope(np.array(x), np.array(y))
+    assert got == pytest.approx(want, nan_ok=True)

@@ -406,7 +406,7 @@ def _slope(x, y) -> float:
     had an illegal value" on the terminal.
     """
     x = np.asarray(x, dtype=float)
-    if not (np.ptp(x) > 0.0 and np.sqrt(np.sum(x * x)) > 0.0):
+    if not (np.ptp(x) > 0.0 and np.sum(x * x) > 0.0):  # the norm > 0 iff its square is
         return float("nan")
     return float(np.polyfit(x, y, 1)[0])
 
