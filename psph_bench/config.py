@@ -499,12 +499,26 @@ def load(path: str | Path | None, overrides: list[str] | None = None,
     if extra:
         for key, value in extra.items():
             _merge(cfg, _nest(key, value), "sweep", origins=origins)
+    if path is not None and cfg["case"] != data["case"]:
+        _check_case_switch(data, cfg["case"], str(p), origins.of("case"))
     validate(cfg, source, origins)
     if path is not None:
         _check_required(cfg, origins)
     cfg["_name"] = name
     cfg["_source"] = source
     return cfg
+
+
+def _check_case_switch(data: dict, case: Any, path: str, source: str) -> None:
+    """A ``case`` override must fit the file's keys: ``--set case=settling`` on
+    sod.yaml was blamed on the file's box (a default the settling case reads),
+    though the override was the cause."""
+    theirs = sorted(k for other, keys in CASE_KEYS.items() if other != case for k in keys
+                    if k in data and k not in CASE_KEYS.get(case, set()))
+    if theirs:
+        raise ConfigError(source, "case", f"case '{case}' does not fit {path}, a "
+                          f"'{data['case']}' case file: its keys {', '.join(theirs)} do not "
+                          f"apply to case '{case}' (run a {case} case file instead)")
 
 
 def _check_case_keys(data: dict, case: Any, source: str) -> None:

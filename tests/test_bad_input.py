@@ -216,6 +216,16 @@ CORPUS: list[tuple[str | None, str, int, tuple[str, ...]]] = [
     (None, f"run {SETTLING} --set box=[1e300,1e300]", 2, ("--set", "box", "spacing^4")),
     ("case: settling\ndimension: 2\nbox: [1.0e+150, 1.0e+150]\n", "run {cfg}", 2,
      ("case.yaml", "box", "spacing^4")),
+    # messages that blamed the wrong source: the file's box for a case override,
+    # the file for a --neighbours count
+    (None, f"run {SOD} --set case=settling", 2,
+     ("--set", "key 'case'", "does not fit", "sod.yaml", "domain, left, right, x0")),
+    (None, f"sweep {SOD} --neighbours 10..1e9 --results {{new}}", 2,
+     ("error: --neighbours: must be below particles.n = 720",)),
+    (None, "sweep --neighbours 10..1e9 --results {new}", 2,
+     ("error: --neighbours: must be below particles.n = 980",)),
+    (None, f"sweep {SWEEP} --neighbours 10..1e9 --results {{new}}", 2,
+     ("error: --neighbours: must be below",)),
 ]
 
 

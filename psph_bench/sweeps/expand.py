@@ -118,7 +118,10 @@ def make_point(sweep: Sweep, part: Part, base: Path, scheme: str, variant: tuple
         for k, v in axis.overrides(scheme, value).items():
             shown = (f"{pre}grid.{axis.name}.{value}.{k}" if axis.kind == "named"
                      else f"{pre}grid.{axis.name}")
-            entries.append((k, v, sweep.source, shown))
+            if axis.option:  # a command-line axis: its errors name the option, no file key
+                entries.append((k, v, axis.option, None))
+            else:
+                entries.append((k, v, sweep.source, shown))
     for k, v in sweep.cli_set.items():
         entries.append((k, v, "--set", k))
     swept["variant"] = variant[0]

@@ -155,6 +155,9 @@ class Axis:
     kind: str                       # "key" | "neighbours" | "named"
     values: list | dict             # list; neighbours may be {scheme: list}
     named: dict = field(default_factory=dict)   # named: label -> flat overrides
+    #: The command-line option that gave the axis (``--neighbours``), None for
+    #: one from the sweep file: a bad value is that option's, not the file's.
+    option: str | None = None
 
     def values_for(self, scheme: str) -> list:
         if isinstance(self.values, dict):
@@ -431,7 +434,7 @@ def load_sweep(config: str | Path | None = None, neighbours: str | None = None,
             raise ConfigError("psph sweep", None, "give a sweep CONFIG or --neighbours "
                               f"({RANGE_FORMS})")
         part = Part(None, [CONFIG_DIR / "settling.yaml"], list(schemes_registry()), {},
-                    [Axis("neighbours", "neighbours", counts)],
+                    [Axis("neighbours", "neighbours", counts, option="--neighbours")],
                     {"psph": list(EPS_VARIANTS)}, None)
         sweep = Sweep(f"settling_{ntag}", "--neighbours", [part],
                       description="settling neighbour sweep (command line)")
@@ -444,7 +447,7 @@ def load_sweep(config: str | Path | None = None, neighbours: str | None = None,
                 raise ConfigError(str(path), None, "a case config needs --neighbours "
                                   f"({RANGE_FORMS}) to sweep (or run it with psph run)")
             path = path.resolve()
-            part = Part(None, [path], None, {}, [Axis("neighbours", "neighbours", counts)], {}, None)
+            part = Part(None, [path], None, {}, [Axis("neighbours", "neighbours", counts, option="--neighbours")], {}, None)
             sweep = Sweep(f"{path.stem}_{ntag}", str(config), [part],
                           description=f"{path.stem} neighbour sweep (command line)")
         else:
@@ -452,7 +455,7 @@ def load_sweep(config: str | Path | None = None, neighbours: str | None = None,
             if counts is not None:
                 for p in sweep.parts:
                     p.axes = [a for a in p.axes if a.kind != "neighbours"]
-                    p.axes.insert(0, Axis("neighbours", "neighbours", counts))
+                    p.axes.insert(0, Axis("neighbours", "neighbours", counts, option="--neighbours"))
                 sweep.name = f"{sweep.name}_{ntag}"
     if cli_set:
         digest = hashlib.sha1(json.dumps(cli_set, sort_keys=True, default=str).encode())
