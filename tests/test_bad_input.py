@@ -188,6 +188,44 @@ CORPUS: list[tuple[str | None, str, int, tuple[str, ...]]] = [
      ("--neighbours", "asks 5000 values")),
     ("name: g\nbase: configs/sod.yaml\ngrid: [1, 2]\n", "sweep {cfg} --results {new}", 2,
      ("grid", "must be a mapping", "got a list")),
+    # --- input-fixes: bounds that were missing (each ran, or crashed after the run)
+    # only lower bounds: 10^12 points or bins was a MemoryError after the run
+    (None, f"run {SOD} --set analysis.grid_points=1000000000000", 2,
+     ("--set", "analysis.grid_points", "[10, 1000000]", "1 KB")),
+    (None, f"run {SETTLING} --set analysis.gr_bins=1000000000000", 2,
+     ("--set", "analysis.gr_bins", "[1, 10000]")),
+    # a tube whose length, mass or spacing is no float: inf positions ran 'inaccurate'
+    # with RuntimeWarnings; a state with no particle crashed the width fits after the run
+    (None, f"run {SOD} --set domain=[-1e308,1e308]", 2,
+     ("--set", "domain", "hi - lo", "overflows a float")),
+    (None, f"run {SOD} --set domain=[-1e-310,1e-310]", 2,
+     ("--set", "domain", "spacing", "smallest normal float")),
+    (None, f"run {SOD} --set left.rho=1e300", 2,
+     ("--set", "left.rho", "the right state gets no particle", "particles.n = 720")),
+    (None, f"run {SOD} --set right.rho=1e-300", 2,
+     ("--set", "right.rho", "the right state gets no particle")),
+    (None, f"run {SOD} --set left.rho=1e300 --set domain=[-1e10,1e10]", 2,
+     ("--set", "left.rho", "the tube's mass", "overflows a float")),
+    ("case: riemann\nleft: {rho: 1.0e+300, u: 0.0, p: 1.0}\nright: {rho: 0.125, u: 0.0, p: 0.1}\n",
+     "run {cfg}", 2,
+     ("case.yaml", "left.rho", "the right state gets no particle")),
+    # settling boxes whose spacing^4 is no normal float: 1e+-300 crashed the neighbour
+    # grid, 1e150 ran with its order parameter's angles all 90 degrees
+    (None, f"run {SETTLING} --set box=[1e-300,1e-300]", 2,
+     ("--set", "box", "mean particle spacing", "[1.22e-77, 1.16e+77]")),
+    (None, f"run {SETTLING} --set box=[1e300,1e300]", 2, ("--set", "box", "spacing^4")),
+    ("case: settling\ndimension: 2\nbox: [1.0e+150, 1.0e+150]\n", "run {cfg}", 2,
+     ("case.yaml", "box", "spacing^4")),
+    # messages that blamed the wrong source: the file's box for a case override,
+    # the file for a --neighbours count
+    (None, f"run {SOD} --set case=settling", 2,
+     ("--set", "key 'case'", "does not fit", "sod.yaml", "domain, left, right, x0")),
+    (None, f"sweep {SOD} --neighbours 10..1e9 --results {{new}}", 2,
+     ("error: --neighbours: must be below particles.n = 720",)),
+    (None, "sweep --neighbours 10..1e9 --results {new}", 2,
+     ("error: --neighbours: must be below particles.n = 980",)),
+    (None, f"sweep {SWEEP} --neighbours 10..1e9 --results {{new}}", 2,
+     ("error: --neighbours: must be below",)),
 ]
 
 
