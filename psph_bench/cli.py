@@ -316,7 +316,7 @@ def run(config: Path = typer.Argument(..., metavar="CONFIG", help="case config Y
     from psph_bench.resources import check_memory
     from psph_bench.runner import results_root, run_dir_for, run_one
 
-    cfg = config_mod.load(config, set_)
+    cfg = config_mod.load(config, set_, schemes=scheme or None)
     names = _schemes_for(cfg, scheme, str(config))
     # the need follows particles.n and the neighbour counts: name whoever set them
     sized = any(o.split("=", 1)[0].strip().startswith(("particles", "neighbours")) for o in set_)

@@ -37,56 +37,11 @@ import yaml
 
 from psph_bench import io
 from psph_bench.errors import ConfigError
+from psph_bench.io.yaml_reader import read_yaml
 
 __all__ = ["CASE_KEYS", "CHOICES", "CONFIG_DIR", "ConfigError", "DEFAULTS_PATH", "RANGES",
            "REPO_ROOT", "defaults", "dump", "flatten", "for_scheme", "get", "load",
            "load_yaml", "parse_set", "read_yaml", "run_hash", "schema", "validate"]
-
-
-class _Loader(yaml.SafeLoader):
-    """SafeLoader that reads ``1e-4`` as a number (YAML 1.2), not a string.
-
-    PyYAML follows YAML 1.1, whose float pattern demands a dot (``1.0e-4``),
-    so ``time.dt: 1e-4`` would arrive as the string "1e-4" and be refused as
-    "must be a number": a trap for every user who writes numbers as numbers.
-    """
-
-
-def _no_duplicate_keys(loader, node, deep=False):
-    """A mapping with a key given twice is an error: YAML keeps the last
-    silently, so ``gamma: 1.4`` above ``gamma: 1.6`` ran at 1.6 unannounced."""
-    seen = set()
-    for key_node, _ in node.value:
-        if key_node.tag == "tag:yaml.org,2002:merge":
-            continue  # "<<" merges override by design
-        key = loader.construct_object(key_node, deep=True)
-        try:
-            dup = key in seen
-        except TypeError:
-            break  # an unhashable key: SafeLoader's own error says so
-        if dup:
-            raise yaml.constructor.ConstructorError(
-                "while reading a mapping", node.start_mark,
-                f"the key {key!r} is given twice", key_node.start_mark)
-        seen.add(key)
-    return yaml.SafeLoader.construct_yaml_map(loader, node)
-
-
-_Loader.add_constructor("tag:yaml.org,2002:map", _no_duplicate_keys)
-_Loader.yaml_implicit_resolvers = {k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?(?:[eE][-+]?[0-9]+)?
-                |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?
-                |[-+]?\.(?:inf|Inf|INF)
-                |\.(?:nan|NaN|NAN))$""", re.X),
-    list("-+0123456789."),
-)
-
-
-def read_yaml(text: str):
-    """Parse YAML text as the configs are read (numbers in any usual notation)."""
-    return yaml.load(text, Loader=_Loader)
 
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
@@ -278,8 +233,6 @@ def load_yaml(path: Path) -> dict:
     return data
 
 
-
-
 def _preset_hint(path: Path) -> str:
     """Relative config paths are read from the current directory, as by any
     command line tool; a missing one whose name is a preset gets that name."""
@@ -463,7 +416,7 @@ def _check_is_case_file(data: dict, source: str) -> None:
 
 
 def load(path: str | Path | None, overrides: list[str] | None = None,
-         extra: dict | None = None) -> dict:
+         extra: dict | None = None, schemes: list[str] | None = None) -> dict:
     """Resolve a configuration: defaults, then the file, then overrides.
 
     Parameters
@@ -472,6 +425,9 @@ def load(path: str | Path | None, overrides: list[str] | None = None,
         a relative path is read from the current directory
     overrides : ``--set`` items, ``"section.key=value"``
     extra : already-parsed overrides (a sweep point), applied last
+    schemes : the schemes that will run (``psph run --scheme``), when not all
+        of ``schemes`` in the config: a check of one scheme's run (its
+        neighbour count below particles.n) skips the others
 
     Returns
     -------
@@ -501,7 +457,7 @@ def load(path: str | Path | None, overrides: list[str] | None = None,
             _merge(cfg, _nest(key, value), "sweep", origins=origins)
     if path is not None and cfg["case"] != data["case"]:
         _check_case_switch(data, cfg["case"], str(p), origins.of("case"))
-    validate(cfg, source, origins)
+    validate(cfg, source, origins, schemes)
     if path is not None:
         _check_required(cfg, origins)
     cfg["_name"] = name
@@ -563,8 +519,10 @@ def check_value(cfg: dict, key: str, spec: str | tuple, err) -> None:
         raise err(key, r.problem(v))
 
 
-def validate(cfg: dict, source: str, origins: Origins | None = None) -> None:
-    """Value checks beyond types: registries, ranges (:func:`schema`), geometry."""
+def validate(cfg: dict, source: str, origins: Origins | None = None,
+             schemes: list[str] | None = None) -> None:
+    """Value checks beyond types: registries, ranges (:func:`schema`), geometry
+    (``schemes``: the ones that will run, as for :func:`load`)."""
     CASES, SCHEMES, _ = registries()
     origins = origins or Origins(source)
     err = origins.error
@@ -597,12 +555,15 @@ def validate(cfg: dict, source: str, origins: Origins | None = None) -> None:
         check_value(cfg, key, spec, err)
     _check_snapshots(cfg, err)
     case.validate(cfg, err)
-    _check_neighbours_below_n(cfg, err)
+    _check_neighbours_below_n(cfg, err, schemes)
 
 
-def _check_neighbours_below_n(cfg: dict, err) -> None:
+def _check_neighbours_below_n(cfg: dict, err, schemes: list[str] | None = None) -> None:
     """Each run's neighbour count below particles.n (after the case's own
-    particle-count checks, which say more).
+    particle-count checks, which say more): the runs of ``schemes`` where
+    given (those with a count; the caller names the others), else of every
+    scheme the config lists. Settling at particles.n = 60 with ``--scheme
+    mpm`` was refused for GSPH's count, a run it would not make.
 
     A support holding every particle is no longer a kernel estimate (in a
     periodic box it takes each particle's own images), and 1e9 asked a
@@ -611,7 +572,8 @@ def _check_neighbours_below_n(cfg: dict, err) -> None:
     n_total = (cfg.get("particles") or {}).get("n")
     if not isinstance(n_total, int) or isinstance(n_total, bool):
         return
-    for s in cfg["schemes"]:
+    runs = cfg["schemes"] if schemes is None else [s for s in schemes if s in cfg["neighbours"]]
+    for s in runs:
         if cfg["neighbours"][s] >= n_total:
             raise err(f"neighbours.{s}", f"must be below particles.n = {n_total} (a support "
                                          f"holding every particle), got "

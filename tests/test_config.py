@@ -184,3 +184,16 @@ def test_exponent_numbers_without_a_dot(write_yaml):
     assert cfg["density"]["tol"] == 1e-7 and isinstance(cfg["mpm"]["alpha"], float)
     assert config.read_yaml("1e5") == 1e5 and config.read_yaml("12") == 12
     assert config.read_yaml("e5") == "e5"
+
+
+def test_neighbour_count_is_checked_for_the_schemes_that_run():
+    """psph run --scheme psph on settling at 150 particles: MPM's and GSPH's
+    counts (180, 165) hold every particle, but neither runs, so only a load
+    for all the listed schemes refuses them."""
+    path = config.CONFIG_DIR / "settling.yaml"
+    cfg = config.load(path, ["particles.n=150"], schemes=["psph"])
+    assert cfg["particles"]["n"] == 150
+    with pytest.raises(ConfigError, match=r"neighbours\.mpm.*below particles\.n = 150"):
+        config.load(path, ["particles.n=150"])
+    with pytest.raises(ConfigError, match=r"neighbours\.gsph.*got 165"):
+        config.load(path, ["particles.n=150"], schemes=["psph", "gsph"])

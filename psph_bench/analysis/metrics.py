@@ -202,17 +202,13 @@ def _fit(model: _ConvolvedExact, xs, fs, L, spacing):
         starts.append(min(2.0 * spacing, 0.5 * model.sigma_max))
     best = None
     for s0 in starts:
+        # errstate: an overflowing fit is told apart below, without numpy's
+        # warnings from inside scipy on the terminal (the values are unchanged).
         try:
-            res = least_squares(
-                resid,
-                x0=[min(s0, 0.99 * model.sigma_max), 0.0],
-                bounds=(lb, ub),
-                x_scale=[L / 100.0, L / 100.0],
-                xtol=1e-10,
-                ftol=1e-12,
-                gtol=1e-12,
-                max_nfev=400,
-            )
+            with np.errstate(over="ignore", invalid="ignore"):
+                res = least_squares(resid, x0=[min(s0, 0.99 * model.sigma_max), 0.0],
+                                    bounds=(lb, ub), x_scale=[L / 100.0, L / 100.0],
+                                    xtol=1e-10, ftol=1e-12, gtol=1e-12, max_nfev=400)
         except ValueError:
             # The fit's squares overflow (a field of ~1e200: its Jacobian
             # products are inf and scipy refuses them, a traceback after the

@@ -447,7 +447,8 @@ def load_sweep(config: str | Path | None = None, neighbours: str | None = None,
                 raise ConfigError(str(path), None, "a case config needs --neighbours "
                                   f"({RANGE_FORMS}) to sweep (or run it with psph run)")
             path = path.resolve()
-            part = Part(None, [path], None, {}, [Axis("neighbours", "neighbours", counts, option="--neighbours")], {}, None)
+            axis = Axis("neighbours", "neighbours", counts, option="--neighbours")
+            part = Part(None, [path], None, {}, [axis], {}, None)
             sweep = Sweep(f"{path.stem}_{ntag}", str(config), [part],
                           description=f"{path.stem} neighbour sweep (command line)")
         else:
