@@ -44,6 +44,7 @@ psph_bench/io/__init__.py
 psph_bench/io/atomic.py
 psph_bench/io/snapshots.py
 psph_bench/io/version.py
+psph_bench/io/yaml_reader.py
 psph_bench/kernels.py
 psph_bench/lattice.py
 psph_bench/neighbours.py
