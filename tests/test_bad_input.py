@@ -188,7 +188,7 @@ CORPUS: list[tuple[str | None, str, int, tuple[str, ...]]] = [
      ("--neighbours", "asks 5000 values")),
     ("name: g\nbase: configs/sod.yaml\ngrid: [1, 2]\n", "sweep {cfg} --results {new}", 2,
      ("grid", "must be a mapping", "got a list")),
-    # --- input-fixes: bounds that were missing (each ran, or crashed after the run)
+    # --- bounds that were missing (each ran, or crashed after the run)
     # only lower bounds: 10^12 points or bins was a MemoryError after the run
     (None, f"run {SOD} --set analysis.grid_points=1000000000000", 2,
      ("--set", "analysis.grid_points", "[10, 1000000]", "1 KB")),
