@@ -404,6 +404,12 @@ def _parse_file(data: dict, path: Path, registry: set[str]) -> Sweep:
     return Sweep(name, source, parts, description=str(desc) if desc else "")
 
 
+def _neighbours_option_axis(counts: list) -> Axis:
+    """The neighbour axis ``--neighbours`` gives (one per part; its errors
+    name the option)."""
+    return Axis("neighbours", "neighbours", counts, option="--neighbours")
+
+
 def load_sweep(config: str | Path | None = None, neighbours: str | None = None,
                schemes: list[str] | tuple = (), overrides: list[str] | tuple = ()) -> Sweep:
     """The sweep a ``psph sweep`` command line describes (validated; nothing resolved yet).
@@ -434,8 +440,7 @@ def load_sweep(config: str | Path | None = None, neighbours: str | None = None,
             raise ConfigError("psph sweep", None, "give a sweep CONFIG or --neighbours "
                               f"({RANGE_FORMS})")
         part = Part(None, [CONFIG_DIR / "settling.yaml"], list(schemes_registry()), {},
-                    [Axis("neighbours", "neighbours", counts, option="--neighbours")],
-                    {"psph": list(EPS_VARIANTS)}, None)
+                    [_neighbours_option_axis(counts)], {"psph": list(EPS_VARIANTS)}, None)
         sweep = Sweep(f"settling_{ntag}", "--neighbours", [part],
                       description="settling neighbour sweep (command line)")
     else:
@@ -447,8 +452,7 @@ def load_sweep(config: str | Path | None = None, neighbours: str | None = None,
                 raise ConfigError(str(path), None, "a case config needs --neighbours "
                                   f"({RANGE_FORMS}) to sweep (or run it with psph run)")
             path = path.resolve()
-            axis = Axis("neighbours", "neighbours", counts, option="--neighbours")
-            part = Part(None, [path], None, {}, [axis], {}, None)
+            part = Part(None, [path], None, {}, [_neighbours_option_axis(counts)], {}, None)
             sweep = Sweep(f"{path.stem}_{ntag}", str(config), [part],
                           description=f"{path.stem} neighbour sweep (command line)")
         else:
@@ -456,7 +460,7 @@ def load_sweep(config: str | Path | None = None, neighbours: str | None = None,
             if counts is not None:
                 for p in sweep.parts:
                     p.axes = [a for a in p.axes if a.kind != "neighbours"]
-                    p.axes.insert(0, Axis("neighbours", "neighbours", counts, option="--neighbours"))
+                    p.axes.insert(0, _neighbours_option_axis(counts))
                 sweep.name = f"{sweep.name}_{ntag}"
     if cli_set:
         digest = hashlib.sha1(json.dumps(cli_set, sort_keys=True, default=str).encode())
