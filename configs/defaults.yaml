@@ -31,6 +31,8 @@ seed: 1                  # seed of the random start
 
 # --- the 2D scenes (gresho, square, kelvin_helmholtz, sedov, noh, taylor_green: issue #15)
 energy: 1.0              # sedov: blast energy E deposited (kernel-weighted) in the central particles
+masses: equal            # square: equal (two lattices, or one glass, spacings 1 : 2) | unequal (one lattice or glass over the box, heavier particles in the square: PySPH's hydrostatic box)
+pressure: 2.5            # square: the uniform pressure P0
 viscosity: 0.01          # taylor_green: kinematic viscosity nu of the Navier-Stokes term (Re = U L / nu = 100)
 eos: ideal_gas           # taylor_green: equation of state, ideal_gas (with the background pressure of c0 = 10 U) | linear (P = c0^2 (rho - rho0)); every other case: the ideal gas
 lattice: square          # initial particles of the scenes: square | hexagonal (rows dx/2 apart, stretched to the box) | glass (below); the square case: square | glass; noh: square | hexagonal, cut to its disc

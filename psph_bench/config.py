@@ -469,8 +469,7 @@ def _check_case_switch(data: dict, case: Any, path: str, source: str) -> None:
     """A ``case`` override must fit the file's keys: ``--set case=settling`` on
     sod.yaml was blamed on the file's box (a default the settling case reads),
     though the override was the cause."""
-    theirs = sorted(k for other, keys in CASE_KEYS.items() if other != case for k in keys
-                    if k in data and k not in CASE_KEYS.get(case, set()))
+    theirs = sorted(_foreign_keys(data, case))
     if theirs:
         raise ConfigError(source, "case", f"case '{case}' does not fit {path}, a "
                           f"'{data['case']}' case file: its keys {', '.join(theirs)} do not "
@@ -478,12 +477,21 @@ def _check_case_switch(data: dict, case: Any, path: str, source: str) -> None:
 
 
 def _check_case_keys(data: dict, case: Any, source: str) -> None:
+    foreign = _foreign_keys(data, case)
+    if foreign:
+        raise ConfigError(source, foreign[0], f"does not apply to case '{case}'")
+
+
+def _foreign_keys(data: dict, case: Any) -> list[str]:
+    """The keys of ``data`` that belong to another case and not to ``case``,
+    each once, in the order of CASE_KEYS and then of ``data``."""
+    own = CASE_KEYS.get(case, set())
+    out: list[str] = []
     for other, keys in CASE_KEYS.items():
         if other == case:
             continue
-        for key in data:
-            if key in keys and key not in CASE_KEYS.get(case, set()):
-                raise ConfigError(source, key, f"does not apply to case '{case}'")
+        out += [key for key in data if key in keys and key not in own and key not in out]
+    return out
 
 
 def _check_required(cfg: dict, origins: Origins) -> None:

@@ -97,6 +97,48 @@ def test_square_setup_equal_masses_and_densities():
     assert np.all(np.max(d[dense], axis=1) < 0.25) and np.all(np.max(d[~dense], axis=1) > 0.25)
 
 
+def test_hydrostatic_box_is_pysphs_set_up():
+    """configs/hydrostatic_box.yaml is PySPH's hydrostatic box: one 50^2
+    lattice, the 24^2 sites strictly inside the square dense (a site on a
+    face is light, as PySPH counts it), masses rho / N, P = 1, gamma 1.5."""
+    cfg = _cfg("hydrostatic_box")
+    assert (cfg["masses"], cfg["pressure"], cfg["gamma"]) == ("unequal", 1.0, 1.5)
+    p = square_case.setup(cfg, "mpm")
+    x, dense, _ = square_case.positions(cfg)
+    assert p.x.shape[0] == 2500 and int(dense.sum()) == 24 * 24
+    d = np.max(np.abs(x - 0.5), axis=1)
+    assert np.all(d[dense] < 0.25) and np.all(d[~dense] >= 0.25 - 1e-12)
+    assert np.count_nonzero(np.abs(d - 0.25) < 1e-12) == 4 * 25  # sites on the faces: light
+    np.testing.assert_allclose(p.m, np.where(dense, 4.0, 1.0) / 2500, rtol=1e-15)
+    rho = np.where(dense, 4.0, 1.0)
+    np.testing.assert_allclose(0.5 * rho * p.e, 1.0, rtol=1e-12)  # P = (gamma - 1) rho e = 1
+    # an outer lattice whose faces fall between sites: the square holds exactly a quarter
+    q = square_case.positions(_cfg("hydrostatic_box", "particles.n=1600"))[1]
+    assert int(q.sum()) == 400
+
+
+def test_square_pressure_and_masses_keys():
+    """``pressure`` sets P0 of the set-up and of L1(P); equal masses take only
+    the two lattices or a glass, unequal ones any lattice."""
+    cfg = _cfg("square", "pressure=4.0")
+    p = square_case.setup(cfg, "mpm")
+    x, dense, _ = square_case.positions(cfg)
+    rho = np.where(dense, 4.0, 1.0)
+    np.testing.assert_allclose((GAMMA - 1.0) * rho * p.e, 4.0, rtol=1e-12)
+    m = square_case.analyse({"x": x, "v": np.zeros_like(x), "P": np.full(len(x), 4.0)},
+                            None, cfg, {})
+    assert m["l1_p"] == 0.0 and m["escaped_strict"] == 0
+    with pytest.raises(config.ConfigError, match="masses: unequal takes any lattice"):
+        _cfg("square", "lattice=hexagonal")
+    hexa = _cfg("square", "lattice=hexagonal", "masses=unequal")
+    assert square_case.setup(hexa, "mpm").x.shape[0] == int(np.prod(lattice_shape(1792,
+                                                                                  "hexagonal")))
+    with pytest.raises(config.ConfigError, match="masses"):
+        _cfg("square", "masses=lattice")
+    with pytest.raises(config.ConfigError, match="pressure"):
+        _cfg("square", "pressure=0")
+
+
 @pytest.mark.parametrize("n,n_out", [(1792, 32), (1800, 32), (7168, 64), (112, 8)])
 def test_square_count_is_the_nearest_layout(n, n_out):
     assert square_case.outer_side(n) == n_out

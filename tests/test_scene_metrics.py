@@ -219,6 +219,7 @@ def test_square_at_rest_scores_zero_and_escapes_are_counted_beyond_one_spacing()
     PP = P + np.where(dense, 0.05, -0.05)
     m = scenes.square_metrics(y, vv, PP, dense)
     assert m["escaped"] == 5
+    assert m["escaped_strict"] == 9  # outside the square itself, however little
     assert m["v_rms"] == pytest.approx(0.02) and m["l1_p"] == pytest.approx(0.05)
 
 

@@ -520,6 +520,36 @@ def test_square_needs_the_cases_start_in_order():
         score_snapshot(snap, load_case(REPO / "configs" / "square.yaml"), "s.hdf5")
 
 
+def test_hydrostatic_box_dense_particles_are_the_heavier_ones():
+    """With unequal masses (PySPH's own hydrostatic box) the dense particles
+    are known by their mass, in any order: PySPH's start, shuffled, scores 0
+    escaped; its dense particles pushed just past the face count as
+    escaped strictly and not a spacing out."""
+    from psph_bench.peers.readers import Snapshot
+    from psph_bench.peers.score import load_case, score_snapshot
+
+    cfg = load_case(REPO / "configs" / "hydrostatic_box.yaml")
+    g = (np.arange(50) + 0.5) / 50
+    x = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
+    x = x[np.random.default_rng(3).permutation(len(x))]
+    dense = np.all(np.abs(x - 0.5) < 0.25 - 1e-9, axis=1)
+    n = len(x)
+    rho = np.where(dense, 4.0, 1.0)
+    edge = np.nonzero(dense & (x[:, 0] > 0.72))[0][:20]  # of the last column's 24
+    x[edge, 0] += 0.015  # the last dense column, 0.73 -> 0.745: still inside
+    x[edge[:10], 0] += 0.03  # 0.775: beyond the face and the margin 0.5 / 24
+    snap = Snapshot(time=3.0, dim=2, pos=x, vel=np.zeros((n, 2)), rho=rho, p=np.ones(n),
+                    u=None, m=rho / n, h=np.full(n, 0.024), kernel_gamma=3.0,
+                    H=np.full(n, 0.072), box=(np.zeros(2), np.ones(2)), code="test",
+                    reader="test")
+    m = score_snapshot(snap, cfg, "box.hdf5")["metrics"]
+    assert (m["n_dense"], m["v_rms"], m["l1_p"]) == (576, 0.0, 0.0)
+    assert (m["escaped_strict"], m["escaped"]) == (10, 10)
+    x[edge[10:], 0] += 0.006  # 0.751: beyond the face, not beyond the margin
+    m = score_snapshot(snap, cfg, "box.hdf5")["metrics"]
+    assert (m["escaped_strict"], m["escaped"]) == (20, 10)
+
+
 def test_every_peer_run_has_its_case_file_and_headline():
     """Each make peers run names a case the driver scores against and a metric
     its log line quotes, and a run that starts from the suite's start names

@@ -370,7 +370,10 @@ def square_metrics(x, v, P, dense, *, P0: float = 2.5, side: float = 0.5,
     * ``escaped`` = number of dense particles whose minimum-image position
       lies outside the square grown on every face by ``margin`` (default the
       mean dense spacing, side / sqrt(n_dense)): a particle must move a full
-      spacing out of the square to count.
+      spacing out of the square to count;
+    * ``escaped_strict`` = number of dense particles outside the square
+      itself (no margin): how issue #15's quoted PySPH anchors count them
+      (its hydrostatic box at t = 3: 48 strictly outside, 8 a spacing out).
     """
     v = np.asarray(v, dtype=float)
     dense = np.asarray(dense, dtype=bool)
@@ -380,7 +383,8 @@ def square_metrics(x, v, P, dense, *, P0: float = 2.5, side: float = 0.5,
     out = dense & ~_square.inside(x, side, centre, box, margin)
     return {"v_rms": float(np.sqrt(np.mean(np.sum(v * v, axis=1)))),
             "l1_p": float(np.mean(np.abs(np.asarray(P, dtype=float) - P0))),
-            "escaped": int(out.sum()), "escape_margin": float(margin)}
+            "escaped": int(out.sum()), "escape_margin": float(margin),
+            "escaped_strict": int((dense & ~_square.inside(x, side, centre, box)).sum())}
 
 
 # ---------------------------------------------------------------------------

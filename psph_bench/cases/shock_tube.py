@@ -68,7 +68,7 @@ def _check_tube_floats(cfg: dict, err) -> None:
     if not math.isfinite(hi - lo):
         raise err("domain", f"its length hi - lo = {hi!r} - ({lo!r}) overflows a float")
     (rl, _, _), (rr, _, _) = states(cfg)
-    shares = {"left": rl * (x0 - lo), "right": rr * (hi - x0)}
+    shares = dict(zip(("left", "right"), _side_masses(cfg), strict=True))
     total = shares["left"] + shares["right"]
     if not math.isfinite(total):
         raise _set_last(err, ("left.rho", "right.rho", "domain"),
@@ -92,6 +92,16 @@ def states(cfg: dict):
     return (L["rho"], L["u"], L["p"]), (R["rho"], R["u"], R["p"])
 
 
+def _side_masses(cfg: dict) -> tuple[float, float]:
+    """The mass of each state's part of the tube, left.rho (x0 - lo) and
+    right.rho (hi - x0), as a sharp jump places it: the particle mass and
+    the particles' split between the states follow from these two."""
+    (rl, _, _), (rr, _, _) = states(cfg)
+    lo, hi = cfg["domain"]
+    x0 = cfg["x0"]
+    return rl * (x0 - lo), rr * (hi - x0)
+
+
 def exact(cfg: dict):
     left, right = states(cfg)
     try:
@@ -109,9 +119,9 @@ def profile(cfg: dict, x: np.ndarray):
     """Initial rho, u, p at x (tanh blend of width smooth x dense spacing)."""
     (rl, ul, pl), (rr, ur, pr) = states(cfg)
     n = cfg["particles"]["n"]
-    lo, hi = cfg["domain"]
     x0 = cfg["x0"]
-    m = (rl * (x0 - lo) + rr * (hi - x0)) / n
+    m_left, m_right = _side_masses(cfg)
+    m = (m_left + m_right) / n
     w = cfg["smooth"] * m / max(rl, rr)
     if w > 0:
         s = 0.5 * (1.0 - np.tanh((x - x0) / w))
@@ -136,8 +146,8 @@ def _positions(cfg: dict) -> tuple[np.ndarray, float]:
     x0, n = cfg["x0"], cfg["particles"]["n"]
     targets = np.arange(n) + 0.5
     if cfg["smooth"] <= 0:
-        m_left = rl * (x0 - lo)
-        m = (m_left + rr * (hi - x0)) / n
+        m_left, m_right = _side_masses(cfg)
+        m = (m_left + m_right) / n
         t = targets * m
         # Clamp: round-off must not put a particle across x0 or a wall.
         x = np.where(t < m_left, lo + t / rl, x0 + (t - m_left) / rr)

@@ -17,9 +17,18 @@ glasses are relaxed apart, so the contact is no more settled than the
 lattices' is. ``lattice: hexagonal`` is refused (two stretched hexagonal
 lattices do not meet the square's faces).
 
+``masses: unequal`` is the other way to make the jump, PySPH's
+hydrostatic box's (its ``hydrostatic_box`` example; the preset
+``configs/hydrostatic_box.yaml``): one lattice (square or hexagonal) or one
+glass fills the whole box, ``particles.n`` sites, and a particle inside the
+square gets rho_in / n, one outside rho_out / n. A site on a face counts as
+outside, as in PySPH's set-up (its 50^2 lattice has sites on the faces).
+``pressure`` is P0 (2.5; PySPH's box has 1 and gamma 1.5).
+
 Metrics (:func:`psph_bench.analysis.scenes.square_metrics`): ``v_rms``,
-``l1_p`` (mean |P_i - 2.5|), ``escaped`` (dense particles more than one
-dense spacing outside the square).
+``l1_p`` (mean |P_i - P0|), ``escaped`` (dense particles more than one
+dense spacing outside the square), ``escaped_strict`` (dense particles
+outside the square itself: how issue #15's quoted anchors count them).
 
 Quality gate: the square stays a square: ``escaped`` <= 5 % of the dense
 particles and ``v_rms`` < 0.1 (5 % of the light gas's sound speed 2.04).
@@ -43,13 +52,16 @@ from psph_bench.cases.scene_box import (
     start_info,
     unit_box_start,
 )
-from psph_bench.exact.square import SAITOH_MAKINO
+from psph_bench.exact.square import SAITOH_MAKINO, inside
 from psph_bench.lattice import two_density_square
 
 NAME = "square"
 DESCRIPTION = "pressure-equilibrium square, periodic unit box (static; v_rms, L1(P), escaped)"
-# The lattice key and its range: what every periodic scene reads (scene_box).
-KEYS, REQUIRED, RANGES = SCENE_KEYS, SCENE_REQUIRED, SCENE_RANGES
+# The lattice key and its range (what every periodic scene reads, scene_box),
+# how the density jumps (masses) and the uniform pressure.
+KEYS = (*SCENE_KEYS, "masses", "pressure")
+REQUIRED = SCENE_REQUIRED
+RANGES = {**SCENE_RANGES, "masses": ("equal", "unequal"), "pressure": "> 0; the uniform P0"}
 #: Fewest particles: a 4 x 4 outer lattice (12 light + 16 dense).
 MIN_PARTICLES = 28
 RATIO = 2  # spacing ratio: density ratio 4
@@ -58,10 +70,18 @@ GATE_V_RMS = 0.1
 
 
 def validate(cfg: dict, err) -> None:
-    check_start(cfg, err, NAME, MIN_PARTICLES, glass_count(cfg["particles"]["n"]))
-    if cfg["lattice"] not in STARTS:
-        raise err("lattice", "the square case starts on two square lattices or one glass "
-                  f"(lattice: {' | '.join(STARTS)}), got {cfg['lattice']!r}")
+    check_start(cfg, err, NAME, MIN_PARTICLES, _glass_n(cfg))
+    if cfg["masses"] == "equal" and cfg["lattice"] not in STARTS:
+        raise err("lattice", "with equal masses the square case starts on two square lattices "
+                  f"or one glass (lattice: {' | '.join(STARTS)}), got {cfg['lattice']!r} "
+                  "(masses: unequal takes any lattice)")
+
+
+def _glass_n(cfg: dict) -> int:
+    """The unit glass's particle count: one glass over the box with unequal
+    masses, the layout's (module docstring) with equal ones."""
+    n = cfg["particles"]["n"]
+    return n if cfg["masses"] == "unequal" else glass_count(n)
 
 
 def outer_side(n: int) -> int:
@@ -93,14 +113,30 @@ def glass_layout(cfg: dict) -> tuple[np.ndarray, np.ndarray, float]:
     return x, dense, float(n_g)
 
 
-#: The layouts by ``lattice`` value: positions, dense flags, light number density.
+#: A site this many spacings inside a face is dense; one on a face is not
+#: (PySPH's 50^2 hydrostatic box puts sites on the faces and counts them out).
+FACE_TOL = 1e-6
+
+
+def one_lattice(cfg: dict) -> tuple[np.ndarray, np.ndarray, float]:
+    """One lattice or glass over the whole box, the sites inside the square
+    dense (``masses: unequal``, PySPH's hydrostatic box)."""
+    x = unit_box_start(cfg)
+    sm = SAITOH_MAKINO
+    margin = -FACE_TOL / math.sqrt(len(x))
+    return x, inside(x, sm["side"], sm["centre"], BOX, margin), float(len(x))
+
+
+#: The equal-mass layouts by ``lattice`` value: positions, dense flags, light
+#: number density.
 STARTS = {"square": two_lattices, "glass": glass_layout}
 
 
 def layout(cfg: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """Positions in cell order, their dense flags, layout indices and the light
     medium's number density."""
-    x, dense, n_light = STARTS[cfg["lattice"]](cfg)
+    make = one_lattice if cfg["masses"] == "unequal" else STARTS[cfg["lattice"]]
+    x, dense, n_light = make(cfg)
     ids = cell_order(x, 1.0 / np.sqrt(n_light))
     return x[ids], dense[ids], ids, n_light
 
@@ -115,10 +151,11 @@ def setup(cfg: dict, scheme: str):
     n = x.shape[0]
     sm = SAITOH_MAKINO
     rho = np.where(dense, sm["rho_in"], sm["rho_out"])
-    # Equal masses: the light medium's density over its number density.
-    m = sm["rho_out"] / n_light
-    e = sm["P0"] / ((cfg["gamma"] - 1.0) * rho)
-    return gas_in_unit_box(x, np.zeros((n, 2)), np.full(n, m), e, rho, ids,
+    # Equal masses: the light medium's density over its number density;
+    # unequal: each particle's density over the one number density.
+    m = (rho if cfg["masses"] == "unequal" else np.full(n, sm["rho_out"])) / n_light
+    e = cfg["pressure"] / ((cfg["gamma"] - 1.0) * rho)
+    return gas_in_unit_box(x, np.zeros((n, 2)), m, e, rho, ids,
                            {"lattice": cfg["lattice"], "n_dense": int(dense.sum())})
 
 
@@ -127,12 +164,17 @@ def exact(cfg: dict):
 
 
 def analyse(final: dict, initial: dict, cfg: dict, history: dict) -> dict:
-    _, dense, _ = positions(cfg)  # the solver keeps the set-up's order
+    """The metrics of ``final``; its dense particles are the set-up's (the
+    solver keeps the set-up's order) unless ``final["dense"]`` names them
+    (``psph score`` on a peer's own start, by mass)."""
+    dense = final.get("dense")
+    if dense is None:
+        _, dense, _ = positions(cfg)
     sm = SAITOH_MAKINO
-    out = square_metrics(final["x"], final["v"], final["P"], dense, P0=sm["P0"],
+    out = square_metrics(final["x"], final["v"], final["P"], dense, P0=cfg["pressure"],
                          side=sm["side"], centre=sm["centre"], box=BOX)
-    out["n_dense"] = int(dense.sum())
-    out.update(start_info(cfg, glass_count(cfg["particles"]["n"])))
+    out["n_dense"] = int(np.sum(dense))
+    out.update(start_info(cfg, _glass_n(cfg)))
     return out
 
 

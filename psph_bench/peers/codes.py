@@ -33,6 +33,8 @@ EXAMPLES = {"sod": "pysph.examples.gas_dynamics.sod_shocktube",
             "gresho": "pysph.examples.gas_dynamics.kelvin_helmholtz_instability",
             # the hydrostatic box's schemes (MPM without viscosity), the suite's start
             "square": "pysph.examples.gas_dynamics.hydrostatic_box",
+            # ... and the hydrostatic box itself, as it ships (issue #15's square anchors)
+            "box": "pysph.examples.gas_dynamics.hydrostatic_box",
             # its weakly compressible Taylor-Green (Re = 100, c0 = 10 U: the suite's set-up)
             "tg": "pysph.examples.taylor_green"}
 #: PySPH's examples that run through a wrapper of ours (the example's set-up
@@ -76,7 +78,7 @@ JAXSPH_SCRIPT = Path(__file__).with_name("jaxsph_tgv.py")
 class PeerRun:
     """One peer configuration: a code's own set-up with its scheme and options."""
 
-    case: str                 # sod | blast | noh | sedov | kh | gresho | square | tg
+    case: str                 # sod | blast | noh | sedov | kh | gresho | square | box | tg
     scheme: str               # the example's --scheme (JAX-SPH: its solver)
     setting: str              # directory name: the scheme, and what departs from the example
     dt: float | None          # the fixed time step (None: the code's own)

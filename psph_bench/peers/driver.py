@@ -9,7 +9,8 @@ wave, and the scene battery's 2D Noh implosion, Sedov blast,
 Kelvin--Helmholtz instability and Taylor--Green vortex; the Gresho vortex
 and the pressure-equilibrium square, which PySPH does not ship, as the
 schemes of its KH and hydrostatic-box examples from the suite's own start,
-``ic.npz``) and JAX-SPH 0.1.0's weakly compressible SPH on the suite's
+``ic.npz``, and the hydrostatic box as it ships, where issue #15's quoted
+square anchors come from) and JAX-SPH 0.1.0's weakly compressible SPH on the suite's
 Taylor--Green vortex (``psph_bench/peers/jaxsph_tgv.py``). A code whose
 interpreter is missing is skipped with a message; the others still run.
 ``make peers`` runs PySPH's (``--code pysph``), ``make peers-jaxsph``
@@ -90,11 +91,12 @@ CASE_FILES = {"sod": CONFIG_DIR / "peers" / "pysph_sod.yaml",
               "kh": CONFIG_DIR / "kelvin_helmholtz.yaml",
               "gresho": CONFIG_DIR / "gresho.yaml",
               "square": CONFIG_DIR / "square.yaml",
+              "box": CONFIG_DIR / "hydrostatic_box.yaml",
               "tg": CONFIG_DIR / "taylor_green.yaml"}
 #: The metric a run's log line quotes, by case.
 HEADLINE = {"sod": "l1_rho", "blast": "l1_rho", "noh": "plateau_rho",
             "sedov": "shock_radius_front", "kh": "growth_rate", "gresho": "l1_vphi",
-            "square": "v_rms", "tg": "l1_u"}
+            "square": "v_rms", "box": "v_rms", "tg": "l1_u"}
 #: The cases scored from a run's whole series of outputs (the growth rate is
 #: a fit over time), not from its final output.
 SERIES = {"kh"}
@@ -112,7 +114,7 @@ RUNS = (
     # magma2: no MPM (its GasDScheme is commented out there).
     PeerRun("blast", "gsph", "gsph", 1e-6, label="GSPH as it ships (dt = 1e-6)"),
     # The 2D scenes PySPH ships (issue #15's anchors; it has no Gresho vortex
-    # and its hydrostatic box is not the pressure-equilibrium square). Noh's
+    # and its hydrostatic box is another set-up than the suite's square). Noh's
     # MPM asks for an adaptive step, which at its P = 1e-12 start takes
     # t = 0.6 in one step (its signal speed omits the approach speed), so it
     # runs at the dt = 1e-3 the example fixes for its other schemes.
@@ -171,6 +173,12 @@ RUNS = (
             start=("particles.n=7168",)),
     PeerRun("square", "gsph", "gsph_7168", None, ("--ic", "ic.npz", "--tf", "3"),
             label="GSPH of the hydrostatic-box example, 7168", start=("particles.n=7168",)),
+    # ... and that example as it ships (50^2, gamma 1.5, P = 1, unequal masses),
+    # to the anchors' t = 3: where issue #15's quoted square anchors reproduce.
+    PeerRun("box", "mpm", "mpm", None, ("--tf", "3"),
+            label="MPM as its hydrostatic box ships (alpha = 0, adaptive dt), 50^2"),
+    PeerRun("box", "gsph", "gsph", None, ("--tf", "3"),
+            label="GSPH as its hydrostatic box ships (adaptive dt), 50^2"),
     # PySPH's own Taylor-Green example is the suite's set-up (Re = 100,
     # c0 = 10 U, the unit box, t = 2): its EDAC scheme at 50^2, issue #15's anchor.
     PeerRun("tg", "edac", "edac", None, ("--nx", "50"), label="EDAC as it ships, 50^2"),

@@ -42,7 +42,7 @@ SCORED = ("riemann", "settling", "taylor_green", "noh", "sedov", "kelvin_helmhol
 #: snapshots, scored together as one series (one result for all of them).
 SERIES = ("kelvin_helmholtz",)
 GRESHO_ROWS = ("l1_vphi", "l1_vphi_core", "max_vr", "l1_vphi_rest")
-SQUARE_ROWS = ("v_rms", "l1_p", "escaped", "n_dense")
+SQUARE_ROWS = ("v_rms", "l1_p", "escaped", "escaped_strict", "n_dense")
 KH_ROWS = ("growth_rate", "growth_rate_linear", "growth_rate_ratio", "fit_window",
            "mode_amplitude_initial", "mode_amplitude_final")
 TG_ROWS = ("decay_rate", "decay_rate_exact", "decay_rate_error", "l1_u", "max_density_error")
@@ -300,21 +300,30 @@ def _score_centred(snap: Snapshot, cfg: dict, path: str) -> tuple[dict, list[str
 
 
 def _score_square(snap: Snapshot, cfg: dict, path: str) -> tuple[dict, list[str]]:
-    """The square's metrics (the case's own analysis). Which particles are the
-    dense ones is known only by their order: the file must hold the case's
-    start, particle for particle in its order (make peers starts PySPH from
-    it, and PySPH keeps the order it is given)."""
+    """The square's metrics (the case's own analysis). With equal masses the
+    dense particles are known only by their order: the file must hold the
+    case's start, particle for particle in its order (make peers starts PySPH
+    from it, and PySPH keeps the order it is given). With ``masses: unequal``
+    they are the heavier ones, in any order (a code's own hydrostatic box)."""
     _snapshot_time(snap, cfg, path)
     n_start = CASES["square"].positions(cfg)[0].shape[0]
     if snap.n != n_start:
+        why = ("the score is made against that start" if cfg["masses"] == "unequal" else
+               "the square's dense particles are known by their order in that start")
         raise ConfigError(path, None, f"{snap.n} particles, but the case's start has "
-                          f"{n_start}: the square's dense particles are known by their order "
-                          "in that start (--set particles.n=N for the start the file holds)")
+                          f"{n_start}: {why} (--set particles.n=N for the start the file "
+                          "holds)")
     p, u, notes = _thermo(snap, float(cfg["gamma"]), path)
-    metrics = CASES["square"].analyse({"x": snap.pos, "v": snap.vel, "P": p}, None, cfg, {})
-    notes.append("dense particles taken by their order: the file's particles must be the "
-                 "case's start in its order")
-    return metrics, notes
+    final = {"x": snap.pos, "v": snap.vel, "P": p}
+    if cfg["masses"] == "unequal":
+        sm = CASES["square"].SAITOH_MAKINO
+        final["dense"] = snap.m > math.sqrt(sm["rho_in"] * sm["rho_out"]) / snap.n
+        notes.append("dense particles taken by their mass (above the geometric mean of "
+                     "rho_in / N and rho_out / N)")
+    else:
+        notes.append("dense particles taken by their order: the file's particles must be the "
+                     "case's start in its order")
+    return CASES["square"].analyse(final, None, cfg, {}), notes
 
 
 def _score_taylor_green(snap: Snapshot, cfg: dict, path: str) -> tuple[dict, list[str]]:

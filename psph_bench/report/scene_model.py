@@ -67,7 +67,15 @@ MPM_MM_GAUSSIAN = Variant(
     ("mpm.switch=morris_monaghan", "kernel=gaussian", "neighbours.mpm=" + neighbours_text(
         pysph_gaussian_neighbours(PYSPH_KERNEL_FACTOR, 2))),
     short="MPM, M–M switch, Gaussian")
-VARIANT = {v.key: v for v in (*VARIANTS, MPM_NO_AV, MPM_MM_GAUSSIAN)}
+#: ... and MPM as PySPH's hydrostatic box runs it (the square's, there):
+#: no artificial viscosity and no conductivity (its alpha1 = alpha2 = 0, no
+#: switch), its Gaussian at its h (kernel_factor 1.2, as for KH).
+MPM_BOX = Variant(
+    "mpm_box", "mpm", "MPM, α = 0 and α_u = 0, Gaussian kernel at PySPH's h",
+    ("mpm.alpha=0", "mpm.alpha_u=0", "kernel=gaussian", "neighbours.mpm=" + neighbours_text(
+        pysph_gaussian_neighbours(PYSPH_KERNEL_FACTOR, 2))),
+    short="MPM, α = 0, Gaussian")
+VARIANT = {v.key: v for v in (*VARIANTS, MPM_NO_AV, MPM_MM_GAUSSIAN, MPM_BOX)}
 #: The variant drawn for each scheme in a scene's figure.
 DEFAULTS = ("mpm", "gsph", "psph")
 

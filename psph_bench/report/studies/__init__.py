@@ -49,6 +49,7 @@ STUDIES: list[Study] = [
     neighbours_fine.STUDY,  # the fine neighbour sweep (--full)
     scenes.study("gresho"),  # extra_scene_gresho, its ladder (--full), the scene figures
     scenes.study("square"),  # extra_scene_square
+    scenes.study("hydrostatic_box"),  # extra_scene_hydrostatic_box (the square as PySPH sets it up)
     scenes.study("kelvin_helmholtz"),  # extra_scene_kelvin_helmholtz
     scenes.study("sedov"),  # extra_scene_sedov
     sedov_scaling.STUDY,  # extra_sedov_scaling: Sedov at E = 0.5 and t = 0.05 against its scaling

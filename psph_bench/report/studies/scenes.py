@@ -33,6 +33,7 @@ from psph_bench.report.panels import scene_panel
 from psph_bench.report.plan import NO_RESULT, RunSpec
 from psph_bench.report.scene_model import (
     DEFAULTS,
+    MPM_BOX,
     MPM_MM_GAUSSIAN,
     MPM_NO_AV,
     VARIANT,
@@ -102,26 +103,55 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
     Scene(
         "square", "Pressure-equilibrium square", "square.yaml",
         "A ρ = 4 square in ρ = 1 at one pressure, at rest, to t = 3: nothing should move. The "
-        "errors are the rms speed, L1 of P − 2.5 and the dense particles found outside the "
-        "square.",
+        "errors are the rms speed, L1 of P − 2.5 and the dense particles found a dense spacing "
+        "outside the square. Issue #15's quoted square anchors are PySPH's hydrostatic box's "
+        "(the next scene), so this set-up is judged against PySPH's schemes run on the "
+        "suite's own start.",
         (Metric("v_rms", "v_rms"), Metric("l1_p", "L1 (P − 2.5)"),
          Metric("escaped", "escaped")),
         default_n=448, full_n=(7168,),
         switch_start="min",
         counts_note="Equal masses on two lattices: N = (7/4) n_out², so N = 448 is 16² outside "
                     "and 7168 is 64² outside (the anchors').",
-        anchors=(
-            Anchor("PySPH MPM (its hydrostatic_box: α floors 0)", ("mpm", "mpm_mm", "mpm_cd"),
-                   7168, {"v_rms": 0.022, "l1_p": 0.037, "escaped": 48}, peer="square/mpm_7168"),
-            Anchor("PySPH GSPH", ("gsph", "gsph_hllc"), 7168,
-                   {"v_rms": 0.016, "l1_p": 0.052, "escaped": 0}, peer="square/gsph_7168"),
-        ),
         # PySPH's hydrostatic box is another set-up (γ 1.5, P = 1, unequal
-        # masses): its schemes start from the suite's square (peers/pysph_example.py --ic).
+        # masses): its schemes start from the suite's square (peers/pysph_example.py
+        # --ic), and the suite is judged against them. Issue #15's quoted square
+        # anchors are the box's own (the hydrostatic_box scene below).
         peers=(PeerRow("square/mpm_7168", "PySPH MPM (its hydrostatic box's, α = 0) on the "
                                           "suite's start, make peers"),
                PeerRow("square/gsph_7168", "PySPH GSPH (its hydrostatic box's) on the suite's "
                                            "start, make peers")),
+        counterparts=(Counterpart("square/mpm_7168", "MPM (α = 0)", ("mpm", "mpm_mm", "mpm_cd"),
+                                  7168, ("v_rms", "l1_p", "escaped")),
+                      Counterpart("square/gsph_7168", "GSPH", ("gsph", "gsph_hllc"), 7168,
+                                  ("v_rms", "l1_p", "escaped"))),
+    ),
+    Scene(
+        "hydrostatic_box", "PySPH's hydrostatic box (the square as PySPH sets it up)",
+        "hydrostatic_box.yaml",
+        "The pressure-equilibrium square as PySPH 1.0b2's hydrostatic_box example sets it up, "
+        "where issue #15's quoted square anchors reproduce: one 50² lattice over the box, "
+        "heavier particles in the square (ρ 4 in 1), P = 1, γ = 1.5, at rest, to t = 3. The "
+        "errors are the rms speed, L1 of P − 1 and the dense particles outside the square "
+        "(strictly, as the anchors count them, and a dense spacing out).",
+        (Metric("v_rms", "v_rms"), Metric("l1_p", "L1 (P − 1)"),
+         Metric("escaped_strict", "escaped (outside)"),
+         Metric("escaped", "escaped (a spacing out)")),
+        default_n=2500, full_n=(),
+        switch_start="min",
+        extra_variants=(MPM_BOX,),
+        counts_note="One lattice over the box: N = 2500 is PySPH's 50² (576 dense).",
+        anchors=(
+            Anchor("PySPH MPM (its hydrostatic box: α = 0)", ("mpm", "mpm_mm", "mpm_cd",
+                                                              "mpm_box"),
+                   2500, {"v_rms": 0.022, "l1_p": 0.037, "escaped_strict": 48}, peer="box/mpm"),
+            Anchor("PySPH GSPH (its hydrostatic box)", ("gsph", "gsph_hllc"), 2500,
+                   {"v_rms": 0.016, "l1_p": 0.052, "escaped_strict": 0}, peer="box/gsph"),
+        ),
+        peers=(PeerRow("box/mpm", "PySPH MPM (its hydrostatic box as it ships: α = 0), 50², "
+                                  "make peers"),
+               PeerRow("box/gsph", "PySPH GSPH (its hydrostatic box as it ships), 50², "
+                                   "make peers")),
     ),
     Scene(
         "kelvin_helmholtz", "Kelvin–Helmholtz (McNally et al. 2012)", "kelvin_helmholtz.yaml",
@@ -450,6 +480,7 @@ def build_scene(sc: Scene, b: Build) -> None:
                + f"{missed} less accurate, judged only where the run's particle count is the "
                "anchor's."
                if met + tied + missed else
+               "No PySPH value is quoted for this set-up." if not sc.anchors else
                "No run of this build is at an anchor's particle count: no verdict against "
                f"PySPH (the full build runs {full_counts}).")
     m_lines, m_tally = peer_verdict_lines(sc, g, done)
@@ -462,8 +493,10 @@ def build_scene(sc: Scene, b: Build) -> None:
              *p_lines,
              *m_lines,
              psph_line(sc, g),
-             f"Default build: {_count_text(sc, g, sc.default_n)}; the full build "
-             f"(`make report-full`) adds {full_counts}. The PySPH anchors are quoted from "
+             f"Default build: {_count_text(sc, g, sc.default_n)}; "
+             + (f"the full build (`make report-full`) adds {full_counts}. " if full_counts else
+                "the full build runs the same count. ")
+             + "The PySPH anchors are quoted from "
              "issue #15 (PySPH 1.0b2 runs made outside this project, one thread), not suite "
              "runs; a verdict is given only at the anchor's particle count. Rows marked "
              "'make peers' are PySPH 1.0b2 run in this results tree (results/peers/pysph/: its "
