@@ -179,6 +179,11 @@ RUNS = (
             label="MPM as its hydrostatic box ships (alpha = 0, adaptive dt), 50^2"),
     PeerRun("box", "gsph", "gsph", None, ("--tf", "3"),
             label="GSPH as its hydrostatic box ships (adaptive dt), 50^2"),
+    # ... and its MPM at a fixed dt = 1e-3, a quarter of its adaptive step:
+    # how far PySPH's own numbers move with its integrator's step.
+    PeerRun("box", "mpm", "mpm_dt1e-3", 1e-3,
+            ("--tf", "3", "--no-adaptive-timestep", "--timestep", "1e-3"),
+            label="MPM of its hydrostatic box (alpha = 0) at a fixed dt = 1e-3, 50^2"),
     # PySPH's own Taylor-Green example is the suite's set-up (Re = 100,
     # c0 = 10 U, the unit box, t = 2): its EDAC scheme at 50^2, issue #15's anchor.
     PeerRun("tg", "edac", "edac", None, ("--nx", "50"), label="EDAC as it ships, 50^2"),

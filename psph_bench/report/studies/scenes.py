@@ -151,7 +151,10 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
         peers=(PeerRow("box/mpm", "PySPH MPM (its hydrostatic box as it ships: α = 0), 50², "
                                   "make peers"),
                PeerRow("box/gsph", "PySPH GSPH (its hydrostatic box as it ships), 50², "
-                                   "make peers")),
+                                   "make peers"),
+               PeerRow("box/mpm_dt1e-3", "PySPH MPM (its hydrostatic box, α = 0) at a fixed "
+                                         "dt = 1e-3 (a quarter of its adaptive step), make "
+                                         "peers")),
     ),
     Scene(
         "kelvin_helmholtz", "Kelvin–Helmholtz (McNally et al. 2012)", "kelvin_helmholtz.yaml",
