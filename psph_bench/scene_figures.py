@@ -38,6 +38,17 @@ def _scene_axes(rows: int, n: int, width: float = 3.6, height: float = 2.7, extr
     return fig, axes
 
 
+#: Inches per character of a bold suptitle at the house style's size (an
+#: average over the titles' mixed text; measured on the scene titles).
+TITLE_CHAR_IN = 0.105
+
+
+def _suptitle(fig: Figure, text: str) -> None:
+    """The figure's title, wrapped to its width: one run drawn alone (``psph
+    plot``) is a narrow figure, and a scene's long title ran off both sides."""
+    fig.suptitle(wrap(text, max(20, int(fig.get_figwidth() / TITLE_CHAR_IN))))
+
+
 def _panel_head(p: dict, line: str = "", t_end: float | None = None) -> str:
     parts = [p["title"] + (f", {p['subtitle']}" if p.get("subtitle") else "")]
     st = p.get("status")
@@ -113,7 +124,7 @@ def fig_gresho(panels: list[dict], info: dict, title: str,
                     for s in dict.fromkeys(p["scheme"] for p in panels if p.get("x") is not None)]
         fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8.5)
         fig.get_layout_engine().set(rect=(0, 0.05, 1, 0.95))
-        fig.suptitle(f"{title} at t = {info['t']:g}")
+        _suptitle(fig, f"{title} at t = {info['t']:g}")
     return fig
 
 
@@ -156,7 +167,7 @@ def _radial_density(panels: list[dict], info: dict, title: str, exact,
                     for s in dict.fromkeys(p["scheme"] for p in panels if p.get("x") is not None)]
         fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8.5)
         fig.get_layout_engine().set(rect=(0, 0.08, 1, 0.9))
-        fig.suptitle(f"{title} at t = {t:g} (γ = {info['gamma']:.4g})")
+        _suptitle(fig, f"{title} at t = {t:g} (γ = {info['gamma']:.4g})")
     return fig
 
 
@@ -218,7 +229,7 @@ def fig_square(panels: list[dict], info: dict, title: str) -> Figure:
             v, esc = m.get("v_rms"), m.get("escaped")
             lines.append(f"v_rms = {v:.3g}, {esc} escaped" if v is not None else "")
         _density_maps(fig, axes[0], panels, info["t"], lines=lines)
-        fig.suptitle(f"{title} at t = {info['t']:g}: density")
+        _suptitle(fig, f"{title} at t = {info['t']:g}: density")
     return fig
 
 
@@ -259,7 +270,7 @@ def fig_kelvin_helmholtz(panels: list[dict], info: dict, title: str) -> Figure:
         if ax.lines:  # below the axes: inside, it hid the curves and the axis label
             ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.16),
                       frameon=False)
-        fig.suptitle(f"{title}: density at t = {info['t']:g} and mode growth")
+        _suptitle(fig, f"{title}: density at t = {info['t']:g} and mode growth")
     return fig
 
 
