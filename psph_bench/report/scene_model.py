@@ -56,6 +56,11 @@ def neighbours_text(n: float) -> str:
     return f"{n:.6g}"
 
 
+#: The overrides that give MPM PySPH's kernel at PySPH's h in 2D: its
+#: Gaussian cut at 3h with h = 1.2 spacings (kernel_factor 1.2), 40.7
+#: neighbours (``peers.codes.pysph_gaussian_neighbours``).
+PYSPH_GAUSSIAN_2D = ("kernel=gaussian", "neighbours.mpm=" + neighbours_text(
+    pysph_gaussian_neighbours(PYSPH_KERNEL_FACTOR, 2)))
 #: Another (Gresho, Kelvin-Helmholtz): the Morris-Monaghan switch with the
 #: kernel PySPH's MPM runs use (a Gaussian cut at 3h) at PySPH's own h (its
 #: KH example's kernel_factor 1.2: n pi H^2 = pi 3.6^2 = 40.7 neighbours; the
@@ -64,16 +69,14 @@ def neighbours_text(n: float) -> str:
 #: kernel's share and the rest. How much one h decides is ``studies.pysph_h``'s.
 MPM_MM_GAUSSIAN = Variant(
     "mpm_mm_gauss", "mpm", "MPM, Morris–Monaghan switch, Gaussian kernel at PySPH's h",
-    ("mpm.switch=morris_monaghan", "kernel=gaussian", "neighbours.mpm=" + neighbours_text(
-        pysph_gaussian_neighbours(PYSPH_KERNEL_FACTOR, 2))),
+    ("mpm.switch=morris_monaghan", *PYSPH_GAUSSIAN_2D),
     short="MPM, M–M switch, Gaussian")
 #: ... and MPM as PySPH's hydrostatic box runs it (the square's, there):
 #: no artificial viscosity and no conductivity (its alpha1 = alpha2 = 0, no
 #: switch), its Gaussian at its h (kernel_factor 1.2, as for KH).
 MPM_BOX = Variant(
     "mpm_box", "mpm", "MPM, α = 0 and α_u = 0, Gaussian kernel at PySPH's h",
-    ("mpm.alpha=0", "mpm.alpha_u=0", "kernel=gaussian", "neighbours.mpm=" + neighbours_text(
-        pysph_gaussian_neighbours(PYSPH_KERNEL_FACTOR, 2))),
+    ("mpm.alpha=0", "mpm.alpha_u=0", *PYSPH_GAUSSIAN_2D),
     short="MPM, α = 0, Gaussian")
 VARIANT = {v.key: v for v in (*VARIANTS, MPM_NO_AV, MPM_MM_GAUSSIAN, MPM_BOX)}
 #: The variant drawn for each scheme in a scene's figure.
