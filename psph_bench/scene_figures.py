@@ -282,23 +282,33 @@ def fig_ladder(points: dict, ladder, title: str, ylabel: str) -> Figure:
 
     with style():
         fig, ax = plt.subplots(figsize=(6.6, 4.6))
-        markers = ("o", "s", "D", "^", "v", "P", "X")
+        # The suite's series and PySPH's each take the next marker of their
+        # own cycle, so no two series of a figure share one.
+        markers = {"suite": ("o", "s", "D", "^", "v", "P", "X", "*", "h", "d"),
+                   "pysph": ("s", "D", "^", "v", "P", "X", "o", "*")}
+        taken = {"suite": 0, "pysph": 0}
         seen: dict[str, int] = {}
-        for k, (lab, (scheme, pts)) in enumerate(points.items()):
+
+        def marker(kind: str) -> str:
+            k = taken[kind]
+            taken[kind] += 1
+            return markers[kind][k % len(markers[kind])]
+
+        for lab, (scheme, pts) in points.items():
             ns = sorted(pts)
             if not ns:
                 continue
             x = np.sqrt(np.asarray(ns, float))
             y = np.asarray([pts[n] for n in ns], float)
             if scheme == "pysph":
-                ax.loglog(x, y, ls="--", marker=markers[k % len(markers)], mfc="white", ms=7,
+                ax.loglog(x, y, ls="--", marker=marker("pysph"), mfc="white", ms=7,
                           mew=1.2, color=EXACT_COLOUR, lw=0.9, label=f"{lab} (quoted)")
             elif scheme == "pysph_run":  # PySPH run by make peers: measured
-                ax.loglog(x, y, ls=":", marker=markers[k % len(markers)], ms=8,
+                ax.loglog(x, y, ls=":", marker=marker("pysph"), ms=8,
                           color=EXACT_COLOUR, lw=0.9, label=f"{lab} (measured)")
             else:
                 nth = seen[scheme] = seen.get(scheme, -1) + 1  # a scheme's variants: own dashes
-                ax.loglog(x, y, ls=("-", ":", "-.")[nth % 3], marker=markers[k % len(markers)],
+                ax.loglog(x, y, ls=("-", ":", "-.")[nth % 3], marker=marker("suite"),
                           ms=6, color=colour(scheme), lw=1.2, label=lab)
         if not ax.lines:
             no_data(ax, "no ladder runs in this build")

@@ -50,8 +50,8 @@ def _write(spec, root: Path, metrics: dict, status: str = "stable", reason: str 
 
 
 #: Made-up L1(v_phi) per variant: c N^(-0.3), so the ladder's slope against sqrt(N) is -0.6.
-L1_C = {"mpm": 2.2, "mpm_mm": 1.0, "mpm_cd": 1.1, "mpm_mm_gauss": 0.9, "gsph": 1.0, "gsph_hllc": 1.6,
-        "psph": 3.0}
+L1_C = {"mpm": 2.2, "mpm_gauss": 2.1, "mpm_mm": 1.0, "mpm_cd": 1.1, "mpm_mm_gauss": 0.9,
+        "gsph": 1.0, "gsph_hllc": 1.6, "psph": 3.0}
 
 
 def _gresho_metrics(variant: str, n: int) -> dict:
@@ -84,8 +84,9 @@ def _tree(root: Path, full: bool) -> Plan:
 def test_missing_scene_runs_are_listed_with_their_commands(tmp_path):
     plan = Plan(_runs("gresho"))
     g = gather(plan, tmp_path, full=False)
-    n_variants = len(scenes.SCENES["gresho"].variants)  # VARIANTS and the Gaussian switch
-    assert n_variants == len(scene_model.VARIANTS) + 1
+    # VARIANTS, the Gaussian switch and the Gaussian fixed alpha
+    n_variants = len(scenes.SCENES["gresho"].variants)
+    assert n_variants == len(scene_model.VARIANTS) + 2
     assert len(g.missing) == n_variants  # the default build's: 32^2, every variant
     # a smooth scene's switches start at alpha_min, as PySPH's runs start theirs
     assert any(m.startswith("psph run configs/gresho.yaml --scheme mpm --set "
@@ -122,7 +123,7 @@ def test_scene_study_renders_from_a_tiny_tree(tmp_path):
     assert "(`make report-full`) adds 64², 128²" in text
     glance = text[text.index("## Verdicts at a glance"):text.index("## Paper tables")]
     assert "* **Scene: Gresho–Chan vortex** — Against PySPH's quoted anchors: 1 metric(s) as " \
-        "accurate or more, 2 less accurate" in glance and "**infeasible**" in glance
+        "accurate or more, 3 less accurate" in glance and "**infeasible**" in glance
     # the section reads: the paragraph, the table, the figure, then the verdict
     sec = text[text.index("### Scene: Gresho–Chan vortex\n"):]
     assert sec.index(GRESHO.measured) < sec.index("| setting") < sec.index(

@@ -184,6 +184,12 @@ RUNS = (
     PeerRun("box", "mpm", "mpm_dt1e-3", 1e-3,
             ("--tf", "3", "--no-adaptive-timestep", "--timestep", "1e-3"),
             label="MPM of its hydrostatic box (alpha = 0) at a fixed dt = 1e-3, 50^2"),
+    # ... and at a sixteenth of it, 2.5e-4: whether PySPH's numbers converge
+    # as its step shrinks, and to what (its corrector's position update,
+    # x0 + dt v_new, is first order in dt).
+    PeerRun("box", "mpm", "mpm_dt2.5e-4", 2.5e-4,
+            ("--tf", "3", "--no-adaptive-timestep", "--timestep", "2.5e-4"),
+            label="MPM of its hydrostatic box (alpha = 0) at a fixed dt = 2.5e-4, 50^2"),
     # PySPH's own Taylor-Green example is the suite's set-up (Re = 100,
     # c0 = 10 U, the unit box, t = 2): its EDAC scheme at 50^2, issue #15's anchor.
     PeerRun("tg", "edac", "edac", None, ("--nx", "50"), label="EDAC as it ships, 50^2"),

@@ -32,6 +32,7 @@ class Variant:
     label: str
     overrides: tuple[str, ...] = ()
     short: str = ""  # a figure panel's title, where the label is too long for one
+    drawn: bool = True  # an extra variant gets a panel of its scene's figure
 
 
 #: Each scheme's default and its main variants (configs/defaults.yaml's keys):
@@ -61,6 +62,14 @@ def neighbours_text(n: float) -> str:
 #: neighbours (``peers.codes.pysph_gaussian_neighbours``).
 PYSPH_GAUSSIAN_2D = ("kernel=gaussian", "neighbours.mpm=" + neighbours_text(
     pysph_gaussian_neighbours(PYSPH_KERNEL_FACTOR, 2)))
+#: A variant of Gresho and Kelvin-Helmholtz: the default's fixed alpha = 1
+#: with PySPH's kernel at PySPH's h, beside PySPH's "alpha >= 1" anchors, so
+#: the default's gap to them splits into the kernel's share (Wendland C4 at 40
+#: neighbours against PySPH's Gaussian at 40.7) and the rest. Not drawn in
+#: the scene's figure (``drawn``): its flow looks like the default's.
+MPM_GAUSSIAN = Variant(
+    "mpm_gauss", "mpm", "MPM, fixed α = 1, Gaussian kernel at PySPH's h", PYSPH_GAUSSIAN_2D,
+    short="MPM, α = 1, Gaussian", drawn=False)
 #: Another (Gresho, Kelvin-Helmholtz): the Morris-Monaghan switch with the
 #: kernel PySPH's MPM runs use (a Gaussian cut at 3h) at PySPH's own h (its
 #: KH example's kernel_factor 1.2: n pi H^2 = pi 3.6^2 = 40.7 neighbours; the
@@ -78,7 +87,7 @@ MPM_BOX = Variant(
     "mpm_box", "mpm", "MPM, α = 0 and α_u = 0, Gaussian kernel at PySPH's h",
     ("mpm.alpha=0", "mpm.alpha_u=0", *PYSPH_GAUSSIAN_2D),
     short="MPM, α = 0, Gaussian")
-VARIANT = {v.key: v for v in (*VARIANTS, MPM_NO_AV, MPM_MM_GAUSSIAN, MPM_BOX)}
+VARIANT = {v.key: v for v in (*VARIANTS, MPM_NO_AV, MPM_GAUSSIAN, MPM_MM_GAUSSIAN, MPM_BOX)}
 #: The variant drawn for each scheme in a scene's figure.
 DEFAULTS = ("mpm", "gsph", "psph")
 

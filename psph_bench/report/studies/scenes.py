@@ -34,6 +34,7 @@ from psph_bench.report.plan import NO_RESULT, RunSpec
 from psph_bench.report.scene_model import (
     DEFAULTS,
     MPM_BOX,
+    MPM_GAUSSIAN,
     MPM_MM_GAUSSIAN,
     MPM_NO_AV,
     VARIANT,
@@ -68,13 +69,13 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
          Metric("max_vr", "max |v_r|")),
         default_n=1024, full_n=(4096,),
         switch_start="min",
-        extra_variants=(MPM_MM_GAUSSIAN,),
+        extra_variants=(MPM_MM_GAUSSIAN, MPM_GAUSSIAN),
         anchors=(
-            Anchor("PySPH MPM (α ≥ 1)", ("mpm",), 1024, {"l1_vphi": 0.167},
+            Anchor("PySPH MPM (α ≥ 1)", ("mpm", "mpm_gauss"), 1024, {"l1_vphi": 0.167},
                    peer="gresho/mpm_32"),
-            Anchor("PySPH MPM (α ≥ 1)", ("mpm",), 4096, {"l1_vphi": 0.118},
+            Anchor("PySPH MPM (α ≥ 1)", ("mpm", "mpm_gauss"), 4096, {"l1_vphi": 0.118},
                    peer="gresho/mpm_64"),
-            Anchor("PySPH MPM (α ≥ 1)", ("mpm",), 16384, {"l1_vphi": 0.074},
+            Anchor("PySPH MPM (α ≥ 1)", ("mpm", "mpm_gauss"), 16384, {"l1_vphi": 0.074},
                    peer="gresho/mpm_128"),
             Anchor("PySPH MPM (α ≥ 0.1)", ("mpm_mm", "mpm_cd", "mpm_mm_gauss"), 4096,
                    {"l1_vphi": 0.049}, peer="gresho/mpm_a0.1_64"),
@@ -154,7 +155,9 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
                                    "make peers"),
                PeerRow("box/mpm_dt1e-3", "PySPH MPM (its hydrostatic box, α = 0) at a fixed "
                                          "dt = 1e-3 (a quarter of its adaptive step), make "
-                                         "peers")),
+                                         "peers"),
+               PeerRow("box/mpm_dt2.5e-4", "PySPH MPM (its hydrostatic box, α = 0) at a fixed "
+                                           "dt = 2.5e-4 (a sixteenth), make peers")),
     ),
     Scene(
         "kelvin_helmholtz", "Kelvin–Helmholtz (McNally et al. 2012)", "kelvin_helmholtz.yaml",
@@ -165,9 +168,9 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
          Metric("growth_rate_ratio", "rate / linear theory", "closer", 1.0)),
         default_n=1024, full_n=(10000,),
         switch_start="min",
-        extra_variants=(MPM_MM_GAUSSIAN,),
+        extra_variants=(MPM_MM_GAUSSIAN, MPM_GAUSSIAN),
         anchors=(
-            Anchor("PySPH MPM (α ≥ 1)", ("mpm",), 10000, {"growth_rate": 0.40},
+            Anchor("PySPH MPM (α ≥ 1)", ("mpm", "mpm_gauss"), 10000, {"growth_rate": 0.40},
                    peer="kh/mpm_nx100"),
             Anchor("PySPH MPM (α ≥ 0.1)", ("mpm_mm", "mpm_cd", "mpm_mm_gauss"), 10000,
                    {"growth_rate": 2.08}, peer="kh/mpm_a0.1_nx100"),
@@ -436,8 +439,9 @@ def scene_figure(sc: Scene, g: Gathered):
     """The scene's figure: each scheme's default, at the highest count that ran,
     and the scene's own extra variants (drawn dotted, under their labels)."""
     panels, cfg = [], None
-    extra = {v.key for v in sc.extra_variants}
-    for key in (*DEFAULTS, *(v.key for v in sc.extra_variants)):
+    drawn = tuple(v for v in sc.extra_variants if v.drawn)
+    extra = {v.key for v in drawn}
+    for key in (*DEFAULTS, *(v.key for v in drawn)):
         got = _figure_source(sc, g, key)
         if got is None:
             continue
@@ -471,7 +475,7 @@ def build_scene(sc: Scene, b: Build) -> None:
     fig = scene_figure(sc, g)
     if fig is not None:
         also = "".join(f"; also {v.label} (dotted where runs are drawn as lines)"
-                       for v in sc.extra_variants)
+                       for v in sc.extra_variants if v.drawn)
         b.figure(fig_name, fig, f"{sc.title}: each scheme's default at the highest particle "
                  f"count this build ran{also} (particles as points; exact answer as the "
                  "black line).")
