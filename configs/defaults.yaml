@@ -50,6 +50,9 @@ time:
   stiffness: 0.5         # C_s in P-SPH's dt <= C_s / sqrt(max_i sum_j |da_ij/dr|)
   dt: 0.0                # fixed time step; 0 = adaptive (a fixed dt above the limits is refused)
   max_steps: 1000000     # hard bound on the number of steps
+  integrator: kdk        # kdk (kick-drift-kick leapfrog: symplectic, second order) | pec (PySPH 1.0b2's
+                         # gas-dynamics predictor-corrector, first order in x: it damps; to compare
+                         # with PySPH; mpm and gsph only)
 
 density:
   tol: 1.0e-4            # relative tolerance of the Newton density-H solve

@@ -100,6 +100,9 @@ CHOICES: Mapping[str, tuple] = _FromRegistries(
     lambda cases, schemes, kernels: {
         "dimension": (1, 2, 3),
         "kernel": tuple(kernels),
+        # solver.INTEGRATORS' keys (a test holds them equal): config must not
+        # import the solver, which compiles with numba.
+        "time.integrator": ("kdk", "pec"),
         **{f"{name}.{key}": tuple(values) for name, m in schemes.items()
            for key, values in m.CHOICES.items()},
     })
@@ -635,7 +638,8 @@ def for_scheme(cfg: dict, scheme: str) -> dict:
 #: runs did before the key existed: a run at that value is the same run, so
 #: the key leaves its hash alone (finished runs, the committed summaries and
 #: the report's golden fixture stay valid); any other value enters the hash.
-HASH_NEUTRAL = {("mpm", "switch_start"): "max", (None, "eos"): "ideal_gas"}
+HASH_NEUTRAL = {("mpm", "switch_start"): "max", (None, "eos"): "ideal_gas",
+                ("time", "integrator"): "kdk"}
 
 
 def _hash_payload(run_cfg: dict) -> dict:

@@ -186,6 +186,20 @@ def _predict(v, a, e, dedt, half, energy, v_hat, e_hat):
 
 
 @njit(cache=True)
+def _correct(x, v, e, v0, e0, v_half, a, dedt, dt, energy):
+    """PySPH's corrector from the predicted half step: v = v0 + dt a,
+    e = e0 + dt de/dt and x = x0 + dt v with the new v (GasDFluidStep.stage2),
+    taken as x_half + dt v - dt/2 v_half so a wrap in between needs no x0."""
+    half = 0.5 * dt
+    for i in range(v.shape[0]):
+        for d in range(v.shape[1]):
+            v[i, d] = v0[i, d] + dt * a[i, d]
+            x[i, d] += dt * v[i, d] - half * v_half[i, d]
+        if energy:
+            e[i] = e0[i] + dt * dedt[i]
+
+
+@njit(cache=True)
 def _dt_limits(H, vsig, a, cfl, force):
     """min_i C_cfl h_i / c_max,i and min_i C_force sqrt(h_i / |a_i|), h = H/2."""
     dt_cfl = np.inf
@@ -284,6 +298,7 @@ class Simulation:
         self.dt0: float | None = None
         self.phase_s = {"neighbours": 0.0, "density": 0.0, "force": 0.0, "integrate": 0.0}
         self.dt_binding = {"cfl": 0, "force": 0, "scheme": 0, "fixed": 0, "output": 0}
+        self._integrate = INTEGRATORS[cfg["time"]["integrator"]].__get__(self)
         if self.nu > 0.0:  # only a viscous case has (and reports) the diffusion limit
             self.dt_binding["viscous"] = 0
         self.dt_viscous = np.inf
@@ -544,6 +559,13 @@ class Simulation:
         elif dt > 0.5 * remaining:
             dt = 0.5 * remaining  # avoid a sliver of a last step
         self.dt_binding[which] += 1
+        self._integrate(dt, t_stop if which == "output" else self.t + dt)
+        self.dt = dt
+        self.step_count += 1
+
+    def _kdk(self, dt: float, t_new: float) -> None:
+        """Kick-drift-kick leapfrog: the force at the drifted positions with
+        v and e predicted to the step's end (velocity-dependent terms)."""
         t0 = _time.perf_counter()
         half = 0.5 * dt
         _kick(self.v, self.a, self.e, self.dedt, half, self.energy)
@@ -553,13 +575,34 @@ class Simulation:
         v_hat = np.empty_like(self.v)
         e_hat = np.empty_like(self.e)
         _predict(self.v, self.a, self.e, self.dedt, half, self.energy, v_hat, e_hat)
-        self.t = t_stop if which == "output" else self.t + dt
+        self.t = t_new
         self.phase_s["integrate"] += _time.perf_counter() - t0
         self._forces(v_hat, e_hat)
         t0 = _time.perf_counter()
         _kick(self.v, self.a, self.e, self.dedt, half, self.energy)
-        self.dt = dt
-        self.step_count += 1
+        self.phase_s["integrate"] += _time.perf_counter() - t0
+
+    def _pec(self, dt: float, t_new: float) -> None:
+        """PySPH 1.0b2's gas-dynamics step (PECIntegrator with GasDFluidStep):
+        predict v, e and then x half a step with the last accelerations, take
+        the force there, then v = v0 + dt a, e = e0 + dt de/dt, x = x0 + dt v.
+        Its x takes the new v alone, so it is first order and damps an
+        oscillation, the more the longer the step (docs/scenes.md, the
+        hydrostatic box). One force evaluation a step, as KDK."""
+        t0 = _time.perf_counter()
+        half = 0.5 * dt
+        v0, e0 = self.v.copy(), self.e.copy()
+        _kick(self.v, self.a, self.e, self.dedt, half, self.energy)
+        v_half = self.v.copy()
+        _drift(self.x, self.v, half)
+        self._wrap()
+        self.scheme.after_drift(self, self.params, dt)
+        self.t = t_new
+        self.phase_s["integrate"] += _time.perf_counter() - t0
+        self._forces()  # at the half step's x, v and e
+        t0 = _time.perf_counter()
+        _correct(self.x, self.v, self.e, v0, e0, v_half, self.a, self.dedt, dt, self.energy)
+        self._wrap()
         self.phase_s["integrate"] += _time.perf_counter() - t0
 
     def _wrap(self):
@@ -632,3 +675,7 @@ def _set_threads(cfg: dict, n: int) -> int:
     numba.set_num_threads(want)
     return want
 
+
+#: The time integrators (``time.integrator``; config.CHOICES names the same
+#: keys): a step's update of x, v and e around its one force evaluation.
+INTEGRATORS = {"kdk": Simulation._kdk, "pec": Simulation._pec}

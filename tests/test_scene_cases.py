@@ -112,6 +112,9 @@ def test_hydrostatic_box_is_pysphs_set_up():
     np.testing.assert_allclose(p.m, np.where(dense, 4.0, 1.0) / 2500, rtol=1e-15)
     rho = np.where(dense, 4.0, 1.0)
     np.testing.assert_allclose(0.5 * rho * p.e, 1.0, rtol=1e-12)  # P = (gamma - 1) rho e = 1
+    # psph score finds the dense particles of such a state by mass alone, in any order
+    order = np.random.default_rng(3).permutation(2500)
+    assert np.array_equal(square_case.dense_by_mass(p.m[order]), dense[order])
     # an outer lattice whose faces fall between sites: the square holds exactly a quarter
     q = square_case.positions(_cfg("hydrostatic_box", "particles.n=1600"))[1]
     assert int(q.sum()) == 400

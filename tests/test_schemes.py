@@ -79,9 +79,12 @@ def test_pair_force_bitwise_antisymmetric(scheme):
     assert F[0, 0] == -F[1, 0]
 
 
-@pytest.mark.parametrize("scheme", list(SCHEMES))
-def test_momentum_conserved_over_steps(scheme):
+@pytest.mark.parametrize("scheme,integrator", [*((s, "kdk") for s in SCHEMES),
+                                                ("mpm", "pec"), ("gsph", "pec")])
+def test_momentum_conserved_over_steps(scheme, integrator):
+    """Over ten steps of either integrator (P-SPH runs the leapfrog only)."""
     cfg = _cfg(2, scheme)
+    cfg["time"]["integrator"] = integrator
     sim = Simulation(cfg, SCHEMES[scheme], _lattice(2, 12, seed=5, periodic=True))
     p0 = sim.momentum()
     scale = float(np.sum(sim.m * np.linalg.norm(sim.v, axis=1)))

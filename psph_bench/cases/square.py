@@ -146,14 +146,28 @@ def positions(cfg: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return layout(cfg)[:3]
 
 
+def unequal_masses(dense: np.ndarray) -> np.ndarray:
+    """``masses: unequal``: one number density N over the box, so a particle's
+    mass is its density over N, rho_in / N inside the square, rho_out / N out."""
+    sm = SAITOH_MAKINO
+    return np.where(dense, sm["rho_in"], sm["rho_out"]) / dense.size
+
+
+def dense_by_mass(m: np.ndarray) -> np.ndarray:
+    """The dense particles of an unequal-mass state, in any order, by mass
+    alone (``psph score`` on another code's own box): :func:`unequal_masses`
+    read backwards, split at the geometric mean of its two masses."""
+    sm = SAITOH_MAKINO
+    return m > math.sqrt(sm["rho_in"] * sm["rho_out"]) / m.size
+
+
 def setup(cfg: dict, scheme: str):
     x, dense, ids, n_light = layout(cfg)
     n = x.shape[0]
     sm = SAITOH_MAKINO
     rho = np.where(dense, sm["rho_in"], sm["rho_out"])
-    # Equal masses: the light medium's density over its number density;
-    # unequal: each particle's density over the one number density.
-    m = (rho if cfg["masses"] == "unequal" else np.full(n, sm["rho_out"])) / n_light
+    # Equal masses: the light medium's density over its number density.
+    m = unequal_masses(dense) if cfg["masses"] == "unequal" else np.full(n, sm["rho_out"] / n_light)
     e = cfg["pressure"] / ((cfg["gamma"] - 1.0) * rho)
     return gas_in_unit_box(x, np.zeros((n, 2)), m, e, rho, ids,
                            {"lattice": cfg["lattice"], "n_dense": int(dense.sum())})

@@ -316,8 +316,7 @@ def _score_square(snap: Snapshot, cfg: dict, path: str) -> tuple[dict, list[str]
     p, u, notes = _thermo(snap, float(cfg["gamma"]), path)
     final = {"x": snap.pos, "v": snap.vel, "P": p}
     if cfg["masses"] == "unequal":
-        sm = CASES["square"].SAITOH_MAKINO
-        final["dense"] = snap.m > math.sqrt(sm["rho_in"] * sm["rho_out"]) / snap.n
+        final["dense"] = CASES["square"].dense_by_mass(np.asarray(snap.m, dtype=float))
         notes.append("dense particles taken by their mass (above the geometric mean of "
                      "rho_in / N and rho_out / N)")
     else:

@@ -87,7 +87,16 @@ MPM_BOX = Variant(
     "mpm_box", "mpm", "MPM, α = 0 and α_u = 0, Gaussian kernel at PySPH's h",
     ("mpm.alpha=0", "mpm.alpha_u=0", *PYSPH_GAUSSIAN_2D),
     short="MPM, α = 0, Gaussian")
-VARIANT = {v.key: v for v in (*VARIANTS, MPM_NO_AV, MPM_GAUSSIAN, MPM_MM_GAUSSIAN, MPM_BOX)}
+#: ... and the same integrated as PySPH integrates it (time.integrator: pec,
+#: its gas-dynamics predictor-corrector, at the suite's own adaptive step):
+#: what is left of the gap to PySPH's box once the integrator is PySPH's too.
+MPM_BOX_PEC = Variant(
+    "mpm_box_pec", "mpm", "MPM, α = 0 and α_u = 0, Gaussian kernel at PySPH's h, "
+    "PySPH's predictor–corrector",
+    (*MPM_BOX.overrides, "time.integrator=pec"),
+    short="MPM, α = 0, Gaussian, PySPH's integrator")
+VARIANT = {v.key: v for v in (*VARIANTS, MPM_NO_AV, MPM_GAUSSIAN, MPM_MM_GAUSSIAN, MPM_BOX,
+                              MPM_BOX_PEC)}
 #: The variant drawn for each scheme in a scene's figure.
 DEFAULTS = ("mpm", "gsph", "psph")
 

@@ -823,6 +823,12 @@ def _control_on(cfg: dict, rho0) -> bool:
 
 def setup(cfg: dict, sim) -> Params:
     """Calibrate A, pre-pass the start (moving sim.x), check it; raises Infeasible."""
+    if cfg["time"]["integrator"] != "kdk":
+        # The control corrects x and the half-step velocity v^(n+1/2) after
+        # the leapfrog's drift; PySPH's predictor-corrector has no such state.
+        raise Infeasible(f"time.integrator = {cfg['time']['integrator']}: P-SPH's "
+                         "incompressibility control acts on the leapfrog's half-step velocity, "
+                         "so P-SPH runs with time.integrator = kdk only")
     ps = cfg["psph"]
     mp = cfg["mpm"]
     dim = sim.dim

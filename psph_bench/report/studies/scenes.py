@@ -34,6 +34,7 @@ from psph_bench.report.plan import NO_RESULT, RunSpec
 from psph_bench.report.scene_model import (
     DEFAULTS,
     MPM_BOX,
+    MPM_BOX_PEC,
     MPM_GAUSSIAN,
     MPM_MM_GAUSSIAN,
     MPM_NO_AV,
@@ -134,17 +135,20 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
         "where issue #15's quoted square anchors reproduce: one 50² lattice over the box, "
         "heavier particles in the square (ρ 4 in 1), P = 1, γ = 1.5, at rest, to t = 3. The "
         "errors are the rms speed, L1 of P − 1 and the dense particles outside the square "
-        "(strictly, as the anchors count them, and a dense spacing out).",
+        "(strictly, as the anchors count them, and a dense spacing out). MPM also runs at "
+        "PySPH's own settings, with the suite's leapfrog and with PySPH's predictor–corrector "
+        "(time.integrator: pec), which damps the oscillation the mass jump starts: PySPH's "
+        "own runs at smaller fixed steps show how much of its quietness that is.",
         (Metric("v_rms", "v_rms"), Metric("l1_p", "L1 (P − 1)"),
          Metric("escaped_strict", "escaped (outside)"),
          Metric("escaped", "escaped (a spacing out)")),
         default_n=2500, full_n=(),
         switch_start="min",
-        extra_variants=(MPM_BOX,),
+        extra_variants=(MPM_BOX, MPM_BOX_PEC),
         counts_note="One lattice over the box: N = 2500 is PySPH's 50² (576 dense).",
         anchors=(
             Anchor("PySPH MPM (its hydrostatic box: α = 0)", ("mpm", "mpm_mm", "mpm_cd",
-                                                              "mpm_box"),
+                                                              "mpm_box", "mpm_box_pec"),
                    2500, {"v_rms": 0.022, "l1_p": 0.037, "escaped_strict": 48}, peer="box/mpm"),
             Anchor("PySPH GSPH (its hydrostatic box)", ("gsph", "gsph_hllc"), 2500,
                    {"v_rms": 0.016, "l1_p": 0.052, "escaped_strict": 0}, peer="box/gsph"),
