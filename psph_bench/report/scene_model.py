@@ -185,6 +185,11 @@ class Scene:
     def variants(self) -> tuple[Variant, ...]:
         return (*VARIANTS, *self.extra_variants)
 
+    @property
+    def drawn_extras(self) -> tuple[Variant, ...]:
+        """The extra variants the scene's figure draws beside the defaults."""
+        return tuple(v for v in self.extra_variants if v.drawn)
+
 
 @dataclass(frozen=True)
 class SceneRun:

@@ -443,9 +443,8 @@ def scene_figure(sc: Scene, g: Gathered):
     """The scene's figure: each scheme's default, at the highest count that ran,
     and the scene's own extra variants (drawn dotted, under their labels)."""
     panels, cfg = [], None
-    drawn = tuple(v for v in sc.extra_variants if v.drawn)
-    extra = {v.key for v in drawn}
-    for key in (*DEFAULTS, *(v.key for v in drawn)):
+    extra = {v.key for v in sc.drawn_extras}
+    for key in (*DEFAULTS, *(v.key for v in sc.drawn_extras)):
         got = _figure_source(sc, g, key)
         if got is None:
             continue
@@ -479,7 +478,7 @@ def build_scene(sc: Scene, b: Build) -> None:
     fig = scene_figure(sc, g)
     if fig is not None:
         also = "".join(f"; also {v.label} (dotted where runs are drawn as lines)"
-                       for v in sc.extra_variants if v.drawn)
+                       for v in sc.drawn_extras)
         b.figure(fig_name, fig, f"{sc.title}: each scheme's default at the highest particle "
                  f"count this build ran{also} (particles as points; exact answer as the "
                  "black line).")
