@@ -100,8 +100,8 @@ CHOICES: Mapping[str, tuple] = _FromRegistries(
     lambda cases, schemes, kernels: {
         "dimension": (1, 2, 3),
         "kernel": tuple(kernels),
-        # solver.INTEGRATORS' keys (a test holds them equal): config must not
-        # import the solver, which compiles with numba.
+        # integrators.INTEGRATORS' keys (a test holds them equal): config must not
+        # import the integrators, which compile with numba.
         "time.integrator": ("kdk", "pec"),
         **{f"{name}.{key}": tuple(values) for name, m in schemes.items()
            for key, values in m.CHOICES.items()},

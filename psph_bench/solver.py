@@ -1,10 +1,11 @@
-"""The driver shared by every scheme: particles, ghosts, density, KDK steps.
+"""The driver shared by every scheme: particles, ghosts, density, time steps.
 
-``Simulation.step()`` is the composition of named sub-steps
-(kick, drift, after-drift correction, forces, kick); a scheme module only
-supplies its force loop (and, for P-SPH, the after-drift correction).
-Velocity-dependent terms see the predictor v_hat = v^(n+1/2) + dt/2 a^n
-(Phantom's choice), so one force evaluation per step suffices.
+``Simulation.step()`` picks the time step and hands the update to the
+run's integrator (:mod:`psph_bench.integrators`, ``time.integrator``: the
+KDK leapfrog by default), which composes the driver's sub-steps (``wrap``,
+the scheme's after-drift correction, ``evaluate_forces``) around its one
+force evaluation a step. A scheme module only supplies its force loop (and,
+for P-SPH, the after-drift correction).
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from psph_bench import neighbours
+from psph_bench import integrators, neighbours
 from psph_bench import viscosity as ns_viscosity
 from psph_bench.boundaries import mirror_positions, mirror_sources
 from psph_bench.density import eta_for_neighbours, solve_density
@@ -147,23 +148,6 @@ def signal_speed(v, c, start, nbr, dx, r, H, n_real, kappa, beta, out):
 
 
 @njit(cache=True)
-def _kick(v, a, e, dedt, half, energy):
-    """v += half a (and e += half de/dt): one half kick of KDK."""
-    for i in range(v.shape[0]):
-        for d in range(v.shape[1]):
-            v[i, d] += half * a[i, d]
-        if energy:
-            e[i] += half * dedt[i]
-
-
-@njit(cache=True)
-def _drift(x, v, dt):
-    for i in range(x.shape[0]):
-        for d in range(x.shape[1]):
-            x[i, d] += dt * v[i, d]
-
-
-@njit(cache=True)
 def _wrap_axis(x, wraps, ax, lo, L):
     """x = lo + mod(x - lo, L) on axis ``ax`` (Python's float mod, numpy's
     np.mod bit for bit), counting in ``wraps`` the whole box lengths removed:
@@ -174,29 +158,6 @@ def _wrap_axis(x, wraps, ax, lo, L):
         new = lo + (old - lo) % L
         x[i, ax] = new
         wraps[i, ax] += np.int64(np.rint((old - new) / L))
-
-
-@njit(cache=True)
-def _predict(v, a, e, dedt, half, energy, v_hat, e_hat):
-    """The predictor v_hat = v + half a, e_hat = e + half de/dt (e_hat = e without energy)."""
-    for i in range(v.shape[0]):
-        for d in range(v.shape[1]):
-            v_hat[i, d] = v[i, d] + half * a[i, d]
-        e_hat[i] = e[i] + half * dedt[i] if energy else e[i]
-
-
-@njit(cache=True)
-def _correct(x, v, e, v0, e0, v_half, a, dedt, dt, energy):
-    """PySPH's corrector from the predicted half step: v = v0 + dt a,
-    e = e0 + dt de/dt and x = x0 + dt v with the new v (GasDFluidStep.stage2),
-    taken as x_half + dt v - dt/2 v_half so a wrap in between needs no x0."""
-    half = 0.5 * dt
-    for i in range(v.shape[0]):
-        for d in range(v.shape[1]):
-            v[i, d] = v0[i, d] + dt * a[i, d]
-            x[i, d] += dt * v[i, d] - half * v_half[i, d]
-        if energy:
-            e[i] = e0[i] + dt * dedt[i]
 
 
 @njit(cache=True)
@@ -298,7 +259,7 @@ class Simulation:
         self.dt0: float | None = None
         self.phase_s = {"neighbours": 0.0, "density": 0.0, "force": 0.0, "integrate": 0.0}
         self.dt_binding = {"cfl": 0, "force": 0, "scheme": 0, "fixed": 0, "output": 0}
-        self._integrate = INTEGRATORS[cfg["time"]["integrator"]].__get__(self)
+        self._integrate = integrators.INTEGRATORS[cfg["time"]["integrator"]]
         if self.nu > 0.0:  # only a viscous case has (and reports) the diffusion limit
             self.dt_binding["viscous"] = 0
         self.dt_viscous = np.inf
@@ -310,7 +271,7 @@ class Simulation:
         # wrap counts); a box with both is rebuilt every step.
         mixed = any(self.periodic) and self.p.walls
         self.skin = 0.0 if mixed else float(cfg["run"]["neighbour_skin"])
-        # Box lengths subtracted from each position by _wrap (periodic axes).
+        # Box lengths subtracted from each position by wrap (periodic axes).
         self.wraps = np.zeros((self.n, self.dim), dtype=np.int64)
         self._L = np.array([(self.box_hi[a] - self.box_lo[a]) if per else 0.0
                             for a, per in enumerate(self.periodic)])
@@ -326,7 +287,7 @@ class Simulation:
         self._density_max_iter = int(cfg["density"]["max_iter"])
         self.params = scheme.setup(cfg, self)
         self.kappa = float(scheme.force_kappa(self.params))
-        self._forces()
+        self.evaluate_forces()
         self.E0 = self.energies()["E_tot"]
 
     # --- geometry -----------------------------------------------------------
@@ -407,7 +368,7 @@ class Simulation:
         return _extend_vector(np.ascontiguousarray(q), self.src)
 
     # --- forces ---------------------------------------------------------------
-    def _forces(self, v_hat: np.ndarray | None = None, e_hat: np.ndarray | None = None):
+    def evaluate_forces(self, v_hat: np.ndarray | None = None, e_hat: np.ndarray | None = None):
         """Density, EOS and the scheme's force at the current positions."""
         v_hat = self.v if v_hat is None else v_hat
         e_hat = self.e if e_hat is None else e_hat
@@ -539,7 +500,7 @@ class Simulation:
 
     # --- the step ---------------------------------------------------------------
     def step(self, t_stop: float) -> None:
-        """Advance one KDK step, landing exactly on ``t_stop`` if it is near."""
+        """Advance one step of the run's integrator, landing exactly on ``t_stop`` if it is near."""
         dt, which = self.timestep()
         if not self.t + dt > self.t:
             # A step that leaves t where it is (0, NaN, or below t's last bit)
@@ -559,53 +520,11 @@ class Simulation:
         elif dt > 0.5 * remaining:
             dt = 0.5 * remaining  # avoid a sliver of a last step
         self.dt_binding[which] += 1
-        self._integrate(dt, t_stop if which == "output" else self.t + dt)
+        self._integrate(self, dt, t_stop if which == "output" else self.t + dt)
         self.dt = dt
         self.step_count += 1
 
-    def _kdk(self, dt: float, t_new: float) -> None:
-        """Kick-drift-kick leapfrog: the force at the drifted positions with
-        v and e predicted to the step's end (velocity-dependent terms)."""
-        t0 = _time.perf_counter()
-        half = 0.5 * dt
-        _kick(self.v, self.a, self.e, self.dedt, half, self.energy)
-        _drift(self.x, self.v, dt)
-        self._wrap()
-        self.scheme.after_drift(self, self.params, dt)
-        v_hat = np.empty_like(self.v)
-        e_hat = np.empty_like(self.e)
-        _predict(self.v, self.a, self.e, self.dedt, half, self.energy, v_hat, e_hat)
-        self.t = t_new
-        self.phase_s["integrate"] += _time.perf_counter() - t0
-        self._forces(v_hat, e_hat)
-        t0 = _time.perf_counter()
-        _kick(self.v, self.a, self.e, self.dedt, half, self.energy)
-        self.phase_s["integrate"] += _time.perf_counter() - t0
-
-    def _pec(self, dt: float, t_new: float) -> None:
-        """PySPH 1.0b2's gas-dynamics step (PECIntegrator with GasDFluidStep):
-        predict v, e and then x half a step with the last accelerations, take
-        the force there, then v = v0 + dt a, e = e0 + dt de/dt, x = x0 + dt v.
-        Its x takes the new v alone, so it is first order and damps an
-        oscillation, the more the longer the step (docs/scenes.md, the
-        hydrostatic box). One force evaluation a step, as KDK."""
-        t0 = _time.perf_counter()
-        half = 0.5 * dt
-        v0, e0 = self.v.copy(), self.e.copy()
-        _kick(self.v, self.a, self.e, self.dedt, half, self.energy)
-        v_half = self.v.copy()
-        _drift(self.x, self.v, half)
-        self._wrap()
-        self.scheme.after_drift(self, self.params, dt)
-        self.t = t_new
-        self.phase_s["integrate"] += _time.perf_counter() - t0
-        self._forces()  # at the half step's x, v and e
-        t0 = _time.perf_counter()
-        _correct(self.x, self.v, self.e, v0, e0, v_half, self.a, self.dedt, dt, self.energy)
-        self._wrap()
-        self.phase_s["integrate"] += _time.perf_counter() - t0
-
-    def _wrap(self):
+    def wrap(self):
         for ax, per in enumerate(self.periodic):
             if per:
                 _wrap_axis(self.x, self.wraps, ax, float(self.box_lo[ax]),
@@ -675,7 +594,3 @@ def _set_threads(cfg: dict, n: int) -> int:
     numba.set_num_threads(want)
     return want
 
-
-#: The time integrators (``time.integrator``; config.CHOICES names the same
-#: keys): a step's update of x, v and e around its one force evaluation.
-INTEGRATORS = {"kdk": Simulation._kdk, "pec": Simulation._pec}

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from psph_bench import config, solver
+from psph_bench import config, integrators
 from psph_bench.errors import Infeasible
 from psph_bench.schemes import SCHEMES
 from psph_bench.solver import Simulation
@@ -22,7 +22,7 @@ T_END = 0.02
 
 
 def test_integrator_choices_are_the_solvers():
-    assert tuple(config.CHOICES["time.integrator"]) == tuple(solver.INTEGRATORS)
+    assert tuple(config.CHOICES["time.integrator"]) == tuple(integrators.INTEGRATORS)
 
 
 def _run(scheme: str, integrator: str, dt: float) -> np.ndarray:
@@ -37,7 +37,15 @@ def _run(scheme: str, integrator: str, dt: float) -> np.ndarray:
     return sim.x - sim.box_hi * np.floor(sim.x / sim.box_hi)  # wrapped alike
 
 
-@pytest.mark.parametrize("integrator,order", [("kdk", 2), ("pec", 1)])
+#: Each integrator's order in dt (a new one declares its own here).
+ORDER = {"kdk": 2, "pec": 1}
+
+
+def test_every_integrator_has_an_order():
+    assert set(ORDER) == set(integrators.INTEGRATORS)
+
+
+@pytest.mark.parametrize("integrator,order", ORDER.items())
 def test_integrator_order_in_dt(integrator, order):
     """Position error at t = 0.02 against KDK at dt/16: halving dt divides it
     by about 2^order (the start's steps are well inside the CFL limit)."""

@@ -24,6 +24,7 @@ LAYERS: list[tuple[str, ...]] = [
      "psph_bench.resources"),
     ("psph_bench.neighbours", "psph_bench.density", "psph_bench.particles",
      "psph_bench.analysis"),
+    ("psph_bench.integrators",),
     ("psph_bench.solver",),
     ("psph_bench.schemes",),
     ("psph_bench.cases",),

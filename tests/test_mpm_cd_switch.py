@@ -90,7 +90,7 @@ def test_curl_of_a_shear_flow():
 def test_momentum_round_off_with_cd(dim, n_side):
     sim = Simulation(_cfg(dim, CD), SCHEMES["mpm"], _lattice(dim, n_side, seed=3, periodic=True))
     sim.params.alpha_i[:] = np.random.default_rng(7).uniform(0.1, 1.0, sim.n)
-    sim._forces()
+    sim.evaluate_forces()
     F = sim.m[:, None] * sim.a
     assert np.all(np.abs(F.sum(axis=0)) <= 1e-13 * np.abs(F).sum(axis=0))
 

@@ -125,7 +125,7 @@ def test_sod_energy_and_accuracy_with_switch(sod_switch):
 def _random_alpha(sim, seed: int) -> None:
     rng = np.random.default_rng(seed)
     sim.params.alpha_i[:] = rng.uniform(0.1, 1.0, sim.n)
-    sim._forces()
+    sim.evaluate_forces()
 
 
 @pytest.mark.parametrize("dim,n_side", [(1, 64), (2, 16)])
@@ -159,7 +159,7 @@ def test_pair_force_bitwise_antisymmetric_with_switch():
                   ids=np.arange(2))
     sim = Simulation(cfg, SCHEMES["mpm"], p)
     sim.params.alpha_i[:] = [0.2, 0.9]
-    sim._forces()
+    sim.evaluate_forces()
     F = sim.m[:, None] * sim.a
     assert F[0, 0] != 0.0 and F[0, 0] == -F[1, 0]
 

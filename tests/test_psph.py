@@ -245,7 +245,7 @@ def test_breach_during_a_run_is_unstable_with_q_and_t():
     sim.t = 0.125
     sim.x[21, 0] = sim.x[20, 0] + 0.3
     with pytest.raises(Unstable) as exc:
-        sim._forces()
+        sim.evaluate_forces()
     assert "hard-core breach" in exc.value.reason
     assert exc.value.t == 0.125 and exc.value.numbers["q"] <= 0.9 * EPS
 

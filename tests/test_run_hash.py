@@ -40,6 +40,7 @@ psph_bench/exact/riemann.py
 psph_bench/exact/sedov.py
 psph_bench/exact/square.py
 psph_bench/exact/taylor_green.py
+psph_bench/integrators.py
 psph_bench/io/__init__.py
 psph_bench/io/atomic.py
 psph_bench/io/snapshots.py

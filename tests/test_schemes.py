@@ -13,6 +13,7 @@ import pytest
 
 from psph_bench import config
 from psph_bench.cases import shock_tube as riemann
+from psph_bench.integrators import INTEGRATORS
 from psph_bench.schemes import SCHEMES
 from psph_bench.solver import Particles, Simulation
 from tests.conftest import CONFIGS
@@ -79,10 +80,10 @@ def test_pair_force_bitwise_antisymmetric(scheme):
     assert F[0, 0] == -F[1, 0]
 
 
-@pytest.mark.parametrize("scheme,integrator", [*((s, "kdk") for s in SCHEMES),
-                                                ("mpm", "pec"), ("gsph", "pec")])
+@pytest.mark.parametrize("scheme,integrator", [(s, i) for s in SCHEMES for i in INTEGRATORS
+                                                if s != "psph" or i == "kdk"])
 def test_momentum_conserved_over_steps(scheme, integrator):
-    """Over ten steps of either integrator (P-SPH runs the leapfrog only)."""
+    """Over ten steps of each integrator (P-SPH runs the leapfrog only)."""
     cfg = _cfg(2, scheme)
     cfg["time"]["integrator"] = integrator
     sim = Simulation(cfg, SCHEMES[scheme], _lattice(2, 12, seed=5, periodic=True))

@@ -105,8 +105,11 @@ def r2(f, f_exact) -> float:
     g = _as1d(f_exact)
     if f.size == 0:
         return float("nan")
-    ss_res = float(np.sum((f - g) ** 2))
-    ss_tot = float(np.sum((g - g.mean()) ** 2))
+    # A blown-up run's f (rho ~ 1e300) overflows its squares: SS_res is then
+    # inf and r2 -inf, which is the answer; numpy's warning is only noise.
+    with np.errstate(over="ignore", invalid="ignore"):
+        ss_res = float(np.sum((f - g) ** 2))
+        ss_tot = float(np.sum((g - g.mean()) ** 2))
     if ss_tot == 0.0:
         return 1.0 if ss_res == 0.0 else float("nan")
     return 1.0 - ss_res / ss_tot
@@ -445,7 +448,7 @@ def entropy_error(
     if not m.any():
         return float("nan")
     rho_ex, _, p_ex, _ = sol.sample(x[m], t, x0)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # rho ~ 1e300: inf
         a_num = p[m] / rho[m] ** gamma
     a_ex = p_ex / rho_ex**gamma
     return float(np.mean(np.abs(a_num - a_ex)))

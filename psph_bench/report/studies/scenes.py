@@ -106,11 +106,12 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
         "square", "Pressure-equilibrium square", "square.yaml",
         "A ρ = 4 square in ρ = 1 at one pressure, at rest, to t = 3: nothing should move. The "
         "errors are the rms speed, L1 of P − 2.5 and the dense particles found a dense spacing "
-        "outside the square. Issue #15's quoted square anchors are PySPH's hydrostatic box's "
+        "outside the square (and, as the anchors count them, strictly outside it). Issue #15's quoted square anchors are PySPH's hydrostatic box's "
         "(the next scene), so this set-up is judged against PySPH's schemes run on the "
         "suite's own start.",
         (Metric("v_rms", "v_rms"), Metric("l1_p", "L1 (P − 2.5)"),
-         Metric("escaped", "escaped")),
+         Metric("escaped", "escaped (a spacing out)"),
+         Metric("escaped_strict", "escaped (outside)")),
         default_n=448, full_n=(7168,),
         switch_start="min",
         counts_note="Equal masses on two lattices: N = (7/4) n_out², so N = 448 is 16² outside "
@@ -124,9 +125,9 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
                PeerRow("square/gsph_7168", "PySPH GSPH (its hydrostatic box's) on the suite's "
                                            "start, make peers")),
         counterparts=(Counterpart("square/mpm_7168", "MPM (α = 0)", ("mpm", "mpm_mm", "mpm_cd"),
-                                  7168, ("v_rms", "l1_p", "escaped")),
+                                  7168, ("v_rms", "l1_p", "escaped", "escaped_strict")),
                       Counterpart("square/gsph_7168", "GSPH", ("gsph", "gsph_hllc"), 7168,
-                                  ("v_rms", "l1_p", "escaped"))),
+                                  ("v_rms", "l1_p", "escaped", "escaped_strict"))),
     ),
     Scene(
         "hydrostatic_box", "PySPH's hydrostatic box (the square as PySPH sets it up)",
