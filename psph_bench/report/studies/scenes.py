@@ -106,8 +106,8 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
         "square", "Pressure-equilibrium square", "square.yaml",
         "A ρ = 4 square in ρ = 1 at one pressure, at rest, to t = 3: nothing should move. The "
         "errors are the rms speed, L1 of P − 2.5 and the dense particles found a dense spacing "
-        "outside the square (and, as the anchors count them, strictly outside it). Issue #15's quoted square anchors are PySPH's hydrostatic box's "
-        "(the next scene), so this set-up is judged against PySPH's schemes run on the "
+        "outside the square (and, as the anchors count them, strictly outside it). Issue "
+        "#15's quoted square anchors are PySPH's hydrostatic box's (the next scene), so this set-up is judged against PySPH's schemes run on the "
         "suite's own start.",
         (Metric("v_rms", "v_rms"), Metric("l1_p", "L1 (P − 2.5)"),
          Metric("escaped", "escaped (a spacing out)"),
@@ -444,19 +444,19 @@ def scene_figure(sc: Scene, g: Gathered):
     """The scene's figure: each scheme's default, at the highest count that ran,
     and the scene's own extra variants (drawn dotted, under their labels)."""
     panels, cfg = [], None
-    extra = {v.key for v in sc.drawn_extras}
-    for key in (*DEFAULTS, *(v.key for v in sc.drawn_extras)):
+    drawn = tuple(v.key for v in sc.drawn_extras)
+    for key in (*DEFAULTS, *drawn):
         got = _figure_source(sc, g, key)
         if got is None:
             continue
         spec, e = got
         cfg = cfg or e.cfg
-        title = (VARIANT[key].short or VARIANT[key].label) if key in extra else scheme_label(
+        title = (VARIANT[key].short or VARIANT[key].label) if key in drawn else scheme_label(
             spec.scheme)
         panel = scene_panel(e.summary, e.run_dir, e.cfg, title,
                             lattice_label(e.summary.get("n_particles") or spec.side.n),
                             snapshots=not e.committed)
-        if key in extra:
+        if key in drawn:
             panel["linestyle"] = ":"
         panels.append(panel)
     if not panels:

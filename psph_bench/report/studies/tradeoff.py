@@ -155,7 +155,7 @@ def fig_tradeoff(df, case: str) -> Figure:
     df = df.assign(**{c: pd.to_numeric(df[c], errors="coerce")
                       for c in ("wall_s", "l1_rho") if c in df.columns})
     with style():
-        fig, ax = plt.subplots(figsize=(7.6, 5.2))
+        fig, ax = plt.subplots(figsize=(7.6, 6.2))
         tags = []
         groups = [
             c
@@ -221,7 +221,11 @@ def fig_tradeoff(df, case: str) -> Figure:
         ax.set_xlabel("solver loop wall time (s)")
         ax.set_ylabel("L1(ρ) in the evaluation window")
         ax.set_title(f"Speed–accuracy trade-off: {case} (labels: particle count N)")
-        ax.legend(fontsize=8)
+        # Below the axes: inside, every corner holds a curve on one case or the
+        # other ("best" put it over blast's slow P-SPH runs, lower left over
+        # its Pareto front); constrained layout makes room for it.
+        ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2,
+                  frameon=False)
         declutter(fig, tags)
     return fig
 
