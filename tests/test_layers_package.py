@@ -22,15 +22,14 @@ LAYERS: list[tuple[str, ...]] = [
     ("psph_bench.kernels", "psph_bench.eos", "psph_bench.exact", "psph_bench.boundaries",
      "psph_bench.dissipation", "psph_bench.viscosity", "psph_bench.io", "psph_bench.progress", "psph_bench.lattice",
      "psph_bench.resources"),
-    ("psph_bench.neighbours", "psph_bench.density", "psph_bench.particles",
-     "psph_bench.analysis"),
+    ("psph_bench.neighbours", "psph_bench.density", "psph_bench.analysis"),
     ("psph_bench.integrators",),
     ("psph_bench.solver",),
     ("psph_bench.schemes",),
     ("psph_bench.cases",),
     ("psph_bench.config",),
     ("psph_bench.runner",),
-    ("psph_bench.results", "psph_bench.peers"),
+    ("psph_bench.peers",),
     ("psph_bench.sweeps",),
     ("psph_bench.figures",),
     ("psph_bench.scene_figures",),
@@ -97,6 +96,14 @@ MODULES = {_module_name(p): p for p in sorted(PKG.rglob("*.py"))}
 def test_every_module_has_a_layer():
     missing = [m for m in MODULES if m != "psph_bench" and _layer(m) is None]
     assert not missing, f"place these modules in LAYERS: {missing}"
+
+
+def test_every_layer_entry_names_a_module():
+    """A stale prefix (a module since renamed or removed) would place nothing
+    and hide that the table and docs/architecture.md have drifted."""
+    stale = [p for layer in LAYERS for p in layer
+             if not any(m == p or m.startswith(p + ".") for m in MODULES)]
+    assert not stale, f"LAYERS names modules that do not exist: {stale}"
 
 
 def test_no_import_from_a_higher_layer():

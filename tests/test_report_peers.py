@@ -7,8 +7,10 @@ import json
 import shutil
 from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
+from psph_bench.report.analysis import median_interval
 from psph_bench.report.studies import parity_pysph
 from tests.conftest import REPO
 
@@ -64,9 +66,38 @@ def test_2d_throughput_table_from_the_pairs_or_says_how_to_get_it(tmp_path):
     assert list(x.df["ratio (suite / PySPH)"]) == [6.0, 4.5]
     assert list(x.df["ratio >= 5"]) == ["met", "missed"]
     assert list(x.df["each pair's ratio"]) == ["6", "4.5"]
+    assert list(x.df["median's interval (coverage)"]) == ["[6, 6] (0 %)", "[4.5, 4.5] (0 %)"]
+    assert "MPM 6x [6, 6]: met" in x.verdict
     (base / "DONE").unlink()  # unfinished: not shown
     empty = parity_pysph.extra_peer_throughput_2d(SimpleNamespace(root=root))
     assert "make peers" in empty.notes[0] and empty.df.iloc[0].isna().all()
+
+
+def test_median_interval_is_the_order_statistic_interval_of_binomial_coverage():
+    """For n values the interval is [x_(k), x_(n+1-k)] with the largest k of
+    coverage 1 - 2 P(Binomial(n, 1/2) < k) >= the asked coverage: the whole
+    range for n = 5 (1 - 2/32), the 3rd to 9th of 11, the 4th to 12th of 15."""
+    five = [7.14, 4.56, 4.25, 5.77, 7.83]
+    assert median_interval(five) == (4.25, 7.83, 1 - 2 / 32)
+    lo, hi, c = median_interval(range(11))
+    assert (lo, hi) == (2, 8) and c == pytest.approx(1 - 2 * (1 + 11 + 55) / 2 ** 11)
+    lo, hi, c = median_interval(range(15))
+    assert (lo, hi) == (3, 11) and c == pytest.approx(1 - 2 * (1 + 15 + 105 + 455) / 2 ** 15)
+    assert median_interval([3.0, 1.0, 2.0]) == (1.0, 3.0, 0.75)  # short of 90 %: the range
+    # Coverage by simulation: the interval holds the true median about that often.
+    rng = np.random.default_rng(3)
+    draws = rng.lognormal(size=(4000, 11))
+    hits = [lo <= 1.0 <= hi for lo, hi, _ in map(median_interval, draws)]  # lognormal's median 1
+    assert np.mean(hits) == pytest.approx(median_interval(range(11))[2], abs=0.015)
+    with pytest.raises(ValueError):
+        median_interval([])
+
+
+def test_speed_verdict_reads_the_whole_interval():
+    assert parity_pysph.speed_verdict(5.8, 5.03, 8.47) == "met"
+    assert parity_pysph.speed_verdict(4.0, 2.97, 4.99) == "missed"
+    assert parity_pysph.speed_verdict(5.77, 4.25, 7.83).startswith("not resolved (the median met")
+    assert parity_pysph.speed_verdict(4.9, 4.25, 7.83).startswith("not resolved (the median missed")
 
 
 def _peer_run(root, case, setting, status="done", metrics=None, reason=None):

@@ -418,7 +418,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=JOBS,
                     help=f"configurations of a single-threaded code run at once (default {JOBS})")
     ap.add_argument("--no-throughput", action="store_true", help="skip the paired timing")
-    ap.add_argument("--pairs", type=int, default=PAIRS, help="throughput pairs (default 3)")
+    ap.add_argument("--pairs", type=int, default=PAIRS, help=f"throughput pairs (default {PAIRS})")
     args = ap.parse_args(argv)
     known = {f"{r.case}/{r.setting}" for r in RUNS} | {"throughput"}
     for name in args.only:

@@ -37,7 +37,11 @@ from psph_bench.runner import run_one as suite_run
 #: The suite's MPM on PySPH's Sod as PySPH runs it: gamma 1.4, 640 + 80
 #: particles, PySPH's Gaussian kernel at h = 1.2 dx (N_ngb 7.2), its fixed dt.
 SUITE_SET = ("gamma=1.4", "kernel=gaussian", "neighbours.mpm=7.2", "time.dt=1e-4")
-PAIRS = 3
+#: Pairs per timing. Each pair's ratio scatters by about +-30 % with this
+#: shared machine's load; the report judges the 5x bar on the order-statistic
+#: interval of the median, and 11 pairs give it 93 % coverage between the
+#: 3rd and 9th ratios (3 pairs only reach 75 %, over their whole range).
+PAIRS = 11
 
 
 def throughput(root: str | Path | None = None) -> dict | None:
@@ -114,10 +118,16 @@ def run_throughput(env: Env, root: Path, pairs: int = PAIRS, log=print) -> dict:
 #: neighbours, GSPH 37-49 us at ~64") are its Kelvin-Helmholtz example: 200^2
 #: particles, its Gaussian kernel (support 3h) at h = 1.2 dx (GasDScheme) and
 #: 1.5 dx (GSPHScheme), so 40.7 and 63.6 neighbours. Each pair runs that
-#: example for KH_TF of simulated time and the suite's Kelvin-Helmholtz preset
-#: at the same particle count and the neighbour count PySPH's own output
-#: shows, serially, one after the other.
-KH_TF = 0.01
+#: example for KH_TF[scheme] of simulated time and the suite's
+#: Kelvin-Helmholtz preset for the same time, at the same particle count and
+#: the neighbour count PySPH's own output shows, serially, one after the other.
+#: The time is long enough for the suite's run to last several seconds, so
+#: that its start (the first list builds: buffers allocated and first touched)
+#: is a small share: at 0.01 its MPM run took 16 steps in about 1.4 s, and six
+#: runs alternated with six at 0.04 (61 steps, about 5 s; 2026-12-25) took
+#: 2.13-3.59 us per particle-step (median 2.31) against 1.94-2.33 (2.19).
+#: GSPH's 0.01 is 13 steps, about 6 s.
+KH_TF = {"mpm": 0.04, "gsph": 0.01}
 KH_N = 40000
 KH_SCHEMES = ("mpm", "gsph")
 #: The suite's settings in each pair, by name: its default; PySPH's Gaussian
@@ -192,9 +202,9 @@ def run_throughput_2d(env: Env, root: Path, scheme: str, pairs: int = PAIRS,
     """Pair PySPH's Kelvin-Helmholtz example with the suite's at PySPH's own
     neighbour count; cached by its spec, as the Sod pairs are."""
     base = root / PEERS_DIR / "throughput_2d" / scheme
-    run = PeerRun("kh", scheme, f"throughput_{scheme}", None, ("--tf", str(KH_TF)))
+    run = PeerRun("kh", scheme, f"throughput_{scheme}", None, ("--tf", str(KH_TF[scheme])))
     variants = KH_VARIANTS[scheme]
-    spec = {"scheme": scheme, "tf": KH_TF, "n": KH_N,
+    spec = {"scheme": scheme, "tf": KH_TF[scheme], "n": KH_N,
             "variants": {k: list(v) for k, v in variants.items()},
             "pairs": pairs, "pysph_version": env.version, "source": io.source_hash()}
     cached = _cached_or_fresh(base, spec)
@@ -206,7 +216,7 @@ def run_throughput_2d(env: Env, root: Path, scheme: str, pairs: int = PAIRS,
     ngb = pysph_neighbours(final)
     shutil.rmtree(base / "pysph_probe")
     sets = {k: (f"particles.n={KH_N}", f"neighbours.{scheme}={ngb['volume']:.4g}",
-                f"t_end={KH_TF}", "run.threads=1", "output.snapshots=2", *v)
+                f"t_end={KH_TF[scheme]}", "run.threads=1", "output.snapshots=2", *v)
             for k, v in variants.items()}
     cfgs = {k: config_mod.load(CONFIG_DIR / "kelvin_helmholtz.yaml", list(v))
             for k, v in sets.items()}

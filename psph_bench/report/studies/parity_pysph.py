@@ -10,6 +10,7 @@ import pandas as pd
 
 from psph_bench import config as config_mod
 from psph_bench import peers
+from psph_bench.report.analysis import median_interval
 from psph_bench.report.gathering import Entry, Gathered, path_under, summary_relpath
 from psph_bench.report.model import Extra, scheme_label
 from psph_bench.report.plan import SCHEME_ORDER, RunSpec
@@ -176,7 +177,8 @@ def extra_peer_throughput(g: Gathered) -> Extra:
     return Extra(
         "peer_throughput", "Extra: throughput beside PySPH 1.0b2 (make peers)",
         pd.DataFrame.from_records(recs),
-        [f"Median ratio {t['median_ratio']:.3g} (suite / PySPH, serial, {len(recs)} pair(s)). "
+        [f"Median ratio {t['median_ratio']:.3g} (suite / PySPH, serial, {len(recs)} pair(s); "
+         f"{_interval_text([p['ratio'] for p in t['pairs']])}). "
          f"Suite: {t['suite_config']} with {' '.join(t['suite_set'])}; PySPH {t['version']}: "
          f"`{t['pysph_command']}`; {t['n_particles']} particles, {t['steps']['suite']} and "
          f"{t['steps']['pysph']} steps. Each pair runs the two codes one after the other, so "
@@ -187,6 +189,27 @@ def extra_peer_throughput(g: Gathered) -> Extra:
 #: Issue #15's speed bar: the suite's updates per second per core at least
 #: this many times PySPH's, at a matched neighbour count.
 SPEED_BAR = 5.0
+
+#: The coverage the throughput verdict asks of the median's interval.
+MEDIAN_COVERAGE = 0.9
+
+
+def _interval_text(ratios) -> str:
+    lo, hi, cover = median_interval(ratios, MEDIAN_COVERAGE)
+    return f"the median's order-statistic interval [{lo:.3g}, {hi:.3g}], coverage {100 * cover:.0f} %"
+
+
+def speed_verdict(median: float, lo: float, hi: float, bar: float = SPEED_BAR) -> str:
+    """'met' / 'missed' when the median's whole interval [lo, hi] is on one side
+    of the bar; 'not resolved' (saying where the median fell) when it spans it."""
+    if lo >= bar:
+        return "met"
+    if hi < bar:
+        return "missed"
+    side = "met" if median >= bar else "missed"
+    return f"not resolved (the median {side}; the interval spans {bar:g}x)"
+
+
 _VARIANT_LABELS = {"default": "suite default (Wendland C4)",
                    "gaussian": "PySPH's kernel (Gaussian, cut at 3h)",
                    "pysph_support": "PySPH's force support (gsph.sqrt2_kernel = false)"}
@@ -204,18 +227,24 @@ def extra_peer_throughput_2d(g: Gathered) -> Extra:
                      [f"Not measured in this results tree: `{PEERS_COMMAND}` runs PySPH's "
                       "Kelvin-Helmholtz example and the suite's preset alternately and fills "
                       "this table."])
-    recs, notes = [], []
+    recs, notes, glance = [], [], []
     for scheme, t in t2.items():
         ngb = t["neighbours"]
         for k, ratio in t["median_ratio"].items():
+            each = [r["ratio"][k] for r in t["pairs"]]
+            lo, hi, cover = median_interval(each, MEDIAN_COVERAGE)
+            verdict = speed_verdict(ratio, lo, hi)
+            if k == "default":
+                glance.append(f"{scheme_label(scheme)} {ratio:.3g}x [{lo:.3g}, {hi:.3g}]: {verdict}")
             recs.append({
                 "scheme": scheme_label(scheme), "suite setting": _VARIANT_LABELS.get(k, k),
                 "PySPH us/particle-step": t["us_per_particle_step"]["pysph"],
                 "suite us/particle-step": t["us_per_particle_step"]["suite"][k],
                 "ratio (suite / PySPH)": ratio,
                 # Every pair's ratio, so the median's spread shows beside it.
-                "each pair's ratio": ", ".join(f"{r['ratio'][k]:.3g}" for r in t["pairs"]),
-                f"ratio >= {SPEED_BAR:g}": "met" if ratio >= SPEED_BAR else "missed",
+                "each pair's ratio": ", ".join(f"{r:.3g}" for r in each),
+                "median's interval (coverage)": f"[{lo:.3g}, {hi:.3g}] ({100 * cover:.0f} %)",
+                f"ratio >= {SPEED_BAR:g}": verdict,
                 "PySPH neighbours (n V H^d)": ngb["pysph"]["volume"],
                 "PySPH neighbours inside H": ngb["pysph"]["within"],
                 "suite neighbours inside H": ngb["suite"][k],
@@ -234,9 +263,24 @@ def extra_peer_throughput_2d(g: Gathered) -> Extra:
         "default uses eq. 11's sqrt(2) H force support, so it interacts about twice the "
         "pairs PySPH's GSPH does at the same neighbour count.",
         f"Issue #15 asks for at least {SPEED_BAR:g}x at a matched neighbour count "
-        "(results/peers/throughput_2d/<scheme>/throughput.json); the verdict reads the "
-        "median of the pairs, whose spread (each pair's ratio) is this shared machine's."]
-    return Extra("peer_throughput_2d", title, pd.DataFrame.from_records(recs), notes)
+        "(results/peers/throughput_2d/<scheme>/throughput.json). Each pair's ratio scatters "
+        "with this shared machine's load, so the verdict reads an interval, not the median "
+        "alone: the order-statistic interval for the median of the pairs (distribution-free: "
+        f"[x_(k), x_(n+1-k)], its coverage at least {100 * MEDIAN_COVERAGE:.0f} % where the "
+        "pair count allows, shown beside it). 'met' when all of it is at or above the bar, "
+        "'missed' when all of it is below, 'not resolved' when it spans the bar: more pairs, "
+        "or a quieter machine, would then decide.",
+        "Each scheme's pairs run the simulated time shown in its command (peers.paired.KH_TF), "
+        "long enough for the suite's run to last seconds. The ratio depends on it: both codes' "
+        "steps get dearer as the flow leaves its lattice, PySPH's more, and MPM's pairs over the "
+        "first 0.01 alone (the protocol until 2026-12-25) read 5.55x, not resolved "
+        "(results/peers/throughput_2d/mpm_tf0.01_pairs.log; docs/scenes.md, 'Speed beside "
+        "PySPH in 2D')."]
+    return Extra("peer_throughput_2d", title, pd.DataFrame.from_records(recs), notes,
+                 verdict=(f"Suite / PySPH particle updates per second per core, median of the "
+                          f"pairs and its interval, against the {SPEED_BAR:g}x asked: "
+                          + "; ".join(glance) + "."))
+
 
 
 def build(b: Build) -> None:
