@@ -281,7 +281,7 @@ def fig_ladder(points: dict, ladder, title: str, ylabel: str) -> Figure:
     from matplotlib.ticker import LogLocator, NullFormatter, StrMethodFormatter
 
     with style():
-        fig, ax = plt.subplots(figsize=(6.6, 4.6))
+        fig, ax = plt.subplots(figsize=(6.8, 5.8))
         # The suite's series and PySPH's each take the next marker of their
         # own cycle, so no two series of a figure share one.
         markers = {"suite": ("o", "s", "D", "^", "v", "P", "X", "*", "h", "d"),
@@ -311,18 +311,24 @@ def fig_ladder(points: dict, ladder, title: str, ylabel: str) -> Figure:
                 ax.loglog(x, y, ls=("-", ":", "-.")[nth % 3], marker=marker("suite"),
                           ms=6, color=colour(scheme), lw=1.2, label=lab)
         if not ax.lines:
+            # Linear axes then: a log locator on an empty axis has no positive
+            # value to place ticks at.
             no_data(ax, "no ladder runs in this build")
-        ax.set_xticks([math.sqrt(n) for n in ladder])
-        ax.set_xticklabels([f"{round(math.sqrt(n))}²" for n in ladder])
-        ax.xaxis.set_minor_formatter(NullFormatter())
-        ax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
-        ax.yaxis.set_major_formatter(StrMethodFormatter("{x:g}"))
-        ax.yaxis.set_minor_formatter(NullFormatter())
+        else:
+            ax.set_xticks([math.sqrt(n) for n in ladder])
+            ax.set_xticklabels([f"{round(math.sqrt(n))}²" for n in ladder])
+            ax.xaxis.set_minor_formatter(NullFormatter())
+            ax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+            ax.yaxis.set_major_formatter(StrMethodFormatter("{x:g}"))
+            ax.yaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("particles (square lattice)")
         ax.set_ylabel(ylabel)
         ax.set_title(title, fontsize=10)
-        # Beside the axes: inside, it hid the top curve's finest point.
-        ax.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
+        if ax.lines:
+            # Below the axes: inside, it hid the top curve's finest point, and
+            # beside them it left the axes a third of the figure's width.
+            ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2,
+                      frameon=False)
     return fig
 
 

@@ -21,7 +21,7 @@ import pytest
 from psph_bench import config as config_mod
 from psph_bench import figures, io, scene_figures
 from psph_bench.report import Plan, build, gather, render, scene_model
-from psph_bench.report.studies import scenes
+from psph_bench.report.studies import scenes, sedov_scaling
 from psph_bench.runner import run_dir_for
 
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -347,3 +347,36 @@ def test_a_full_build_removes_the_outputs_no_study_writes(tmp_path):
     assert not (root / "figures/fig_gone.png").exists()
     assert (root / "tables/scene_cost.csv").read_text() == "old"  # make bench's, not the report's
     assert (root / "tables/extra_scene_gresho.md").exists()
+
+
+def test_sedov_ladder_gives_each_default_radius_error_against_the_bar(tmp_path):
+    """Sedov's ladder fits L1 rho and, for issue #15's 3 % on the shock radius,
+    lists each default's radius error along it and the counts that meet it."""
+    root = tmp_path / "results"
+    sedov = scenes.SCENES["sedov"]
+    assert sedov.ladder == tuple(sorted(sedov.ladder)) and sedov.ladder_bars == {"shock_radius": 0.03}
+    plan = Plan(_runs("sedov"))
+    exact = 0.3649
+    gsph_err = dict(zip(sedov.ladder, (-0.10, -0.06, -0.034, -0.025, -0.02), strict=True))
+    for spec in plan.runs:
+        side = spec.side
+        if side.variant == "psph":
+            _write(spec, root, {}, "unstable", "synthetic: energy")
+            continue
+        err = gsph_err[side.n] if spec.scheme == "gsph" else 0.01
+        _write(spec, root, {"shock_radius": exact * (1 + err), "shock_radius_exact": exact,
+                            "peak_rho_ratio": 0.8, "l1_rho": 3.0 / math.sqrt(side.n)})
+    g = gather(plan, root, full=True)
+    assert g.missing == []
+    files, _ = render(g)
+    lad = pd.read_csv(io_.BytesIO(files["tables/extra_scene_sedov_ladder.csv"]))
+    suite = lad[lad["source"] == "suite runs"].set_index("setting")
+    assert suite.loc[scene_model.VARIANT["gsph"].label, "slope"] == pytest.approx(-1.0)
+    text = files["REPORT.md"].decode()
+    note = next(line for line in text.splitlines()
+                if line.startswith("* Shock radius against the exact"))
+    assert "GSPH, default (exact Riemann solver): 32² -10.0 %, 64² -6.0 %, 104² -3.4 %, " \
+        "128² -2.5 %, 160² -2.0 % (within 3 % at 128², 160²)" in note
+    assert "MPM, default (fixed α): 32² +1.0 %" in note and "P-SPH, default: no value" in note
+    # the scaling study stays at the default and anchor counts, off the ladder
+    assert {r.side.n for r in sedov_scaling._base_runs()} == {sedov.default_n, *sedov.full_n}

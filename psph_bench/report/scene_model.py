@@ -171,6 +171,10 @@ class Scene:
     ladder: tuple[int, ...] = ()
     ladder_metric: str = ""
     ladder_anchors: dict[str, dict[int, float]] = field(default_factory=dict)
+    #: Bars on the relative error of ``closer`` metrics, metric -> bar (issue
+    #: #15's 3 % on Sedov's shock radius): the ladder's notes then give each
+    #: scheme default's error at every count and the counts that meet it.
+    ladder_bars: dict[str, float] = field(default_factory=dict)
     counts_note: str = ""       # how a count maps to the lattice, where not n = side²
     extra_variants: tuple[Variant, ...] = ()  # run beside VARIANTS in this scene only
     #: Where MPM's switches start (mpm.switch_start): ``max`` where a shock is

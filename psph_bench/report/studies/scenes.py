@@ -248,6 +248,11 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
          Metric("peak_rho_ratio", "peak ρ / 4", "closer", 1.0),
          Metric("l1_rho", "binned L1 ρ")),
         default_n=1024, full_n=(10816,),
+        # Does GSPH's peak radius, 3.4 % short of r_s at the anchor's 104²,
+        # close with resolution? The ladder answers it (L1 of rho, and each
+        # default's radius error against issue #15's 3 %).
+        ladder=(1024, 4096, 10816, 16384, 25600), ladder_metric="l1_rho",
+        ladder_bars={"shock_radius": 0.03},
         anchors=(
             Anchor("PySPH MPM (α ≥ 1; its ndspmhd start)", ("mpm",), 10816,
                    {"shock_radius": 0.355, "peak_rho_ratio": 2.85 / 4.0, "l1_rho": 0.26},
@@ -278,8 +283,8 @@ def scene_runs(sc: Scene) -> list[RunSpec]:
     build's carry the wall-clock guard FULL_WALL_S.
     """
     preset = _preset_n(sc)
-    counts = [sc.default_n] + [n for n in dict.fromkeys((*sc.full_n, *sc.ladder))
-                               if n != sc.default_n]
+    counts = [sc.default_n] + sorted(n for n in set((*sc.full_n, *sc.ladder))
+                                     if n != sc.default_n)
     out = []
     for n in counts:
         sets = () if n == preset else (f"particles.n={n}",)
@@ -483,7 +488,7 @@ def build_scene(sc: Scene, b: Build) -> None:
         b.figure(fig_name, fig, f"{sc.title}: each scheme's default at the highest particle "
                  f"count this build ran{also} (particles as points; exact answer as the "
                  "black line).")
-    full_counts = ", ".join(_count_text(sc, g, n) for n in dict.fromkeys((*sc.full_n, *sc.ladder))
+    full_counts = ", ".join(_count_text(sc, g, n) for n in sorted(set((*sc.full_n, *sc.ladder)))
                             if n != sc.default_n)
     met, tied, missed = tally["met"], tally["tied"], tally["missed"]
     verdict = (f"Against PySPH's quoted anchors: {met} metric(s) as accurate or more, "
@@ -561,8 +566,44 @@ def build_ladder(sc: Scene, b: Build, done: dict) -> None:
              f"d ln ({label}) / d ln √N over the counts with a value (PySPH's quoted "
              "ladders and its runs here by `make peers` fitted the same way)."
              + ("" if have else " No suite setting has two counts in this build: no slope.")]
+    notes += closer_ladder_notes(sc, b.g)
     b.extra(Extra(f"scene_{sc.name}_ladder", f"Scene: {sc.title}, convergence ladder", df,
                   notes, figure=name))
+
+
+def closer_ladder_notes(sc: Scene, g: Gathered) -> list[str]:
+    """Each scheme default's relative error in the metrics of
+    ``sc.ladder_bars`` at every ladder count: where along the ladder the bar
+    is met."""
+    out = []
+    for m in sc.metrics:
+        bar = sc.ladder_bars.get(m.key)
+        if not bar:
+            continue
+        parts = []
+        for variant in DEFAULTS:
+            errs = {}
+            for spec in scene_specs(sc, g):
+                side, e = spec.side, g.entries[spec.id]
+                if (side.variant != variant or side.n not in sc.ladder or e.summary is None
+                        or e.summary["status"] in NO_RESULT):
+                    continue
+                v, exact = value_of(metrics_of(e).get(m.key)), exact_of(m, metrics_of(e))
+                if v is not None and exact:
+                    errs[side.n] = v / exact - 1.0
+            label = VARIANT[variant].label
+            if not errs:
+                parts.append(f"{label}: no value")
+                continue
+            ok = [lattice_label(n) for n in sorted(errs) if abs(errs[n]) <= bar]
+            listing = ", ".join(f"{lattice_label(n)} {100 * x:+.1f} %" for n, x in sorted(errs.items()))
+            where = (f"within {100 * bar:g} % at {', '.join(ok)}" if ok
+                     else f"outside {100 * bar:g} % at every count")
+            parts.append(f"{label}: {listing} ({where})")
+        out.append(f"{m.label[:1].upper()}{m.label[1:]} against the exact, relative error "
+                   "along the ladder: "
+                   + "; ".join(parts) + ".")
+    return out
 
 
 def study(name: str) -> Study:

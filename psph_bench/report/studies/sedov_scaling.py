@@ -58,8 +58,12 @@ CHANGES = (BASE, Change("e0.5", "E = 0.5", ("energy=0.5",)),
 
 
 def _base_runs() -> list[RunSpec]:
-    """The Sedov scene's runs of each scheme's default, at every count it runs."""
-    return [r for r in scene_runs(SCENES["sedov"]) if r.side.variant in DEFAULTS]
+    """The Sedov scene's runs of each scheme's default at its default and
+    anchor counts (not along its convergence ladder: the scaling is judged
+    where the radius is, and three changes per ladder rung would triple it)."""
+    sc = SCENES["sedov"]
+    return [r for r in scene_runs(sc)
+            if r.side.variant in DEFAULTS and r.side.n in (sc.default_n, *sc.full_n)]
 
 
 def study_runs() -> list[RunSpec]:
