@@ -566,9 +566,9 @@ def build_ladder(sc: Scene, b: Build, done: dict) -> None:
              f"d ln ({label}) / d ln √N over the counts with a value (PySPH's quoted "
              "ladders and its runs here by `make peers` fitted the same way)."
              + ("" if have else " No suite setting has two counts in this build: no slope.")]
-    notes += closer_ladder_notes(sc, b.g)
+    bars = closer_ladder_notes(sc, b.g)
     b.extra(Extra(f"scene_{sc.name}_ladder", f"Scene: {sc.title}, convergence ladder", df,
-                  notes, figure=name))
+                  notes + bars, figure=name, verdict=" ".join(bars)))
 
 
 def closer_ladder_notes(sc: Scene, g: Gathered) -> list[str]:
