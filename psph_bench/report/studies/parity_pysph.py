@@ -272,9 +272,9 @@ def extra_peer_throughput_2d(g: Gathered) -> Extra:
         "or a quieter machine, would then decide.",
         "Each scheme's pairs run the simulated time shown in its command (peers.paired.KH_TF), "
         "long enough for the suite's run to last seconds. The ratio depends on it: both codes' "
-        "steps get dearer as the flow leaves its lattice, PySPH's more, and MPM's pairs over the "
-        "first 0.01 alone (the protocol until 2026-12-25) read 5.55x, not resolved "
-        "(results/peers/throughput_2d/mpm_tf0.01_pairs.log; docs/scenes.md, 'Speed beside "
+        "steps get dearer as the flow leaves its lattice, PySPH's more, so MPM's ratio over the "
+        "first 0.01 alone (the protocol until 2026-12-25) is lower: its pairs are kept in "
+        "results/peers/throughput_2d/mpm_tf0.01_pairs.log (docs/scenes.md, 'Speed beside "
         "PySPH in 2D')."]
     return Extra("peer_throughput_2d", title, pd.DataFrame.from_records(recs), notes,
                  verdict=(f"Suite / PySPH particle updates per second per core, median of the "
