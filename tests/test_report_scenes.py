@@ -20,7 +20,7 @@ import pytest
 
 from psph_bench import config as config_mod
 from psph_bench import figures, io, scene_figures
-from psph_bench.report import Plan, build, gather, render, scene_model
+from psph_bench.report import Plan, build, gather, render, scene_ladder, scene_model
 from psph_bench.report.studies import scenes, sedov_scaling
 from psph_bench.runner import run_dir_for
 
@@ -132,17 +132,27 @@ def test_scene_study_renders_from_a_tiny_tree(tmp_path):
     assert files["figures/scene_kelvin_helmholtz.png"].startswith(PNG)
 
 
-def test_full_build_ladder_slope_and_kh_verdicts(tmp_path):
-    root = tmp_path / "results"
-    plan = _tree(root, full=True)
+def _full_render(plan: Plan, root: Path) -> dict:
+    """The full build's files of a tree holding every run of ``plan``."""
     g = gather(plan, root, full=True)
     assert g.missing == []
-    files, _ = render(g)
-    lad = pd.read_csv(io_.BytesIO(files["tables/extra_scene_gresho_ladder.csv"]))
-    suite = lad[lad["source"] == "suite runs"].set_index("setting")
+    return render(g)[0]
+
+
+def _ladder(files: dict, scene: str) -> pd.DataFrame:
+    """A scene's ladder table, every row indexed by its setting."""
+    lad = pd.read_csv(io_.BytesIO(files[f"tables/extra_scene_{scene}_ladder.csv"]))
+    return lad.set_index("setting")
+
+
+def test_full_build_ladder_slope_and_kh_verdicts(tmp_path):
+    root = tmp_path / "results"
+    files = _full_render(_tree(root, full=True), root)
+    lad = _ladder(files, "gresho")
+    suite = lad[lad["source"] == "suite runs"]
     assert suite.loc[scene_model.VARIANT["mpm"].label, "slope"] == pytest.approx(-0.6)
     assert math.isnan(suite.loc[scene_model.VARIANT["psph"].label, "slope"])  # infeasible: no value
-    pysph = lad[lad["source"] != "suite runs"].set_index("setting")
+    pysph = lad[lad["source"] != "suite runs"]
     assert pysph.loc["PySPH MPM (α ≥ 1)", "slope"] == pytest.approx(
         np.polyfit(np.log([32, 64, 128]), np.log([0.167, 0.118, 0.074]), 1)[0])
     assert files["figures/scene_gresho_ladder.png"].startswith(PNG)
@@ -217,9 +227,9 @@ def test_a_value_within_the_quoted_precision_is_tied_not_missed():
 
 
 def test_fit_slope():
-    assert scenes.fit_slope([1024, 4096], [0.2, 0.1]) == pytest.approx(-1.0)
-    assert scenes.fit_slope([1024, 4096, 16384], [0.1, None, 0.025]) == pytest.approx(-1.0)
-    assert scenes.fit_slope([1024], [0.1]) is None
+    assert scene_ladder.fit_slope([1024, 4096], [0.2, 0.1]) == pytest.approx(-1.0)
+    assert scene_ladder.fit_slope([1024, 4096, 16384], [0.1, None, 0.025]) == pytest.approx(-1.0)
+    assert scene_ladder.fit_slope([1024], [0.1]) is None
 
 
 def test_every_scene_entry_is_consistent():
@@ -366,12 +376,9 @@ def test_sedov_ladder_gives_each_default_radius_error_against_the_bar(tmp_path):
         err = gsph_err[side.n] if spec.scheme == "gsph" else 0.01
         _write(spec, root, {"shock_radius": exact * (1 + err), "shock_radius_exact": exact,
                             "peak_rho_ratio": 0.8, "l1_rho": 3.0 / math.sqrt(side.n)})
-    g = gather(plan, root, full=True)
-    assert g.missing == []
-    files, _ = render(g)
-    lad = pd.read_csv(io_.BytesIO(files["tables/extra_scene_sedov_ladder.csv"]))
-    suite = lad[lad["source"] == "suite runs"].set_index("setting")
-    assert suite.loc[scene_model.VARIANT["gsph"].label, "slope"] == pytest.approx(-1.0)
+    files = _full_render(plan, root)
+    gsph = _ladder(files, "sedov").loc[scene_model.VARIANT["gsph"].label]
+    assert gsph["source"] == "suite runs" and gsph["slope"] == pytest.approx(-1.0)
     text = files["REPORT.md"].decode()
     note = next(line for line in text.splitlines()
                 if line.startswith("* Shock radius against the exact"))
