@@ -66,7 +66,7 @@ mpm:
                          # report's dissipation study measures worse on 7 of 9 shock-tube metrics)
   switch: none           # per-particle alpha switch (MPM only; P-SPH keeps mpm.alpha): none | morris_monaghan | cullen_dehnen
   alpha_min: 0.1         # floor alpha_min of the switch
-  switch_start: max      # alpha_i of the switch starts at: max (mpm.alpha; a jump at t = 0 needs it) | min (alpha_min; smooth starts)
+  switch_start: max      # alpha_i of the switch starts at: max (mpm.alpha; a jump at t = 0 needs it) | min (alpha_min; smooth starts) | zero (PySPH's start, below the floor)
   switch_decay: 0.1      # C in the switch's decay time tau_i = h_i / (C c_i): h_i = H_i/2
                          # (Morris-Monaghan), h_i = H_i (Cullen-Dehnen's support radius)
   dissipation_kernel: mean  # kernel gradient of the AV/AC terms: mean (of the grad-h corrected

@@ -217,8 +217,40 @@ def test_switch_start_min_starts_alpha_at_the_floor_and_stays_there_at_rest(swit
                          _uniform_at_rest(64))
     assert np.all(default.params.alpha_i == 1.0)  # the default: alpha_max
     with pytest.raises(ConfigError) as err:
-        config.load(CONFIGS / "sod.yaml", ["mpm.switch_start=zero"])
+        config.load(CONFIGS / "sod.yaml", ["mpm.switch_start=half"])
     assert err.value.key == "mpm.switch_start"
+
+
+@pytest.mark.parametrize("switch", ["morris_monaghan", "cullen_dehnen"])
+def test_switch_start_zero_rises_to_the_floor_with_tau_at_rest(switch):
+    # PySPH's start: alpha_i = 0, below the floor, then d alpha/dt = -(alpha -
+    # alpha_min)/tau lifts it to the floor, alpha_min (1 - e^{-t/tau}) at rest.
+    # The round-off clip must not snap it up to the floor in one step.
+    cfg = _cfg(1, f"mpm.switch={switch}", "gamma=1.4", "mpm.alpha_min=0.1",
+               "mpm.switch_decay=0.1", "mpm.switch_start=zero")
+    sim = Simulation(cfg, SCHEMES["mpm"], _uniform_at_rest(64))
+    assert np.all(sim.params.alpha_i == 0.0)
+    # Cullen-Dehnen's tau uses h = H (its support radius), Morris-Monaghan's H/2.
+    tau = (1.0 if switch == "cullen_dehnen" else 0.5) * sim.H / (0.1 * sim.c)
+    seen = []
+    sim.run(2.0 * float(tau[0]), [], lambda s: None,
+            on_step=lambda s: seen.append((s.t, s.params.alpha_i.copy())))
+    assert len(seen) > 20
+    for t, al in seen:
+        np.testing.assert_allclose(al, 0.1 * (1.0 - np.exp(-t / tau)), rtol=1e-9, atol=1e-12)
+    assert seen[0][1].max() < 0.05 and seen[-1][1].min() > 0.08
+
+
+def test_clip_is_the_plain_clip_at_or_above_the_floor():
+    # Every start but zero keeps alpha_i within [alpha_min, alpha_max]: there the
+    # update's clip is np.clip(out, alpha_min, alpha_max), so their runs are
+    # unchanged bit for bit; below the floor it never lowers alpha_i.
+    out = np.array([0.05, 0.3, 1.2, 0.099999999999])
+    before = np.array([0.1, 0.3, 1.0, 0.1])
+    assert np.array_equal(mpm._clip(out, before, 0.1, 1.0), np.clip(out, 0.1, 1.0))
+    rising = mpm.advance_alpha(np.array([0.0, 0.02]), np.zeros(2), np.full(2, 10.0),
+                               0.1, 1.0, 1e-3)
+    assert np.all((rising > np.array([0.0, 0.02])) & (rising < 0.1))
 
 
 # --- configuration and output -------------------------------------------------------------------

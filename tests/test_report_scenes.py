@@ -51,7 +51,7 @@ def _write(spec, root: Path, metrics: dict, status: str = "stable", reason: str 
 
 #: Made-up L1(v_phi) per variant: c N^(-0.3), so the ladder's slope against sqrt(N) is -0.6.
 L1_C = {"mpm": 2.2, "mpm_gauss": 2.1, "mpm_mm": 1.0, "mpm_cd": 1.1, "mpm_mm_gauss": 0.9,
-        "gsph": 1.0, "gsph_hllc": 1.6, "psph": 3.0}
+        "mpm_mm_gauss0": 0.95, "mpm_a1_gauss0": 2.0, "gsph": 1.0, "gsph_hllc": 1.6, "psph": 3.0}
 
 
 def _gresho_metrics(variant: str, n: int) -> dict:
@@ -84,14 +84,18 @@ def _tree(root: Path, full: bool) -> Plan:
 def test_missing_scene_runs_are_listed_with_their_commands(tmp_path):
     plan = Plan(_runs("gresho"))
     g = gather(plan, tmp_path, full=False)
-    # VARIANTS, the Gaussian switch and the Gaussian fixed alpha
+    # VARIANTS, the Gaussian switch and the Gaussian fixed alpha, each of
+    # PySPH's classes again from PySPH's start of the switch (alpha = 0)
     n_variants = len(scenes.SCENES["gresho"].variants)
-    assert n_variants == len(scene_model.VARIANTS) + 2
+    assert n_variants == len(scene_model.VARIANTS) + 4
     assert len(g.missing) == n_variants  # the default build's: 32^2, every variant
     # a smooth scene's switches start at alpha_min, as PySPH's runs start theirs
     assert any(m.startswith("psph run configs/gresho.yaml --scheme mpm --set "
                             "mpm.switch=morris_monaghan --set mpm.switch_start=min")
                for m in g.missing)
+    # a variant that names its own start keeps it, and gets no second one
+    zero = [m for m in g.missing if "mpm.switch_start=zero" in m]
+    assert len(zero) == 2 and not any("switch_start=min" in m for m in zero)
     assert any("--scheme gsph --set gsph.riemann=hllc" in m for m in g.missing)
     assert not any("particles.n" in m for m in g.missing)  # the preset's own count
     g = gather(plan, tmp_path, full=True)  # the full build adds 64^2 and 128^2
@@ -123,7 +127,7 @@ def test_scene_study_renders_from_a_tiny_tree(tmp_path):
     assert "(`make report-full`) adds 64², 128²" in text
     glance = text[text.index("## Verdicts at a glance"):text.index("## Paper tables")]
     assert "* **Scene: Gresho–Chan vortex** — Against PySPH's quoted anchors: 1 metric(s) as " \
-        "accurate or more, 3 less accurate" in glance and "**infeasible**" in glance
+        "accurate or more, 4 less accurate" in glance and "**infeasible**" in glance
     # the section reads: the paragraph, the table, the figure, then the verdict
     sec = text[text.index("### Scene: Gresho–Chan vortex\n"):]
     assert sec.index(GRESHO.measured) < sec.index("| setting") < sec.index(

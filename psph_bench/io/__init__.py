@@ -1,5 +1,6 @@
 """Files: snapshots (SWIFT's HDF5 layout, :mod:`.snapshots`, the only module
-that imports h5py), atomic writes (:mod:`.atomic`) and the code version and
+of the suite's own runs that imports h5py; ``peers/`` reads other codes'
+HDF5 with it too), atomic writes (:mod:`.atomic`) and the code version and
 source hash that every output records (:mod:`.version`)."""
 
 from __future__ import annotations

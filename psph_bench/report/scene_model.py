@@ -80,6 +80,25 @@ MPM_MM_GAUSSIAN = Variant(
     "mpm_mm_gauss", "mpm", "MPM, Morris–Monaghan switch, Gaussian kernel at PySPH's h",
     ("mpm.switch=morris_monaghan", *PYSPH_GAUSSIAN_2D),
     short="MPM, M–M switch, Gaussian")
+#: The last difference left between the two variants above and PySPH's
+#: runs of them: where the switch starts. PySPH's GasDScheme starts alpha_i
+#: at 0, below its floor, and lets it rise to the floor over its first tau
+#: (``mpm.switch_start: zero``); the suite's smooth scenes start at the floor.
+#: Run at Gresho's and Kelvin-Helmholtz's counts beside PySPH's two classes:
+#: alpha >= 0.1 (the Morris-Monaghan switch from 0) ...
+MPM_MM_GAUSSIAN_ZERO = Variant(
+    "mpm_mm_gauss0", "mpm", "MPM, Morris–Monaghan switch from α = 0 (PySPH's start), "
+    "Gaussian kernel at PySPH's h",
+    ("mpm.switch=morris_monaghan", "mpm.switch_start=zero", *PYSPH_GAUSSIAN_2D),
+    short="MPM, M–M from 0, Gaussian", drawn=False)
+#: ... and alpha >= 1 (the same switch with a floor of 1 and room above it,
+#: mpm.alpha = 2, since PySPH's source is not capped at its alpha_max).
+MPM_A1_GAUSSIAN_ZERO = Variant(
+    "mpm_a1_gauss0", "mpm", "MPM, switch from α = 0 to a floor of 1 (PySPH's α ≥ 1), "
+    "Gaussian kernel at PySPH's h",
+    ("mpm.switch=morris_monaghan", "mpm.alpha_min=1", "mpm.alpha=2", "mpm.switch_start=zero",
+     *PYSPH_GAUSSIAN_2D),
+    short="MPM, α ≥ 1 from 0, Gaussian", drawn=False)
 #: ... and MPM as PySPH's hydrostatic box runs it (the square's, there):
 #: no artificial viscosity and no conductivity (its alpha1 = alpha2 = 0, no
 #: switch), its Gaussian at its h (kernel_factor 1.2, as for KH).
@@ -95,8 +114,8 @@ MPM_BOX_PEC = Variant(
     "PySPH's predictor–corrector",
     (*MPM_BOX.overrides, "time.integrator=pec"),
     short="MPM, α = 0, Gaussian, PySPH's integrator")
-VARIANT = {v.key: v for v in (*VARIANTS, MPM_NO_AV, MPM_GAUSSIAN, MPM_MM_GAUSSIAN, MPM_BOX,
-                              MPM_BOX_PEC)}
+VARIANT = {v.key: v for v in (*VARIANTS, MPM_NO_AV, MPM_GAUSSIAN, MPM_MM_GAUSSIAN,
+                              MPM_MM_GAUSSIAN_ZERO, MPM_A1_GAUSSIAN_ZERO, MPM_BOX, MPM_BOX_PEC)}
 #: The variant drawn for each scheme in a scene's figure.
 DEFAULTS = ("mpm", "gsph", "psph")
 

@@ -27,8 +27,12 @@ initial jump would ring meanwhile); where nothing is compressed alpha_i then
 decays to alpha_min in a few tau. A smooth start (Gresho, Kelvin--Helmholtz)
 has no jump to ring, and those few tau of alpha_max damp the very flow being
 measured (Gresho 64^2: L1(v_phi) 0.064 with it, 0.056 without), so
-``switch_start: min`` starts alpha_i at alpha_min instead; PySPH's
-``GasDScheme`` starts its alpha at zero below the floor. The update is in
+``switch_start: min`` starts alpha_i at alpha_min instead. ``switch_start:
+zero`` starts it at 0, below the floor, as PySPH 1.0b2's ``GasDScheme`` does:
+alpha_i then rises to alpha_min over its first tau and never falls below
+where it was while it is under the floor (a start for comparing with PySPH,
+not a default: it closes the gap to PySPH's Kelvin--Helmholtz growth and
+widens the gap on Gresho, docs/scenes.md). The update is in
 :func:`after_drift`. One compiled force loop serves both, the switch being a
 runtime flag like ``energy``: off, the divergence is not evaluated and the
 pair alpha is the scalar ``mpm.alpha`` (the fixed-alpha numbers, bit for
@@ -64,8 +68,9 @@ PAPER = "Price (2012) variational SPH, grad-h, AV + AC (Perea & Cordero eq. 10)"
 KAPPA = 1.0
 SWITCHES = ("none", "morris_monaghan", "cullen_dehnen")
 DISSIPATION_KERNELS = ("mean", "hbar")
-#: Where the switch's alpha_i starts: alpha_max (``mpm.alpha``) or alpha_min.
-SWITCH_STARTS = ("max", "min")
+#: Where the switch's alpha_i starts: alpha_max (``mpm.alpha``), alpha_min, or
+#: 0 (PySPH's start, below the floor).
+SWITCH_STARTS = ("max", "min", "zero")
 #: The ``mpm.`` keys this scheme owns: the values they accept (config.py
 #: checks them, and names them in its messages and in ``psph list --keys``).
 CHOICES = {"switch": SWITCHES, "dissipation_kernel": DISSIPATION_KERNELS,
@@ -129,7 +134,7 @@ def setup(cfg: dict, sim) -> Params:
         raise Infeasible(f"mpm.switch_decay = {decay:g} must be > 0")
     n = sim.n
     cd = switch == "cullen_dehnen"
-    start = alpha if c["switch_start"] == "max" else alpha_min
+    start = {"max": alpha, "min": alpha_min, "zero": 0.0}[c["switch_start"]]
     return Params(alpha, beta, alpha_u, switch, alpha_min, decay, hbar,
                   alpha_i=np.full(n, start), div=np.zeros(n),
                   compress=_UNUSED if cd else np.zeros(n), inv_tau=np.zeros(n),
@@ -361,14 +366,23 @@ def advance_alpha(alpha, compress, inv_tau, alpha_min, alpha_max, dt):
     alpha_eq = (alpha_min/tau + D alpha_max)/(1/tau + D), a convex combination
     of alpha_min and alpha_max. Unconditionally stable (any dt relaxes alpha
     monotonically toward alpha_eq, never past it); clipped to [alpha_min,
-    alpha_max] against round-off. Where 1/tau + D = 0 (c = 0 and no
-    compression) alpha is left as it is.
+    alpha_max] against round-off (:func:`_clip`). Where 1/tau + D = 0 (c = 0
+    and no compression) alpha is left as it is.
     """
     rate = inv_tau + compress
     safe = np.where(rate > 0.0, rate, 1.0)
     alpha_eq = np.where(rate > 0.0, (alpha_min * inv_tau + compress * alpha_max) / safe, alpha)
     out = alpha_eq + (alpha - alpha_eq) * np.exp(-dt * rate)
-    return np.clip(out, alpha_min, alpha_max)
+    return _clip(out, alpha, alpha_min, alpha_max)
+
+
+def _clip(out, alpha, alpha_min, alpha_max):
+    """alpha_i after a step, clipped against round-off to [alpha_min, alpha_max],
+    or, where alpha_i was below the floor (``switch_start: zero``), to
+    [alpha_i before the step, alpha_max]: both updates move it up toward the
+    floor there, never down. Above the floor this is np.clip(out, alpha_min,
+    alpha_max) exactly."""
+    return np.clip(out, np.minimum(alpha, alpha_min), alpha_max)
 
 
 def after_drift(sim, params, dt) -> None:
@@ -394,7 +408,7 @@ def advance_alpha_cd(alpha, alpha_loc, inv_tau, alpha_min, alpha_max, dt):
     target = np.maximum(alpha_loc, alpha_min)
     out = np.where(alpha_loc > alpha, alpha_loc,
                    target + (alpha - target) * np.exp(-dt * inv_tau))
-    return np.clip(out, alpha_min, alpha_max)
+    return _clip(out, alpha, alpha_min, alpha_max)
 
 
 def extra_energy(sim, params) -> float:

@@ -41,7 +41,12 @@ from psph_bench.peers.codes import (
 from psph_bench.report.gathering import path_under, summary_relpath
 from psph_bench.report.model import Extra, extra_fmt
 from psph_bench.report.plan import RunSpec
-from psph_bench.report.scene_model import MPM_MM_GAUSSIAN, neighbours_text, value_of
+from psph_bench.report.scene_model import (
+    MPM_MM_GAUSSIAN,
+    MPM_MM_GAUSSIAN_ZERO,
+    neighbours_text,
+    value_of,
+)
 from psph_bench.report.scene_peers import peer_results
 from psph_bench.report.studies.scenes import SCENES, scene_runs
 from psph_bench.report.study import Build, Study
@@ -79,11 +84,44 @@ BANDS = (
 )
 
 
-def _scene_run(band: Band) -> RunSpec:
-    """The scene's own run of MPM_MM_GAUSSIAN at the band's count."""
+def _scene_run(band: Band, variant: str = MPM_MM_GAUSSIAN.key) -> RunSpec:
+    """The scene's own run of a variant (MPM_MM_GAUSSIAN) at the band's count."""
     (spec,) = [r for r in scene_runs(SCENES[band.scene])
-               if r.side.variant == MPM_MM_GAUSSIAN.key and r.side.n == band.n]
+               if r.side.variant == variant and r.side.n == band.n]
     return spec
+
+
+def _start_values(b: Build, band: Band) -> dict[str, float | None]:
+    """The band's metric at PySPH's K for each start of the switch: from the
+    floor (the band's own K = 1.2 run) and from 0 (PySPH's, the scene's run of
+    MPM_MM_GAUSSIAN_ZERO); None where that run has no value."""
+    out = {}
+    for start, key in (("from the floor", MPM_MM_GAUSSIAN.key),
+                       ("from α = 0 (PySPH's start)", MPM_MM_GAUSSIAN_ZERO.key)):
+        e = b.g.entries.get(_scene_run(band, key).id)  # absent outside the full build
+        s = e.summary if e else None
+        out[start] = value_of((s.get("metrics") or {}).get(band.metric)) if s else None
+    return out
+
+
+def starts_note(b: Build) -> str:
+    """Which start of the switch meets issue #15's bar on each band: the
+    question "MPM with its best switch setting" asks of both scenes at once."""
+    per = {band.title: _start_values(b, band) for band in BANDS}
+    parts, both = [], []
+    for start in next(iter(per.values())):
+        got = [(band, per[band.title][start]) for band in BANDS]
+        if any(v is None for _, v in got):
+            return ""
+        parts.append(f"{start}: " + ", ".join(
+            f"{band.title} {extra_fmt(v)} {'meets' if _meets(band, v) else 'misses'} "
+            f"{band.asked_text}" for band, v in got))
+        if all(_meets(band, v) for band, v in got):
+            both.append(start)
+    return ("MPM's Morris–Monaghan switch with PySPH's Gaussian at its h, started two ways: "
+            + "; ".join(parts) + ". " +
+            (f"The setting that meets both bars: {', '.join(both)}." if both else
+             "No one start meets both bars."))
 
 
 def study_runs() -> list[RunSpec]:
@@ -231,11 +269,14 @@ def fig_band(band: Band, df: pd.DataFrame) -> Figure:
 
 def build(b: Build) -> None:
     done = peer_results(b.g.root)
+    starts = starts_note(b)
     for band in BANDS:
         df = frame(b, band, done)
         if df is None:
             continue
         notes, verdict = notes_and_verdict(band, df)
+        if starts:
+            notes.append(starts)
         name = f"fig_h_{band.scene}.png"
         b.figure(name, fig_band(band, df),
                  f"{band.title}, {band.label} against the smoothing length near PySPH's own: "

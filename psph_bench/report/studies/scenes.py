@@ -31,10 +31,12 @@ from psph_bench.report.plan import NO_RESULT, RunSpec
 from psph_bench.report.scene_ladder import build_ladder
 from psph_bench.report.scene_model import (
     DEFAULTS,
+    MPM_A1_GAUSSIAN_ZERO,
     MPM_BOX,
     MPM_BOX_PEC,
     MPM_GAUSSIAN,
     MPM_MM_GAUSSIAN,
+    MPM_MM_GAUSSIAN_ZERO,
     MPM_NO_AV,
     VARIANT,
     VERDICT_WORDS,
@@ -68,15 +70,20 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
          Metric("max_vr", "max |v_r|")),
         default_n=1024, full_n=(4096,),
         switch_start="min",
-        extra_variants=(MPM_MM_GAUSSIAN, MPM_GAUSSIAN),
+        extra_variants=(MPM_MM_GAUSSIAN, MPM_GAUSSIAN, MPM_MM_GAUSSIAN_ZERO,
+                        MPM_A1_GAUSSIAN_ZERO),
         anchors=(
-            Anchor("PySPH MPM (α ≥ 1)", ("mpm", "mpm_gauss"), 1024, {"l1_vphi": 0.167},
+            Anchor("PySPH MPM (α ≥ 1)", ("mpm", "mpm_gauss", "mpm_a1_gauss0"),
+                   1024, {"l1_vphi": 0.167},
                    peer="gresho/mpm_32"),
-            Anchor("PySPH MPM (α ≥ 1)", ("mpm", "mpm_gauss"), 4096, {"l1_vphi": 0.118},
+            Anchor("PySPH MPM (α ≥ 1)", ("mpm", "mpm_gauss", "mpm_a1_gauss0"),
+                   4096, {"l1_vphi": 0.118},
                    peer="gresho/mpm_64"),
-            Anchor("PySPH MPM (α ≥ 1)", ("mpm", "mpm_gauss"), 16384, {"l1_vphi": 0.074},
+            Anchor("PySPH MPM (α ≥ 1)", ("mpm", "mpm_gauss", "mpm_a1_gauss0"),
+                   16384, {"l1_vphi": 0.074},
                    peer="gresho/mpm_128"),
-            Anchor("PySPH MPM (α ≥ 0.1)", ("mpm_mm", "mpm_cd", "mpm_mm_gauss"), 4096,
+            Anchor("PySPH MPM (α ≥ 0.1)",
+                   ("mpm_mm", "mpm_cd", "mpm_mm_gauss", "mpm_mm_gauss0"), 4096,
                    {"l1_vphi": 0.049}, peer="gresho/mpm_a0.1_64"),
             Anchor("PySPH GSPH", ("gsph", "gsph_hllc"), 1024, {"l1_vphi": 0.144},
                    peer="gresho/gsph_32"),
@@ -171,11 +178,14 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
          Metric("growth_rate_ratio", "rate / linear theory", "closer", 1.0)),
         default_n=1024, full_n=(10000,),
         switch_start="min",
-        extra_variants=(MPM_MM_GAUSSIAN, MPM_GAUSSIAN),
+        extra_variants=(MPM_MM_GAUSSIAN, MPM_GAUSSIAN, MPM_MM_GAUSSIAN_ZERO,
+                        MPM_A1_GAUSSIAN_ZERO),
         anchors=(
-            Anchor("PySPH MPM (α ≥ 1)", ("mpm", "mpm_gauss"), 10000, {"growth_rate": 0.40},
+            Anchor("PySPH MPM (α ≥ 1)", ("mpm", "mpm_gauss", "mpm_a1_gauss0"),
+                   10000, {"growth_rate": 0.40},
                    peer="kh/mpm_nx100"),
-            Anchor("PySPH MPM (α ≥ 0.1)", ("mpm_mm", "mpm_cd", "mpm_mm_gauss"), 10000,
+            Anchor("PySPH MPM (α ≥ 0.1)",
+                   ("mpm_mm", "mpm_cd", "mpm_mm_gauss", "mpm_mm_gauss0"), 10000,
                    {"growth_rate": 2.08}, peer="kh/mpm_a0.1_nx100"),
         ),
         peers=(PeerRow("kh/mpm_nx100", "PySPH MPM (α ≥ 1), 100², make peers"),
@@ -290,9 +300,11 @@ def scene_runs(sc: Scene) -> list[RunSpec]:
             sets += (f"run.max_wall_s={FULL_WALL_S}",)
         for v in sc.variants:
             # Only a start other than the config's default (max) is spelt out:
-            # naming the default would re-key runs that already use it.
+            # naming the default would re-key runs that already use it. A
+            # variant that names its own start keeps it.
             start = (f"mpm.switch_start={sc.switch_start}",) if (
                 sc.switch_start != "max" and any(o.startswith("mpm.switch=") for o in v.overrides)
+                and not any(o.startswith("mpm.switch_start=") for o in v.overrides)
             ) else ()
             out.append(RunSpec(f"scene_{sc.name}_{v.key}_{n}", sc.config, v.scheme,
                                sets + v.overrides + start, label=v.label,
