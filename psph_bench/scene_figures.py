@@ -280,8 +280,14 @@ def fig_ladder(points: dict, ladder, title: str, ylabel: str) -> Figure:
     its values measured here ("pysph_run") filled black and dotted."""
     from matplotlib.ticker import LogLocator, NullFormatter, StrMethodFormatter
 
+    # The legend goes below the axes, in two columns while every label fits
+    # half the width, else one (a long variant label in two columns ran off
+    # both edges); the figure grows by its rows, so the axes keep their size.
+    labels = [lab for lab, (_, pts) in points.items() if pts]
+    ncol = 2 if max(map(len, labels), default=0) <= 48 else 1
+    rows = -(-len(labels) // ncol)
     with style():
-        fig, ax = plt.subplots(figsize=(6.8, 5.8))
+        fig, ax = plt.subplots(figsize=(6.8, 4.0 + 0.19 * rows))
         # The suite's series and PySPH's each take the next marker of their
         # own cycle, so no two series of a figure share one.
         markers = {"suite": ("o", "s", "D", "^", "v", "P", "X", "*", "h", "d"),
@@ -327,7 +333,7 @@ def fig_ladder(points: dict, ladder, title: str, ylabel: str) -> Figure:
         if ax.lines:
             # Below the axes: inside, it hid the top curve's finest point, and
             # beside them it left the axes a third of the figure's width.
-            ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2,
+            ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=ncol,
                       frameon=False)
     return fig
 

@@ -107,3 +107,30 @@ def test_without_pysphs_runs_the_table_says_so(tmp_path):
     text = files["REPORT.md"].decode()
     assert "L1 v_φ 0.047 meets the ≤ 0.049 asked." in text
     assert "on both sides of the ≤ 0.049 asked" in text
+
+
+@pytest.mark.parametrize("kh_floor, both", [
+    (2.1, "The setting that meets both bars: from the floor."),
+    (2.06, "No one start meets both bars."),
+])
+def test_the_two_starts_of_the_switch_are_judged_on_both_bars(tmp_path, monkeypatch, kh_floor,
+                                                              both):
+    # Issue #15's "best switch setting" is one setting for both scenes: the
+    # note puts the floor start (the band's K = 1.2 run) and PySPH's start
+    # from 0 (the scene's MPM_MM_GAUSSIAN_ZERO run) against both bars at once.
+    monkeypatch.setitem(KH, 1.2, kh_floor)
+    root = tmp_path / "results"
+    plan = _tree(root)
+    zero = {"gresho": {"l1_vphi": 0.0504}, "kelvin_helmholtz": {"growth_rate": 2.109}}
+    extra = []
+    for band in pysph_h.BANDS:
+        spec = pysph_h._scene_run(band, scene_model.MPM_MM_GAUSSIAN_ZERO.key)
+        assert "mpm.switch_start=zero" in spec.overrides
+        _write(spec, root, zero[band.scene])
+        extra.append(spec)
+    files, _ = render(gather(Plan((*plan.runs, *extra)), root, full=True))
+    text = files["REPORT.md"].decode()
+    note = (f"from the floor: Gresho 64² 0.047 meets ≤ 0.049, Kelvin–Helmholtz 100² {kh_floor:g} "
+            f"{'meets' if kh_floor >= 2.08 else 'misses'} ≥ 2.08; from α = 0 (PySPH's start): "
+            "Gresho 64² 0.0504 misses ≤ 0.049, Kelvin–Helmholtz 100² 2.109 meets ≥ 2.08. " + both)
+    assert text.count(note) == 2  # in both bands' notes

@@ -91,32 +91,35 @@ def _scene_run(band: Band, variant: str = MPM_MM_GAUSSIAN.key) -> RunSpec:
     return spec
 
 
-def _start_values(b: Build, band: Band) -> dict[str, float | None]:
-    """The band's metric at PySPH's K for each start of the switch: from the
-    floor (the band's own K = 1.2 run) and from 0 (PySPH's, the scene's run of
-    MPM_MM_GAUSSIAN_ZERO); None where that run has no value."""
-    out = {}
-    for start, key in (("from the floor", MPM_MM_GAUSSIAN.key),
-                       ("from α = 0 (PySPH's start)", MPM_MM_GAUSSIAN_ZERO.key)):
-        e = b.g.entries.get(_scene_run(band, key).id)  # absent outside the full build
-        s = e.summary if e else None
-        out[start] = value_of((s.get("metrics") or {}).get(band.metric)) if s else None
-    return out
+def _zero_start_value(b: Build, band: Band) -> float | None:
+    """The band's metric from PySPH's start of the switch (alpha_i from 0):
+    the scene's run of MPM_MM_GAUSSIAN_ZERO at the band's count, at PySPH's K."""
+    e = b.g.entries.get(_scene_run(band, MPM_MM_GAUSSIAN_ZERO.key).id)
+    s = e.summary if e else None  # absent outside the full build
+    return value_of((s.get("metrics") or {}).get(band.metric)) if s else None
 
 
-def starts_note(b: Build) -> str:
-    """Which start of the switch meets issue #15's bar on each band: the
-    question "MPM with its best switch setting" asks of both scenes at once."""
-    per = {band.title: _start_values(b, band) for band in BANDS}
+def starts_note(b: Build, frames: dict[str, pd.DataFrame]) -> str:
+    """Which start of the switch meets issue #15's bar on each band, at PySPH's
+    K: from the floor (the band's K = 1.2 run) and from 0 (PySPH's start).
+    "MPM with its best switch setting" asks one setting of both scenes."""
+    per = {}
+    for band in BANDS:
+        df = frames.get(band.scene)
+        floor = (value_of(df.loc[df["K"] == PYSPH_KERNEL_FACTOR,
+                                 f"suite Gaussian {band.label}"].iloc[0])
+                 if df is not None else None)
+        per[band] = {"from the floor": floor,
+                     "from α = 0 (PySPH's start)": _zero_start_value(b, band)}
+    if any(v is None for vals in per.values() for v in vals.values()):
+        return ""
     parts, both = [], []
-    for start in next(iter(per.values())):
-        got = [(band, per[band.title][start]) for band in BANDS]
-        if any(v is None for _, v in got):
-            return ""
+    for start in ("from the floor", "from α = 0 (PySPH's start)"):
         parts.append(f"{start}: " + ", ".join(
-            f"{band.title} {extra_fmt(v)} {'meets' if _meets(band, v) else 'misses'} "
-            f"{band.asked_text}" for band, v in got))
-        if all(_meets(band, v) for band, v in got):
+            f"{band.title} {extra_fmt(vals[start])} "
+            f"{'meets' if _meets(band, vals[start]) else 'misses'} {band.asked_text}"
+            for band, vals in per.items()))
+        if all(_meets(band, vals[start]) for band, vals in per.items()):
             both.append(start)
     return ("MPM's Morris–Monaghan switch with PySPH's Gaussian at its h, started two ways: "
             + "; ".join(parts) + ". " +
@@ -269,9 +272,10 @@ def fig_band(band: Band, df: pd.DataFrame) -> Figure:
 
 def build(b: Build) -> None:
     done = peer_results(b.g.root)
-    starts = starts_note(b)
+    frames = {band.scene: frame(b, band, done) for band in BANDS}
+    starts = starts_note(b, frames)
     for band in BANDS:
-        df = frame(b, band, done)
+        df = frames[band.scene]
         if df is None:
             continue
         notes, verdict = notes_and_verdict(band, df)
