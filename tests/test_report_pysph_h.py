@@ -133,4 +133,6 @@ def test_the_two_starts_of_the_switch_are_judged_on_both_bars(tmp_path, monkeypa
     note = (f"from the floor: Gresho 64² 0.047 meets ≤ 0.049, Kelvin–Helmholtz 100² {kh_floor:g} "
             f"{'meets' if kh_floor >= 2.08 else 'misses'} ≥ 2.08; from α = 0 (PySPH's start): "
             "Gresho 64² 0.0504 misses ≤ 0.049, Kelvin–Helmholtz 100² 2.109 meets ≥ 2.08. " + both)
-    assert text.count(note) == 2  # in both bands' notes
+    assert text.count(note) == 3  # in both bands' notes, and once at a glance
+    glance = text[text.index("## Verdicts at a glance"):text.index("## Paper tables")]
+    assert glance.count(note) == 1

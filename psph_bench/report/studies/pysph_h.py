@@ -281,6 +281,8 @@ def build(b: Build) -> None:
         notes, verdict = notes_and_verdict(band, df)
         if starts:
             notes.append(starts)
+            if band is BANDS[-1]:  # at a glance once, after both bands' own verdicts
+                verdict = f"{verdict} {starts}".strip()
         name = f"fig_h_{band.scene}.png"
         b.figure(name, fig_band(band, df),
                  f"{band.title}, {band.label} against the smoothing length near PySPH's own: "
