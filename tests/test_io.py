@@ -267,3 +267,28 @@ def test_snapshot_says_its_units_are_code_units(tmp_path):
         assert note == io.UNITS_NOTE and "code units" in note and "to_value" in note
         assert set(f["Units"].attrs) == set(f["InternalCodeUnits"].attrs)  # nothing extra
     assert "code units" in io.snapshots.__doc__ and "to_value()" in io.snapshots.__doc__
+
+
+@pytest.mark.xfail(strict=True, reason="known bug, fixed at the next rebuild: git_info runs "
+                   "`git -C psph_bench status -- psph_bench configs`, whose pathspecs are read "
+                   "relative to psph_bench/ and match nothing, so -dirty never appears (the "
+                   "code version's .src<hash> still names the source); io/version.py is hashed, "
+                   "so the fix re-keys every run")
+def test_an_edited_solver_file_marks_the_code_version_dirty(tmp_path, monkeypatch):
+    import subprocess
+
+    from psph_bench.io import version
+
+    repo = tmp_path / "repo"
+    (repo / "psph_bench").mkdir(parents=True)
+    (repo / "configs").mkdir()
+    (repo / "psph_bench" / "eos.py").write_text("x = 1\n")
+    (repo / "configs" / "defaults.yaml").write_text("a: 1\n")
+    git = ["git", "-C", str(repo), "-c", "user.name=t", "-c", "user.email=t@t"]
+    subprocess.run([*git, "init", "-q"], check=True)
+    subprocess.run([*git, "add", "."], check=True)
+    subprocess.run([*git, "commit", "-q", "-m", "c"], check=True)
+    monkeypatch.setattr(version, "_PACKAGE_DIR", repo / "psph_bench")
+    assert version.git_info.__wrapped__()["dirty"] == "0"
+    (repo / "psph_bench" / "eos.py").write_text("x = 2\n")
+    assert version.git_info.__wrapped__()["dirty"] == "1"
