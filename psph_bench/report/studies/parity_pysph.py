@@ -282,7 +282,6 @@ def extra_peer_throughput_2d(g: Gathered) -> Extra:
                           + "; ".join(glance) + "."))
 
 
-
 def build(b: Build) -> None:
     b.extra(extra_parity(b.g, b.paper))
     b.extra(extra_peer_throughput(b.g))

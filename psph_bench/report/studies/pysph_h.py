@@ -99,6 +99,10 @@ def _zero_start_value(b: Build, band: Band) -> float | None:
     return value_of((s.get("metrics") or {}).get(band.metric)) if s else None
 
 
+#: The two starts of the switch the note compares, as it names them.
+FROM_FLOOR, FROM_ZERO = "from the floor", "from α = 0 (PySPH's start)"
+
+
 def starts_note(b: Build, frames: dict[str, pd.DataFrame]) -> str:
     """Which start of the switch meets issue #15's bar on each band, at PySPH's
     K: from the floor (the band's K = 1.2 run) and from 0 (PySPH's start).
@@ -109,12 +113,11 @@ def starts_note(b: Build, frames: dict[str, pd.DataFrame]) -> str:
         floor = (value_of(df.loc[df["K"] == PYSPH_KERNEL_FACTOR,
                                  f"suite Gaussian {band.label}"].iloc[0])
                  if df is not None else None)
-        per[band] = {"from the floor": floor,
-                     "from α = 0 (PySPH's start)": _zero_start_value(b, band)}
+        per[band] = {FROM_FLOOR: floor, FROM_ZERO: _zero_start_value(b, band)}
     if any(v is None for vals in per.values() for v in vals.values()):
         return ""
     parts, both = [], []
-    for start in ("from the floor", "from α = 0 (PySPH's start)"):
+    for start in (FROM_FLOOR, FROM_ZERO):
         parts.append(f"{start}: " + ", ".join(
             f"{band.title} {extra_fmt(vals[start])} "
             f"{'meets' if _meets(band, vals[start]) else 'misses'} {band.asked_text}"
