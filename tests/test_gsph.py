@@ -44,7 +44,7 @@ def test_v2_is_the_gaussian_integral_of_the_interpolated_volume(v2):
             return ((a * s + b) * s + c) * s + d
 
     expect = _gauss_mean(lambda s: V(s) ** 2, hG / 2.0)
-    got = gsph._v2.py_func(v2, hG, VL, VR, VpL, VpR, r)
+    got = gsph.v2_integral.py_func(v2, hG, VL, VR, VpL, VpR, r)
     assert got == pytest.approx(expect, rel=1e-9)
 
 
@@ -109,7 +109,7 @@ def test_pair_terms_reach_both_particles_and_conserve(dim, n_side, ngb, opts):
     inputs = st["last_inputs"]
     flux = np.zeros((nl.nbr.size, 3))
     _blocks, acc, sig = inputs[-3:]
-    gsph._pair_pass(*inputs[:-2], acc.copy(), sig.copy(), flux, np.empty((0, 6)),
+    gsph.pair_pass(*inputs[:-2], acc.copy(), sig.copy(), flux, np.empty((0, 6)),
                     np.zeros((sim.n, 5), dtype=np.int64))
     m, v, e, H = sim.me, sim.ve, sim.ee, sim.He
     kk = sim.params.kk
@@ -122,7 +122,7 @@ def test_pair_terms_reach_both_particles_and_conserve(dim, n_side, ngb, opts):
             rij = nl.r[k]
             if rij <= 0.0 or rij >= kk * max(H[i], H[j]):
                 continue
-            if gsph._owner(i, j, k, nl.dx, dim):
+            if gsph.owner(i, j, k, nl.dx, dim):
                 kp, s = k, -1.0
             else:
                 row = range(nl.start[j], nl.start[j + 1])

@@ -269,11 +269,6 @@ def test_snapshot_says_its_units_are_code_units(tmp_path):
     assert "code units" in io.snapshots.__doc__ and "to_value()" in io.snapshots.__doc__
 
 
-@pytest.mark.xfail(strict=True, reason="known bug, fixed at the next rebuild: git_info runs "
-                   "`git -C psph_bench status -- psph_bench configs`, whose pathspecs are read "
-                   "relative to psph_bench/ and match nothing, so -dirty never appears (the "
-                   "code version's .src<hash> still names the source); io/version.py is hashed, "
-                   "so the fix re-keys every run")
 def test_an_edited_solver_file_marks_the_code_version_dirty(tmp_path, monkeypatch):
     import subprocess
 

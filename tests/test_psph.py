@@ -195,7 +195,7 @@ def test_literal_force_is_minus_the_gradient_of_its_potential():
     def e_pot(x):
         nl = neighbours.build(x, H, 1.0, sim.box_lo, sim.box_hi, sim.periodic)
         out = np.empty(len(x))
-        psph._literal_potential(nl.start, nl.nbr, nl.r, H, len(x), prm.K * psph.LITERAL_PREFACTOR,
+        psph.literal_potential(nl.start, nl.nbr, nl.r, H, len(x), prm.K * psph.LITERAL_PREFACTOR,
                                 prm.core_q, prm.b_q, prm.B, out)
         return out.sum()
 
@@ -335,7 +335,7 @@ def test_safe_fraction_matches_the_full_support_check():
     seen = set()
     for scale in (0.0, 0.05, 0.2, 0.5, 1.0, 2.0):
         dxo = scale * np.sqrt(box.prod() / n) * rng.standard_normal((n, 2))
-        lam = psph._safe_fraction(x, dxo, H, core, np.zeros(2), box, (True, True))
+        lam = psph.safe_fraction(x, dxo, H, core, np.zeros(2), box, (True, True))
         assert lam == reference(dxo)
         seen.add(lam)
     assert len(seen) >= 2  # both outcomes exercised

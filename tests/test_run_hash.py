@@ -51,9 +51,14 @@ psph_bench/lattice.py
 psph_bench/neighbours.py
 psph_bench/runner.py
 psph_bench/schemes/__init__.py
-psph_bench/schemes/gsph.py
+psph_bench/schemes/gsph/__init__.py
+psph_bench/schemes/gsph/gradients.py
+psph_bench/schemes/gsph/pairs.py
 psph_bench/schemes/mpm.py
-psph_bench/schemes/psph.py
+psph_bench/schemes/psph/__init__.py
+psph_bench/schemes/psph/control.py
+psph_bench/schemes/psph/loops.py
+psph_bench/schemes/psph/potential.py
 psph_bench/solver.py
 psph_bench/viscosity.py
 configs/defaults.yaml

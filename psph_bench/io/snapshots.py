@@ -1,4 +1,5 @@
-"""Snapshots: the only module of psph-bench that imports h5py.
+"""Snapshots: the suite's own HDF5 reading and writing, through h5py (the peers
+readers in ``psph_bench.peers`` read other codes' files with it too).
 
 Snapshots follow SWIFT's HDF5 layout (docs/outputs.md, "Snapshots")
 closely enough that ``swiftsimio.load(path)`` opens every snapshot the suite

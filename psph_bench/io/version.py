@@ -58,7 +58,10 @@ def git_info() -> dict[str, str] | None:
         return None
     # Dirty means the code or configs differ from the commit; regenerated
     # results/ (which a report run rewrites) do not make the code dirty.
-    status = _git("status", "--porcelain", "--untracked-files=no", "--", "psph_bench", "configs")
+    # ':(top)' roots the pathspecs at the work tree: git -C runs in
+    # psph_bench/, where a plain "psph_bench" would match nothing.
+    status = _git("status", "--porcelain", "--untracked-files=no", "--",
+                  ":(top)psph_bench", ":(top)configs")
     return {
         "rev": rev,
         "dirty": "1" if status else "0",  # unknown status counts as clean
