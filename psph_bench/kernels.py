@@ -180,8 +180,9 @@ def _gauss_both(q, dim):
 @njit(cache=True, inline="always")
 def w_dw_q(q, dim, kid):
     """``(w_q(q), dw_q(q))`` together, for the loops that need both at one q
-    (the density sums). Bit for bit the two separate calls; the Gaussian
-    pays one exp instead of two (its density pass was 40 % exp calls)."""
+    (the density sums). Bit for bit the two separate calls. It was meant to
+    spare the Gaussian's second exp; measured (docs/scenes.md, "Speed
+    beside PySPH in 2D"), it changed nothing: the compiler already shared it."""
     if kid == GAUSSIAN:
         if q >= 1.0:
             return 0.0, 0.0

@@ -393,7 +393,7 @@ def test_candidate_sort_orders_by_key(nk, runs):
     want_k, want_q = key0[o], qv0[o]
     key = np.full(nk + 3, -1, np.int64)
     qv = np.full(nk + 3, -1, np.int64)
-    nbs._sort_candidates(nk, key0.copy(), qv0.copy(), key, qv, np.empty(nk + 1, np.int64))
+    nbs.cells._sort_candidates(nk, key0.copy(), qv0.copy(), key, qv, np.empty(nk + 1, np.int64))
     assert np.array_equal(key[:nk], want_k) and np.array_equal(qv[:nk], want_q)
     assert np.all(key[nk:] == -1)  # nothing written past nk
 

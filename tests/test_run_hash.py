@@ -48,7 +48,12 @@ psph_bench/io/version.py
 psph_bench/io/yaml_reader.py
 psph_bench/kernels.py
 psph_bench/lattice.py
-psph_bench/neighbours.py
+psph_bench/neighbours/__init__.py
+psph_bench/neighbours/brute.py
+psph_bench/neighbours/cells.py
+psph_bench/neighbours/csr.py
+psph_bench/neighbours/reuse.py
+psph_bench/neighbours/sweep1d.py
 psph_bench/runner.py
 psph_bench/schemes/__init__.py
 psph_bench/schemes/gsph/__init__.py
