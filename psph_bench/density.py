@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from numba import njit, prange
 
-from psph_bench.kernels import V_D, hpow, w_dw_q, w_q
+from psph_bench.kernels import V_D, dw_q, hpow, w_q
 
 
 def eta_for_neighbours(n_ngb: float, dim: int) -> float:
@@ -37,9 +37,9 @@ def _sums(i, H, m, start, nbr, r, dim, kid):
         if q < 1.0:
             inside += 1
             mj = m[nbr[k]]
-            w, dw = w_dw_q(q, dim, kid)
+            w = w_q(q, dim, kid)
             sw += mj * w
-            sd += mj * (dim * w + q * dw)
+            sd += mj * (dim * w + q * dw_q(q, dim, kid))
     iHd = 1.0 / hpow(H, dim)
     return sw * iHd, -sd * iHd * iH, inside
 

@@ -169,27 +169,6 @@ def dw_q(q, dim, kid):
     return _CS_NORM_3D * g
 
 
-@njit(cache=True)
-def _gauss_both(q, dim):
-    """(sigma_d f(q), sigma_d f'(q)) of the Gaussian from one exp: the same
-    arithmetic as two calls of ``_gauss``, so bit for bit their values."""
-    w = _gauss(q, dim, False)
-    return w, -18.0 * q * w
-
-
-@njit(cache=True, inline="always")
-def w_dw_q(q, dim, kid):
-    """``(w_q(q), dw_q(q))`` together, for the loops that need both at one q
-    (the density sums). Bit for bit the two separate calls. It was meant to
-    spare the Gaussian's second exp; measured (docs/scenes.md, "Speed
-    beside PySPH in 2D"), it changed nothing: the compiler already shared it."""
-    if kid == GAUSSIAN:
-        if q >= 1.0:
-            return 0.0, 0.0
-        return _gauss_both(q, dim)
-    return w_q(q, dim, kid), dw_q(q, dim, kid)
-
-
 @njit(cache=True, inline="always")
 def dWdH(q, H, dim, kid):
     """Partial derivative of W(r, H) with respect to H at fixed r.

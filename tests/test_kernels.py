@@ -278,15 +278,3 @@ def test_gaussian_lattice_bias_is_negligible():
     bias_g = K.lattice_bias(1, 7.2, K.GAUSSIAN)
     assert abs(bias_g) < 2e-5
     assert abs(bias_g) < 0.05 * K.lattice_bias(1, 6.0, K.WENDLAND_C4)
-
-
-@pytest.mark.parametrize("kernel", sorted(K.KERNEL_IDS))
-@pytest.mark.parametrize("dim", [1, 2, 3])
-def test_w_dw_q_is_bit_for_bit_the_two_separate_calls(kernel, dim):
-    # The density sums take both from one call (the Gaussian then pays one
-    # exp); the runs' numbers must not move by a bit for it.
-    kid = K.KERNEL_IDS[kernel]
-    for q in np.concatenate([np.linspace(0.0, 1.2, 241), np.random.default_rng(3).random(200)]):
-        w, dw = K.w_dw_q(float(q), dim, kid)
-        assert w == K.w_q(float(q), dim, kid)
-        assert dw == K.dw_q(float(q), dim, kid)
