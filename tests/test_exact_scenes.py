@@ -196,6 +196,15 @@ def test_kh_thin_incompressible_layers_give_the_vortex_sheet_rate():
     assert 2 * s[1] - s[0] == pytest.approx(classic, rel=1.5e-2)
 
 
+def test_kh_growth_rate_is_the_same_bits_every_time():
+    # The run summaries hold it, so a rebuild must reproduce it exactly.
+    # ARPACK's default start vector is random and its seed advances with
+    # every call, so repeated uncached calls in one process are the test.
+    solve = kh.linear_growth_rate.__wrapped__
+    for n in (128, 256):
+        assert len({solve(n) for _ in range(20)}) == 1
+
+
 # ---------------------------------------------------------------- the square
 
 

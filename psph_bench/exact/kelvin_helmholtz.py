@@ -124,7 +124,10 @@ def linear_growth_rate(n: int = 256, *, a: float = 0.8, rho1=1.0, rho2=2.0, U1=0
     while m < n:  # follow the eigenvalue up the grid, doubling
         m = min(2 * m, n)
         # k=2: the two layers give a nearly degenerate pair (even and odd).
+        # A fixed start vector: ARPACK's default is random, which made the
+        # answer's last bits differ from process to process.
+        v0 = np.random.default_rng(0).standard_normal(3 * m).astype(complex)
         w = eigs(_operator(m, a, k, P0, gamma, layers), k=2, sigma=sigma,
-                 return_eigenvectors=False, tol=1e-12)
+                 return_eigenvectors=False, tol=1e-12, v0=v0)
         sigma = complex(w[np.argmax(w.real)])
     return sigma
