@@ -216,7 +216,16 @@ def environment() -> dict:
             cpu = names[0]
     except OSError:
         pass
-    out = {"cpu": cpu, "python": platform.python_version()}
+    # The instruction set numba compiles for: two machines both named "AMD EPYC"
+    # may be Zen 3 or Zen 5, which moves the rates and (through the vector
+    # instructions chosen) a run's last bits (docs/builds.md).
+    try:
+        import llvmlite.binding as llvm
+
+        llvm_cpu = llvm.get_host_cpu_name()
+    except Exception:  # no llvmlite, or a build without the binding: leave it out
+        llvm_cpu = None
+    out = {"cpu": cpu, "llvm_cpu": llvm_cpu, "python": platform.python_version()}
     for pkg in ("numpy", "numba", "llvmlite"):
         try:
             out[pkg] = version(pkg)

@@ -15,6 +15,9 @@ def test_environment_names_the_cpu_and_the_libraries():
     import numpy
 
     assert env["numpy"] == numpy.__version__ and env["numba"] == numba.__version__
+    import llvmlite.binding as llvm
+
+    assert env["llvm_cpu"] == llvm.get_host_cpu_name()  # the target numba compiles for
 
 
 def test_throughput_note_names_the_machine(tmp_path):
