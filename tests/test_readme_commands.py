@@ -194,9 +194,26 @@ def test_the_readme_commands_run_as_printed(scratch):
     for ln in lines:
         for target in re.findall(r"--(?:plot|out) (\S+)", ln):
             assert (scratch / target).is_file(), f"{ln!r} wrote no {target}"
+    # every command writes under the one results root of the directory it runs in
+    # (psph sweep once kept the repository's, while psph run and report used ./results)
     assert (scratch / "results" / "runs").is_dir()
+    assert list((scratch / "results" / "sweeps").glob("*/index.csv"))
+
+
+#: What the README's set-up line ``make report`` runs (the Makefile's recipe, checked
+#: below), so the slow commands find the runs a reader's `psph report` would find.
+MAKE_REPORT = "psph report --run-missing"
+
+
+def test_make_report_runs_what_the_slow_test_runs_first():
+    recipe = (REPO / "Makefile").read_text().split("\nreport:", 1)[1].split("\n\n", 1)[0]
+    assert f"$(BIN)/{MAKE_REPORT}\n" in recipe + "\n"
 
 
 @pytest.mark.slow
 def test_the_readme_slow_commands_run_as_printed(scratch):
-    _check(_run_in_shell(_lines_to_run(slow=True), scratch), scratch)
+    """After the set-up's `make report` (run here into the scratch root), Table 1's
+    sweep finds every run done and `psph report` renders from the runs on disk."""
+    result = _run_in_shell([MAKE_REPORT, *_lines_to_run(slow=True)], scratch)
+    _check(result, scratch)
+    assert (scratch / "results" / "REPORT.md").is_file()

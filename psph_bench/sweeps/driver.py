@@ -24,7 +24,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from psph_bench.config import REPO_ROOT, ConfigError
+from psph_bench.config import ConfigError
 from psph_bench.resources import check_memory
 from psph_bench.sweeps.execute import Executor, RunTask, check_workers
 from psph_bench.sweeps.expand import Point, expand, make_point, set_run_dirs
@@ -105,8 +105,15 @@ def _refine_round(state: SweepState, sweep: Sweep, registry: set[str],
 
 
 def _results_path(root: str | Path | None) -> Path:
-    """The results root as given (default: the repository's ``results/``), not created."""
-    return Path(root) if root is not None else REPO_ROOT / "results"
+    """The results root as given, not created; without one the same default as
+    ``psph run`` and ``psph report`` (:func:`runner.default_results_root`: the
+    repository's ``results/`` inside the repository, ``./results`` outside it).
+    The sweep kept the repository's ``results/`` from anywhere after the other
+    commands had moved on, so a sweep run outside the repository wrote where
+    ``psph report`` run beside it did not look."""
+    from psph_bench.runner import default_results_root
+
+    return Path(root) if root is not None else default_results_root()
 
 
 def _failures(state: SweepState, root: Path, quiet: bool) -> dict[str, str]:
@@ -134,7 +141,7 @@ def run_sweep(config: str | Path | None, neighbours: str | None = None,
     config, neighbours, schemes, overrides : as :func:`~.schema.load_sweep`
     workers : local worker processes (default: one per core)
     scheduler : a Dask scheduler address (then no local pool)
-    root : the results root (default: the repository's ``results/``); created
+    root : the results root (default: :func:`runner.default_results_root`); created
         only once the sweep is valid
     quiet : no progress output
 
