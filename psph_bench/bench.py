@@ -218,14 +218,12 @@ def environment() -> dict:
         pass
     # The instruction set numba compiles for: two machines both named "AMD EPYC"
     # may be Zen 3 or Zen 5, which moves the rates and (through the vector
-    # instructions chosen) a run's last bits (docs/builds.md).
-    try:
-        import llvmlite.binding as llvm
+    # instructions chosen) a run's last bits (docs/builds.md). llvmlite comes
+    # with numba, so it is always there.
+    import llvmlite.binding as llvm
 
-        llvm_cpu = llvm.get_host_cpu_name()
-    except Exception:  # no llvmlite, or a build without the binding: leave it out
-        llvm_cpu = None
-    out = {"cpu": cpu, "llvm_cpu": llvm_cpu, "python": platform.python_version()}
+    out = {"cpu": cpu, "llvm_cpu": llvm.get_host_cpu_name(),
+           "python": platform.python_version()}
     for pkg in ("numpy", "numba", "llvmlite"):
         try:
             out[pkg] = version(pkg)

@@ -4,15 +4,16 @@ The brief asks that every command the README shows works as printed after
 ``make test``. These tests read the README itself, so a command added to it
 is checked without touching this file:
 
-* every ``psph`` command it shows, in a code block or inline, is parsed by the
-  real command line (click's parser: the subcommand, each option and each
-  value's type), so a renamed option or subcommand fails here;
+* every ``psph`` command in a code block is parsed by the real command line
+  (click's parser: the subcommand, each option and each value's type), and
+  every inline ``psph <subcommand> --option`` reference names a subcommand and
+  options that exist, so a renamed option or subcommand fails here;
 * the code blocks' commands then run as printed, through the installed
   ``psph`` script in a shell, from a scratch directory that holds a copy of
   ``configs/`` and ``tests/data/`` (relative paths resolve as they do in the
   repository, and outside the repository the results go to ``./results``,
   so nothing is written into the checkout). The few that take minutes run
-  under ``make test-slow``; the test below fails if a command is in neither set.
+  under ``make test-slow`` (``SLOW``), after what ``make report`` runs.
 """
 
 from __future__ import annotations
@@ -25,7 +26,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+import click
 import pytest
+import typer
+
+from psph_bench.cli import app
 
 REPO = Path(__file__).resolve().parent.parent
 README = REPO / "README.md"
@@ -101,44 +106,33 @@ def test_code_blocks_found_on_a_sample():
     assert code_blocks(sample) == [["psph list", "psph run x.yaml"], ["make test"]]
 
 
-def _parse(command: str) -> None:
-    """Parse one command line with the real click command, invoking nothing."""
-    import click
-    import typer
-
-    from psph_bench.cli import app
-
+def _subcommand(command: str) -> tuple[click.Context, str, click.Command, list[str]]:
+    """The real click subcommand a ``psph ...`` line names, with the group's
+    context and the arguments after it. The README's commands put no option
+    before the subcommand, so the group's own parsing (whose internals differ
+    across click versions) is not needed."""
     group = typer.main.get_command(app)
     name, *rest = shlex.split(command)[1:]
-    # the README's commands put no option before the subcommand, so the group's
-    # own parsing (whose internals differ across click versions) is not needed
-    with click.Context(group, info_name="psph") as ctx:
-        sub = group.get_command(ctx, name)
-        assert sub is not None, f"no subcommand {name!r}"
-        sub.make_context(name, rest, parent=ctx).close()
+    ctx = click.Context(group, info_name="psph")
+    sub = group.get_command(ctx, name)
+    assert sub is not None, f"{command!r}: no subcommand {name!r}"
+    return ctx, name, sub, rest
 
 
 @pytest.mark.parametrize("command", sorted(set(block_commands())))
 def test_every_readme_command_parses(command):
     """Each subcommand and option the README's code blocks show exists and takes
-    the value shown. ``$RUN`` stands for a run directory, so any path parses in its place."""
-    _parse(command.replace("$RUN", "results/runs/sod/mpm/0"))
+    the value shown (parsed, invoking nothing). ``$RUN`` stands for a run
+    directory, so any path parses in its place."""
+    ctx, name, sub, rest = _subcommand(command.replace("$RUN", "results/runs/sod/mpm/0"))
+    sub.make_context(name, rest, parent=ctx).close()
 
 
 @pytest.mark.parametrize("command", sorted(set(inline_commands())))
 def test_every_inline_reference_names_a_real_option(command):
     """The prose's ``psph <subcommand> --option`` references name a subcommand and
     options that exist (a reference need not carry the option's value)."""
-    import click
-    import typer
-
-    from psph_bench.cli import app
-
-    group = typer.main.get_command(app)
-    name, *rest = shlex.split(command)[1:]
-    with click.Context(group, info_name="psph") as ctx:
-        sub = group.get_command(ctx, name)
-    assert sub is not None, f"no subcommand {name!r}"
+    _, name, sub, rest = _subcommand(command)
     known = {opt for param in sub.params for opt in param.opts}
     for token in rest:
         option = token.strip("[]").split("=")[0]
@@ -146,9 +140,9 @@ def test_every_inline_reference_names_a_real_option(command):
             assert option in known, f"{command!r}: {name} has no {option}"
 
 
-def test_every_block_command_runs_somewhere():
-    """A command is either run by the fast test below or named in SLOW, and SLOW
-    names only commands the README still shows."""
+def test_slow_names_only_commands_the_readme_shows():
+    """SLOW names only commands the README still shows: an entry gone stale (the
+    README's slow command edited) would move that command into the fast test."""
     commands = set(block_commands())
     assert set(SLOW) <= commands, set(SLOW) - commands
 
