@@ -419,3 +419,116 @@ def short(v: str) -> str:
     except ValueError:
         return v
     return f"{f:g}"
+
+
+def plain_log_ticks(ax) -> None:
+    """Log axes' ticks as plain numbers (0.05, not 5e-2); the minor ticks
+    labelled too where an axis spans less than 1.3 decades."""
+    from matplotlib.ticker import FuncFormatter, NullFormatter
+
+    fmt = FuncFormatter(lambda v, _pos: f"{v:g}")
+    for axis, lim in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
+        axis.set_major_formatter(fmt)
+        few = lim[0] > 0 and np.log10(lim[1] / lim[0]) < 1.3
+        axis.set_minor_formatter(fmt if few else NullFormatter())
+    ax.tick_params(which="minor", labelsize=8)
+
+
+# --- point labels on crowded plots (the speed-accuracy fronts) ---------------
+
+#: Offsets (points) a point's label tries in turn: beside the point first,
+#: then above and below it, then farther out.
+LABEL_OFFSETS = ((6, 1), (6, -9), (-20, 1), (-20, -9), (1, 7), (1, -15), (10, 9), (10, -17),
+                 (-24, 8), (-24, -16), (14, 1))
+
+
+def tag_point(ax, text: str, xy, colour_: str):
+    """A point's small label, on a pale ground so that a line under it does
+    not cross the digits; :func:`declutter` then finds it a place."""
+    return ax.annotate(text, xy, textcoords="offset points", xytext=LABEL_OFFSETS[0],
+                       fontsize=7, color=colour_, zorder=6,
+                       bbox={"boxstyle": "square,pad=0.05", "fc": "white", "ec": "none",
+                             "alpha": 0.8})
+
+
+def _obstacles(ax, fig: Figure) -> tuple[list, list]:
+    """Pixel boxes of the axes' markers (plotted and scattered: a Pareto
+    ring is a scatter marker) and of short pieces along its lines."""
+    from matplotlib.transforms import Bbox
+
+    px_pt = fig.dpi / 72.0
+    marks, lines = [], []
+
+    def box(x, y, r):
+        return Bbox.from_extents(x - r, y - r, x + r, y + r)
+
+    for line in ax.get_lines():
+        xy = np.asarray(line.get_xydata(), float)
+        if not len(xy):
+            continue
+        pix = ax.transData.transform(xy)
+        if line.get_marker() not in (None, "None", "", " "):
+            r = 0.5 * line.get_markersize() * px_pt + 1.0
+            marks += [box(x, y, r) for x, y in pix if np.isfinite(x) and np.isfinite(y)]
+        if line.get_linestyle() in ("None", "", " ") or len(pix) < 2:
+            continue
+        if line.get_drawstyle() == "steps-post":  # the Pareto staircase's corners
+            corners = np.column_stack([xy[1:, 0], xy[:-1, 1]])
+            xy = np.insert(xy, np.arange(1, len(xy)), corners, axis=0)
+            pix = ax.transData.transform(xy)
+        w = 0.5 * line.get_linewidth() * px_pt + 0.5
+        for (x0, y0), (x1, y1) in zip(pix[:-1], pix[1:], strict=True):
+            if not all(np.isfinite((x0, y0, x1, y1))):
+                continue
+            k = max(int(np.hypot(x1 - x0, y1 - y0) / 3.0), 1)  # one box per 3 pixels
+            lines += [box(x0 + (x1 - x0) * s, y0 + (y1 - y0) * s, w)
+                      for s in np.linspace(0.0, 1.0, k + 1)]
+    for coll in ax.collections:
+        offs = np.asarray(coll.get_offsets(), float)
+        sizes = coll.get_sizes() if len(coll.get_sizes()) else [36.0]
+        if not len(offs):
+            continue
+        pix = ax.transData.transform(offs)
+        for n, (x, y) in enumerate(pix):
+            r = 0.5 * np.sqrt(sizes[n % len(sizes)]) * px_pt + 1.0
+            if np.isfinite(x) and np.isfinite(y):
+                marks.append(box(x, y, r))
+    return marks, lines
+
+
+def declutter(fig: Figure, tags: list) -> None:
+    """Move each point label to the first offset (:data:`LABEL_OFFSETS`)
+    where it stays inside its axes and overlaps no marker, no line and no
+    label placed before it; failing that, the first where it overlaps no
+    marker and no label (its pale ground keeps it legible over a line); a
+    label with no such place is hidden (its line's other labels still give
+    the sequence)."""
+    if not tags:
+        return
+    fig.canvas.draw()  # run the layout so that extents are final
+    renderer = fig.canvas.get_renderer()
+    by_axes: dict = {}
+    for t in tags:
+        by_axes.setdefault(t.axes, []).append(t)
+    for ax, mine in by_axes.items():
+        frame = ax.get_window_extent(renderer)
+        marks, lines = _obstacles(ax, fig)
+        placed = list(marks)
+        for t in mine:
+            spot = None
+            for avoid in (placed + lines, placed):
+                for off in LABEL_OFFSETS:
+                    t.xyann = off
+                    b = t.get_window_extent(renderer)
+                    inside = (b.x0 >= frame.x0 and b.x1 <= frame.x1
+                              and b.y0 >= frame.y0 and b.y1 <= frame.y1)
+                    if inside and not any(b.overlaps(o) for o in avoid):
+                        spot = (off, b)
+                        break
+                if spot:
+                    break
+            if spot:
+                t.xyann = spot[0]
+                placed.append(spot[1])
+            else:
+                t.set_visible(False)

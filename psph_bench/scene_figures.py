@@ -324,7 +324,9 @@ def fig_ladder(points: dict, ladder, title: str, ylabel: str) -> Figure:
             ax.set_xticks([math.sqrt(n) for n in ladder])
             ax.set_xticklabels([f"{round(math.sqrt(n))}²" for n in ladder])
             ax.xaxis.set_minor_formatter(NullFormatter())
-            ax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+            # 1, 2, 3 and 5 per decade: a ladder spans about one decade, and
+            # with 1, 2, 5 alone its lower half could hold no label at all.
+            ax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 3.0, 5.0)))
             ax.yaxis.set_major_formatter(StrMethodFormatter("{x:g}"))
             ax.yaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("particles (square lattice)")

@@ -23,14 +23,21 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from psph_bench.figures import SCHEME_MARKERS, colour, label, plt, style, wrap
+from psph_bench.figures import (
+    SCHEME_MARKERS,
+    colour,
+    declutter,
+    label,
+    plain_log_ticks,
+    plt,
+    style,
+    tag_point,
+    wrap,
+)
 from psph_bench.report.analysis import pareto_mask
 from psph_bench.report.gathering import SweepData, summary_relpath
 from psph_bench.report.model import Extra
 from psph_bench.report.plan import SCHEME_ORDER, SweepSpec
-
-# The trade-off study's point-label placement, shared rather than copied.
-from psph_bench.report.studies.tradeoff import LABEL_OFFSETS, declutter, plain_log_ticks
 from psph_bench.report.study import Build, Study
 
 SCENE_TRADEOFF_SWEEP = SweepSpec("scene_tradeoff", "sweeps/scenes_tradeoff.yaml",
@@ -229,10 +236,8 @@ def fig_scene_tradeoff(df: pd.DataFrame) -> Figure:
                                                    ls=LINESTYLES[rank % len(LINESTYLES)],
                                                    label=key))
                     for _, r in line.iterrows():
-                        tags.append(ax.annotate(r["resolution"], (r["wall_s"], r[f.metric]),
-                                                textcoords="offset points",
-                                                xytext=LABEL_OFFSETS[0], fontsize=7,
-                                                color=colour(scheme)))
+                        tags.append(tag_point(ax, r["resolution"], (r["wall_s"], r[f.metric]),
+                                              colour(scheme)))
             # Say which runs have no point here (they stopped before t_end, or never
             # started): a front without them must not read as if they were slower.
             lost = df[(df["scene"] == f.scene) & ~df["status"].isin(FINISHED)]

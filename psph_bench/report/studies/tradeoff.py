@@ -7,9 +7,19 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
-from matplotlib.transforms import Bbox
 
-from psph_bench.figures import SCHEME_MARKERS, colour, label, num_key, plt, short, style
+from psph_bench.figures import (
+    SCHEME_MARKERS,
+    colour,
+    declutter,
+    label,
+    num_key,
+    plain_log_ticks,
+    plt,
+    short,
+    style,
+    tag_point,
+)
 from psph_bench.report.analysis import pareto_mask, sweep_frame
 from psph_bench.report.gathering import SweepData
 from psph_bench.report.model import Extra
@@ -186,14 +196,8 @@ def fig_tradeoff(df, case: str) -> Figure:
             if "N" in sub.columns:
                 for _, r in sub.iterrows():
                     if np.isfinite(r["wall_s"]) and np.isfinite(r["l1_rho"]):
-                        tags.append(ax.annotate(
-                            f"{int(r['N'])}",
-                            (r["wall_s"], r["l1_rho"]),
-                            textcoords="offset points",
-                            xytext=LABEL_OFFSETS[0],
-                            fontsize=7,
-                            color=colour(scheme),
-                        ))
+                        tags.append(tag_point(ax, f"{int(r['N'])}", (r["wall_s"], r["l1_rho"]),
+                                              colour(scheme)))
         front = df[df["pareto"]].sort_values("wall_s")
         if not front.empty:
             ax.step(
@@ -228,45 +232,6 @@ def fig_tradeoff(df, case: str) -> Figure:
                   frameon=False)
         declutter(fig, tags)
     return fig
-
-
-def plain_log_ticks(ax) -> None:
-    from matplotlib.ticker import FuncFormatter, NullFormatter
-
-    fmt = FuncFormatter(lambda v, _pos: f"{v:g}")
-    for axis, lim in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
-        axis.set_major_formatter(fmt)
-        few = lim[0] > 0 and np.log10(lim[1] / lim[0]) < 1.3
-        axis.set_minor_formatter(fmt if few else NullFormatter())
-    ax.tick_params(which="minor", labelsize=8)
-
-
-LABEL_OFFSETS = ((6, 1), (6, -9), (-20, 1), (-20, -9), (1, 7), (1, -15), (10, 9), (10, -17))
-
-
-def declutter(fig: Figure, tags: list) -> None:
-    """Move each point label to the first offset where it overlaps no marker
-    and no label placed before it; a label with no free place is hidden (its
-    line's other labels still give the sequence)."""
-    if not tags:
-        return
-    fig.canvas.draw()  # run the layout so that extents are final
-    renderer = fig.canvas.get_renderer()
-    ax = tags[0].axes
-    r = 4.5 * fig.dpi / 72  # a marker's half-size in pixels (markers are 6 points)
-    placed = [Bbox.from_extents(px - r, py - r, px + r, py + r)
-              for line in ax.get_lines() if line.get_marker() not in (None, "None", "")
-              for px, py in ax.transData.transform(line.get_xydata())
-              if np.isfinite(px) and np.isfinite(py)]
-    for t in tags:
-        for off in LABEL_OFFSETS:
-            t.xyann = off
-            box = t.get_window_extent(renderer)
-            if not any(box.overlaps(b) for b in placed):
-                placed.append(box)
-                break
-        else:
-            t.set_visible(False)
 
 
 def build(b: Build) -> None:
