@@ -451,49 +451,53 @@ def tag_point(ax, text: str, xy, colour_: str):
                              "alpha": 0.8})
 
 
-def _obstacles(ax, fig: Figure) -> tuple[list, list]:
-    """Pixel boxes of the axes' markers (plotted and scattered: a Pareto
-    ring is a scatter marker) and of short pieces along its lines."""
-    from matplotlib.transforms import Bbox
-
+def _obstacles(ax, fig: Figure) -> tuple[np.ndarray, np.ndarray]:
+    """Pixel boxes (x0, y0, x1, y1 rows) of the axes' markers, plotted and
+    scattered (a Pareto ring is a scatter marker), and of short pieces along
+    its lines (one per 3 pixels)."""
     px_pt = fig.dpi / 72.0
     marks, lines = [], []
 
-    def box(x, y, r):
-        return Bbox.from_extents(x - r, y - r, x + r, y + r)
+    def boxes(pix, r):
+        pix = pix[np.isfinite(pix).all(axis=1)]
+        r = np.broadcast_to(np.asarray(r, float), (len(pix),)) if np.ndim(r) else r
+        return np.column_stack([pix[:, 0] - r, pix[:, 1] - r, pix[:, 0] + r, pix[:, 1] + r])
 
     for line in ax.get_lines():
         xy = np.asarray(line.get_xydata(), float)
         if not len(xy):
             continue
-        pix = ax.transData.transform(xy)
         if line.get_marker() not in (None, "None", "", " "):
-            r = 0.5 * line.get_markersize() * px_pt + 1.0
-            marks += [box(x, y, r) for x, y in pix if np.isfinite(x) and np.isfinite(y)]
-        if line.get_linestyle() in ("None", "", " ") or len(pix) < 2:
+            marks.append(boxes(ax.transData.transform(xy), 0.5 * line.get_markersize() * px_pt
+                               + 1.0))
+        if line.get_linestyle() in ("None", "", " ") or len(xy) < 2:
             continue
         if line.get_drawstyle() == "steps-post":  # the Pareto staircase's corners
             corners = np.column_stack([xy[1:, 0], xy[:-1, 1]])
             xy = np.insert(xy, np.arange(1, len(xy)), corners, axis=0)
-            pix = ax.transData.transform(xy)
-        w = 0.5 * line.get_linewidth() * px_pt + 0.5
-        for (x0, y0), (x1, y1) in zip(pix[:-1], pix[1:], strict=True):
-            if not all(np.isfinite((x0, y0, x1, y1))):
-                continue
-            k = max(int(np.hypot(x1 - x0, y1 - y0) / 3.0), 1)  # one box per 3 pixels
-            lines += [box(x0 + (x1 - x0) * s, y0 + (y1 - y0) * s, w)
-                      for s in np.linspace(0.0, 1.0, k + 1)]
+        pix = ax.transData.transform(xy)
+        for p0, p1 in zip(pix[:-1], pix[1:], strict=True):
+            k = int(np.hypot(*(p1 - p0)) / 3.0) + 1 if np.isfinite([p0, p1]).all() else 0
+            s = np.linspace(0.0, 1.0, k + 1)[:, None]
+            lines.append(boxes(p0 + (p1 - p0) * s, 0.5 * line.get_linewidth() * px_pt + 0.5))
     for coll in ax.collections:
         offs = np.asarray(coll.get_offsets(), float)
-        sizes = coll.get_sizes() if len(coll.get_sizes()) else [36.0]
         if not len(offs):
             continue
+        sizes = np.asarray(coll.get_sizes() if len(coll.get_sizes()) else [36.0], float)
+        r = 0.5 * np.sqrt(np.resize(sizes, len(offs))) * px_pt + 1.0
         pix = ax.transData.transform(offs)
-        for n, (x, y) in enumerate(pix):
-            r = 0.5 * np.sqrt(sizes[n % len(sizes)]) * px_pt + 1.0
-            if np.isfinite(x) and np.isfinite(y):
-                marks.append(box(x, y, r))
-    return marks, lines
+        ok = np.isfinite(pix).all(axis=1)
+        marks.append(boxes(pix[ok], r[ok]))
+    empty = np.empty((0, 4))
+    return (np.vstack(marks) if marks else empty), (np.vstack(lines) if lines else empty)
+
+
+def overlaps(b, boxes: np.ndarray) -> bool:
+    """Does the Bbox ``b`` touch any (x0, y0, x1, y1) row of ``boxes``
+    (matplotlib's ``Bbox.overlaps``, for many boxes at once)?"""
+    return bool(np.any((boxes[:, 0] <= b.x1) & (b.x0 <= boxes[:, 2])
+                       & (boxes[:, 1] <= b.y1) & (b.y0 <= boxes[:, 3])))
 
 
 def declutter(fig: Figure, tags: list) -> None:
@@ -512,23 +516,22 @@ def declutter(fig: Figure, tags: list) -> None:
         by_axes.setdefault(t.axes, []).append(t)
     for ax, mine in by_axes.items():
         frame = ax.get_window_extent(renderer)
-        marks, lines = _obstacles(ax, fig)
-        placed = list(marks)
+        placed, lines = _obstacles(ax, fig)
         for t in mine:
             spot = None
-            for avoid in (placed + lines, placed):
+            for avoid in (np.vstack([placed, lines]), placed):
                 for off in LABEL_OFFSETS:
                     t.xyann = off
                     b = t.get_window_extent(renderer)
                     inside = (b.x0 >= frame.x0 and b.x1 <= frame.x1
                               and b.y0 >= frame.y0 and b.y1 <= frame.y1)
-                    if inside and not any(b.overlaps(o) for o in avoid):
+                    if inside and not overlaps(b, avoid):
                         spot = (off, b)
                         break
                 if spot:
                     break
             if spot:
                 t.xyann = spot[0]
-                placed.append(spot[1])
+                placed = np.vstack([placed, [spot[1].extents]])
             else:
                 t.set_visible(False)

@@ -42,7 +42,7 @@ def test_declutter_keeps_labels_off_markers_rings_and_each_other():
     for n, b in enumerate(shown):
         # ...inside the axes, on no marker or ring, and on no other label.
         assert frame.x0 <= b.x0 and b.x1 <= frame.x1 and frame.y0 <= b.y0 and b.y1 <= frame.y1
-        assert not any(b.overlaps(m) for m in marks)
+        assert not figures.overlaps(b, marks)
         assert not any(b.overlaps(o) for o in shown[n + 1:])
     plt.close(fig)
 
@@ -53,11 +53,11 @@ def test_obstacles_include_scatter_rings_and_the_staircase_corners():
     marks, lines = figures._obstacles(ax, fig)
     # 14 plotted markers and 3 rings; a ring (s = 140) is larger than a marker (ms 6).
     assert len(marks) == 17
-    assert max(b.width for b in marks) > min(b.width for b in marks) + 2.0
+    widths = marks[:, 2] - marks[:, 0]
+    assert widths.max() > widths.min() + 2.0
     # The staircase's corner (x[1], y[0]) lies on a line piece: steps-post drawn as drawn.
     cx, cy = ax.transData.transform((0.05, 0.014))
-    assert any(b.overlaps(Bbox.from_extents(cx - 0.5, cy - 0.5, cx + 0.5, cy + 0.5))
-               for b in lines)
+    assert figures.overlaps(Bbox.from_extents(cx - 0.5, cy - 0.5, cx + 0.5, cy + 0.5), lines)
     plt.close(fig)
 
 
