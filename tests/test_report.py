@@ -654,3 +654,25 @@ def test_contents_links_every_heading_by_githubs_anchor():
         "  * [Extra: speed–accuracy (make bench, 1.0)](#extra-speedaccuracy-make-bench-10)",
         "* [Figures](#figures-1)",
     ]
+
+
+def test_a_one_value_stability_map_is_one_grid_over_every_schemes_values():
+    """One swept value: a row per scheme (per variant where a scheme has
+    several) over the union of the values, the cells a row did not sweep left
+    pale, so the stable ranges line up column by column."""
+    from psph_bench.report.studies.stability import fig_stability_maps
+
+    rows = [("mpm", "default", n, "stable" if n >= 18 else "unstable") for n in (10, 18, 40)]
+    rows += [("psph", v, n, "infeasible" if v == "spacing" else "stable")
+             for v in ("support", "spacing") for n in (13, 18)]
+    df = pd.DataFrame(rows, columns=["scheme", "variant", "neighbours", "status"])
+    df["config"] = "settling"
+    [(name, fig)] = fig_stability_maps(df, ["neighbours"], "fine")
+    assert name == "stability_fine_settling.png"
+    [ax] = fig.axes
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["MPM", "P-SPH (support)",
+                                                            "P-SPH (spacing)"]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["10", "13", "18", "40"]
+    grid = ax.images[0].get_array()
+    assert grid.mask[0, 1] and grid.mask[1, 0] and not grid.mask[0, 0]  # not swept: masked
+    assert grid[0, 0] != grid[0, 2]  # unstable at 10, stable at 40

@@ -36,11 +36,14 @@ def stability_tables(sw: SweepData) -> dict[str, pd.DataFrame]:
 
 
 def fig_stability_maps(df, swept: list[str], sweep_name: str) -> list[tuple[str, Figure]]:
-    """Status maps over the swept values: one figure per config (and part), a panel per scheme.
+    """Status maps over the swept values: one figure per config (and part).
 
-    Two swept values that vary give a heat map (x: the first, y: the second);
-    one gives a strip (y: the variant when there are several). Several runs
-    in one cell (a third swept value) show the worst status.
+    Two swept values that vary give a heat map per scheme (x: the first, y:
+    the second), stacked. One gives a single grid, a row per scheme (and per
+    variant where a scheme has several), over the union of the swept values,
+    so the schemes' stable ranges read off one column scale; a value a row's
+    sweep did not hold is left pale. Several runs in one cell (a third swept
+    value) show the worst status.
     """
     out: list[tuple[str, Figure]] = []
     if df.empty:
@@ -60,10 +63,11 @@ def fig_stability_maps(df, swept: list[str], sweep_name: str) -> list[tuple[str,
             continue
         xcol = cand[0]
         ycol = cand[1] if len(cand) > 1 else None
-        if ycol is None and "variant" in sub.columns and sub["variant"].astype(str).nunique() > 1:
-            ycol = "variant"
         schemes = [s for s in ("mpm", "gsph", "psph") if s in set(sub["scheme"])]
         schemes += [s for s in sub["scheme"].unique() if s not in schemes]
+        if ycol is None:
+            out.append((_name(sweep_name, key), _fig_strips(sub, xcol, schemes, sweep_name, key)))
+            continue
         nx = max(len(_sorted_values(sub[xcol].dropna())), 1)
         ny = max(len(_sorted_values(sub[ycol].dropna())), 1) if ycol else 1
         with style():
@@ -102,11 +106,7 @@ def fig_stability_maps(df, swept: list[str], sweep_name: str) -> list[tuple[str,
                     origin="lower",
                     interpolation="nearest",
                 )
-                ax.set_xticks(np.arange(len(xv) + 1) - 0.5, minor=True)
-                ax.set_yticks(np.arange(len(yv) + 1) - 0.5, minor=True)
-                ax.grid(which="minor", color="white", lw=1.5)
-                ax.grid(which="major", visible=False)
-                ax.tick_params(which="minor", length=0)
+                _cell_grid(ax, len(xv), len(yv))
                 rot = len(xv) > 5
                 ax.set_xticks(range(len(xv)))
                 ax.set_xticklabels(
@@ -123,17 +123,78 @@ def fig_stability_maps(df, swept: list[str], sweep_name: str) -> list[tuple[str,
                 ax.set_title(label(s))
                 for sp in ax.spines.values():
                     sp.set_visible(False)
-            present = [s for s in STATUS_ORDER if s in {status_of(x) for x in sub["status"]}]
-            fig.legend(
-                handles=[Patch(fc=STATUS_COLOURS[s], ec="#333333", label=s) for s in present],
-                loc="outside lower center",
-                ncol=len(present),
-            )
-            where = ", ".join(str(k) for k in key if isinstance(k, str) and k)
-            fig.suptitle(f"Stability map: sweep {sweep_name} ({where})")
-        tag = "_".join(_slug(str(k)) for k in key if isinstance(k, str) and k)
-        out.append((f"stability_{_slug(sweep_name)}_{tag}.png", fig))
+            _legend_and_title(fig, sub, sweep_name, key)
+        out.append((_name(sweep_name, key), fig))
     return out
+
+
+#: A cell the row's sweep did not hold (another scheme's or variant's value).
+NOT_SWEPT = "#EEEEEE"
+
+
+def _fig_strips(sub, xcol: str, schemes: list[str], sweep_name: str, key) -> Figure:
+    """One swept value: a row per scheme (and variant), a column per value."""
+    cmap = ListedColormap([STATUS_COLOURS[s] for s in STATUS_ORDER])
+    rows = []  # (label, that row's runs)
+    for s in schemes:
+        ss = sub[sub["scheme"] == s]
+        variants = (_sorted_values(ss["variant"].dropna()) if "variant" in ss.columns else [])
+        if len(variants) > 1:
+            rows += [(f"{label(s)} ({short(v)})", ss[ss["variant"].astype(str) == v])
+                     for v in variants]
+        else:
+            rows.append((label(s), ss))
+    xv = _sorted_values(sub[xcol].dropna())
+    grid = np.full((len(rows), len(xv)), np.nan)
+    for iy, (_, rs) in enumerate(rows):
+        for _, r in rs.iterrows():
+            if str(r[xcol]) in xv:
+                ix = xv.index(str(r[xcol]))
+                code = STATUS_ORDER.index(status_of(r["status"]))
+                grid[iy, ix] = code if np.isnan(grid[iy, ix]) else max(grid[iy, ix], code)
+    with style():
+        fig, ax = plt.subplots(figsize=(max(5.0, 0.42 * len(xv) + 2.4), 0.5 * len(rows) + 2.0))
+        ax.set_facecolor(NOT_SWEPT)
+        ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, vmin=-0.5,
+                  vmax=len(STATUS_ORDER) - 0.5, aspect="auto", origin="upper",
+                  interpolation="nearest")
+        _cell_grid(ax, len(xv), len(rows))
+        rot = len(xv) > 5
+        ax.set_xticks(range(len(xv)))
+        ax.set_xticklabels([short(v) for v in xv], rotation=45 if rot else 0,
+                           ha="right" if rot else "center")
+        ax.set_yticks(range(len(rows)))
+        ax.set_yticklabels([r[0] for r in rows])
+        ax.set_xlabel(xcol)
+        for sp in ax.spines.values():
+            sp.set_visible(False)
+        _legend_and_title(fig, sub, sweep_name, key,
+                          extra=[Patch(fc=NOT_SWEPT, ec="#333333", label="not in that sweep")]
+                          if np.isnan(grid).any() else [])
+    return fig
+
+
+def _cell_grid(ax, nx: int, ny: int) -> None:
+    """White lines between the cells, no tick marks."""
+    ax.set_xticks(np.arange(nx + 1) - 0.5, minor=True)
+    ax.set_yticks(np.arange(ny + 1) - 0.5, minor=True)
+    ax.grid(which="minor", color="white", lw=1.5)
+    ax.grid(which="major", visible=False)
+    ax.tick_params(which="minor", length=0)
+
+
+def _legend_and_title(fig: Figure, sub, sweep_name: str, key, extra=()) -> None:
+    present = [s for s in STATUS_ORDER if s in {status_of(x) for x in sub["status"]}]
+    handles = [Patch(fc=STATUS_COLOURS[s], ec="#333333", label=s) for s in present]
+    handles += list(extra)
+    fig.legend(handles=handles, loc="outside lower center", ncol=len(handles))
+    where = ", ".join(str(k) for k in key if isinstance(k, str) and k)
+    fig.suptitle(f"Stability map: sweep {sweep_name} ({where})")
+
+
+def _name(sweep_name: str, key) -> str:
+    tag = "_".join(_slug(str(k)) for k in key if isinstance(k, str) and k)
+    return f"stability_{_slug(sweep_name)}_{tag}.png"
 
 
 def _sorted_values(col) -> list[str]:
