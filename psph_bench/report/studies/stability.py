@@ -224,7 +224,8 @@ def build(b: Build) -> None:
                 name,
                 fig,
                 f"Stability map of sweep `{sw.name}`: the status of every run "
-                "over the swept values, one panel per scheme.",
+                "over the swept values, per scheme (one swept value: a row each, in "
+                "one grid; two: a panel each).",
             )
 
 
