@@ -274,16 +274,26 @@ def fig_kelvin_helmholtz(panels: list[dict], info: dict, title: str) -> Figure:
     return fig
 
 
-def fig_ladder(points: dict, ladder, title: str, ylabel: str) -> Figure:
+def fig_ladder(points: dict, ladder, title: str, ylabel: str,
+               slopes: dict | None = None) -> Figure:
     """A convergence ladder: ``points`` label -> (scheme or "pysph", {N: value}),
     the value against sqrt(N), log-log; PySPH's quoted values open and dashed,
-    its values measured here ("pysph_run") filled black and dotted."""
+    its values measured here ("pysph_run") filled black and dotted. ``slopes``
+    (label -> the fitted d ln value / d ln sqrt(N)) go into the legend."""
     from matplotlib.ticker import LogLocator, NullFormatter, StrMethodFormatter
+
+    slopes = slopes or {}
+
+    def slope(lab: str) -> str:
+        v = slopes.get(lab)
+        return f", slope {v:.2f}".replace("-", "−") if v is not None and np.isfinite(v) else ""
 
     # The legend goes below the axes, in two columns while every label fits
     # half the width, else one (a long variant label in two columns ran off
     # both edges); the figure grows by its rows, so the axes keep their size.
-    labels = [lab for lab, (_, pts) in points.items() if pts]
+    suffix = {"pysph": " (quoted)", "pysph_run": " (measured)"}
+    labels = [lab + suffix.get(kind, "") + slope(lab) for lab, (kind, pts) in points.items()
+              if pts]
     ncol = 2 if max(map(len, labels), default=0) <= 48 else 1
     rows = -(-len(labels) // ncol)
     with style():
@@ -308,14 +318,14 @@ def fig_ladder(points: dict, ladder, title: str, ylabel: str) -> Figure:
             y = np.asarray([pts[n] for n in ns], float)
             if scheme == "pysph":
                 ax.loglog(x, y, ls="--", marker=marker("pysph"), mfc="white", ms=7,
-                          mew=1.2, color=EXACT_COLOUR, lw=0.9, label=f"{lab} (quoted)")
+                          mew=1.2, color=EXACT_COLOUR, lw=0.9, label=f"{lab} (quoted){slope(lab)}")
             elif scheme == "pysph_run":  # PySPH run by make peers: measured
                 ax.loglog(x, y, ls=":", marker=marker("pysph"), ms=8,
-                          color=EXACT_COLOUR, lw=0.9, label=f"{lab} (measured)")
+                          color=EXACT_COLOUR, lw=0.9, label=f"{lab} (measured){slope(lab)}")
             else:
                 nth = seen[scheme] = seen.get(scheme, -1) + 1  # a scheme's variants: own dashes
                 ax.loglog(x, y, ls=("-", ":", "-.")[nth % 3], marker=marker("suite"),
-                          ms=6, color=colour(scheme), lw=1.2, label=lab)
+                          ms=6, color=colour(scheme), lw=1.2, label=lab + slope(lab))
         if not ax.lines:
             # Linear axes then: a log locator on an empty axis has no positive
             # value to place ticks at.

@@ -70,15 +70,17 @@ def test_a_label_with_no_free_place_is_hidden_not_stacked():
     plt.close(fig)
 
 
-def test_ladder_labels_a_tick_in_the_lower_half_of_a_decade():
+def test_ladder_labels_a_tick_in_the_lower_half_of_a_decade_and_gives_slopes():
     # Values from 0.025 to 0.3: with 1, 2 and 5 per decade the axis below 0.05
     # had no label; 3 per decade adds 0.03.
     pts = {"MPM": ("mpm", {1024: 0.3, 4096: 0.1, 16384: 0.025})}
-    fig = scene_figures.fig_ladder(pts, [1024, 4096, 16384], "t", "L1")
+    fig = scene_figures.fig_ladder(pts, [1024, 4096, 16384], "t", "L1", slopes={"MPM": -1.21})
     fig.canvas.draw()
     ax = fig.axes[0]
     lo, hi = ax.get_ylim()
     labelled = [t.get_text() for t, v in zip(ax.get_yticklabels(), ax.get_yticks(), strict=True)
                 if lo <= v <= hi and t.get_text()]
     assert "0.03" in labelled and "0.3" in labelled
+    # The fitted slope is in the legend, with a true minus sign.
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["MPM, slope −1.21"]
     plt.close(fig)

@@ -92,10 +92,11 @@ def build_ladder(sc: Scene, b: Build, done: dict) -> None:
             if sch not in ("pysph", "pysph_run") and len(pts) >= 2]
     name = f"scene_{sc.name}_ladder.png"
     label = next(m.label for m in sc.metrics if m.key == sc.ladder_metric)
-    fig = scene_figures.fig_ladder(points, sc.ladder, f"{sc.title}: convergence of {label}", label)
+    fig = scene_figures.fig_ladder(points, sc.ladder, f"{sc.title}: convergence of {label}", label,
+                                   slopes=dict(zip(df["setting"], df["slope"], strict=True)))
     b.figure(name, fig, f"{sc.title}: {label} against the linear resolution √N, "
              "suite runs (coloured), PySPH 1.0b2's quoted values (open) and its runs here by "
-             "`make peers` (black), log-log.")
+             "`make peers` (black), log-log; the legend gives each line's fitted slope.")
     counts = ", ".join(lattice_label(n) for n in sc.ladder)
     notes = [f"The convergence ladder ({counts}), the full build's: slope = least-squares "
              f"d ln ({label}) / d ln √N over the counts with a value (PySPH's quoted "
