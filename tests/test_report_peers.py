@@ -180,3 +180,21 @@ def test_paired_2d_timing_runs_pysphs_example_as_it_ships(monkeypatch, tmp_path)
     (cmd,) = seen
     assert cmd[1:3] == ["-m", codes.EXAMPLES["kh"]] and "--tf" in cmd
     assert not any(str(codes.SCRIPTS["kh"]) == a for a in cmd)
+
+
+def test_peer_readers_default_to_the_results_root_of_psph_run(monkeypatch, tmp_path):
+    """Outside the repository the peers' results are read from ./results, as
+    psph run and psph report write and read theirs (docs/cli.md)."""
+    from psph_bench.peers import driver, paired
+
+    for name in ("throughput", "throughput_2d/mpm"):
+        d = tmp_path / "results" / "peers" / name
+        d.mkdir(parents=True)
+        (d / "throughput.json").write_text(json.dumps({"where": name}))
+        (d / "DONE").write_text("{}\n")
+    monkeypatch.chdir(tmp_path)
+    assert paired.throughput() == {"where": "throughput"}
+    assert paired.throughput_2d() == {"mpm": {"where": "throughput_2d/mpm"}}
+    assert driver.results() == []
+    monkeypatch.chdir(REPO)  # inside the repository: its own results/
+    assert paired.throughput() == paired.throughput(REPO / "results")

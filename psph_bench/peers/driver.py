@@ -81,6 +81,7 @@ from psph_bench.peers.paired import (
     throughput_2d,
 )
 from psph_bench.peers.score import score_files
+from psph_bench.runner import default_results_root
 
 #: The cases the peer runs are scored against (PySPH's set-ups: gamma 1.4;
 #: JAX-SPH's Taylor--Green set-up is the suite's preset).
@@ -339,7 +340,8 @@ def _relative_paths(score: dict, rd: Path) -> None:
 
 
 def results(root: str | Path | None = None) -> list[dict]:
-    """Every finished peer run under ``<root>/peers`` (root: default ``results/``).
+    """Every finished peer run under ``<root>/peers`` (root: by default the
+    results root of ``psph run``, docs/cli.md).
 
     One dict per run directory whose DONE exists, sorted by (code, case,
     setting): ``code`` ("pysph"), ``version`` (PySPH's ``__version__``),
@@ -353,7 +355,7 @@ def results(root: str | Path | None = None) -> list[dict]:
     ``psph score`` noted about its file), ``score_file`` (path of
     score.json) and ``run_dir``.
     """
-    base = (Path(root) if root is not None else REPO_ROOT / "results") / PEERS_DIR
+    base = (Path(root) if root is not None else default_results_root()) / PEERS_DIR
     out = []
     for done in sorted(base.glob("*/*/*/DONE")):
         rd = done.parent
@@ -404,7 +406,11 @@ def run_all(runs: list[PeerRun], envs: dict[str, Env], root: Path, jobs: int = J
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m psph_bench.peers", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--results", type=Path, default=REPO_ROOT / "results")
+    # The results root of psph run and psph report (docs/cli.md): the
+    # repository's results/ inside it, ./results elsewhere.
+    ap.add_argument("--results", type=Path, default=None,
+                    help="results root (default: the repository's results/ inside it, "
+                    "./results elsewhere)")
     ap.add_argument("--python", default=str(REPO_ROOT / ".venv-peers" / "bin" / "python"),
                     help="the interpreter with PySPH installed")
     ap.add_argument("--jaxsph-python",
@@ -420,6 +426,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-throughput", action="store_true", help="skip the paired timing")
     ap.add_argument("--pairs", type=int, default=PAIRS, help=f"throughput pairs (default {PAIRS})")
     args = ap.parse_args(argv)
+    if args.results is None:
+        args.results = default_results_root()
     known = {f"{r.case}/{r.setting}" for r in RUNS} | {"throughput"}
     for name in args.only:
         if name not in known:

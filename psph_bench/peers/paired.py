@@ -20,7 +20,7 @@ from pathlib import Path
 
 from psph_bench import config as config_mod
 from psph_bench import io, neighbours
-from psph_bench.config import CONFIG_DIR, REPO_ROOT
+from psph_bench.config import CONFIG_DIR
 from psph_bench.kernels import V_D
 from psph_bench.peers.codes import (
     PEERS_DIR,
@@ -32,6 +32,7 @@ from psph_bench.peers.codes import (
     pysph_wall,
 )
 from psph_bench.peers.readers import read
+from psph_bench.runner import default_results_root
 from psph_bench.runner import run_one as suite_run
 
 #: The suite's MPM on PySPH's Sod as PySPH runs it: gamma 1.4, 640 + 80
@@ -52,7 +53,7 @@ def throughput(root: str | Path | None = None) -> dict | None:
     overrides of configs/sod.yaml), ``pysph_command``, ``version``, ``n_particles``,
     ``steps`` {"suite", "pysph"}, ``threads`` (the suite's numba threads).
     """
-    base = (Path(root) if root is not None else REPO_ROOT / "results") / PEERS_DIR / "throughput"
+    base = (Path(root) if root is not None else default_results_root()) / PEERS_DIR / "throughput"
     if not (base / "DONE").exists():
         return None
     return json.loads((base / "throughput.json").read_text())
@@ -178,7 +179,7 @@ def throughput_2d(root: str | Path | None = None) -> dict:
     {"pysph", "suite": {variant: ...}} (medians over the pairs). Variants are
     ``KH_VARIANTS[scheme]``; schemes not measured are absent.
     """
-    base = (Path(root) if root is not None else REPO_ROOT / "results") / PEERS_DIR / "throughput_2d"
+    base = (Path(root) if root is not None else default_results_root()) / PEERS_DIR / "throughput_2d"
     out = {}
     for scheme in KH_SCHEMES:
         if (base / scheme / "DONE").exists():
