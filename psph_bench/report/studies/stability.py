@@ -48,7 +48,6 @@ def fig_stability_maps(df, swept: list[str], sweep_name: str) -> list[tuple[str,
     out: list[tuple[str, Figure]] = []
     if df.empty:
         return out
-    cmap = ListedColormap([STATUS_COLOURS[s] for s in STATUS_ORDER])
     keys = ["config"] + (["part"] if "part" in df.columns else [])
     for key, sub in df.groupby(keys, dropna=False):
         key = key if isinstance(key, tuple) else (key,)
@@ -65,67 +64,52 @@ def fig_stability_maps(df, swept: list[str], sweep_name: str) -> list[tuple[str,
         ycol = cand[1] if len(cand) > 1 else None
         schemes = [s for s in ("mpm", "gsph", "psph") if s in set(sub["scheme"])]
         schemes += [s for s in sub["scheme"].unique() if s not in schemes]
-        if ycol is None:
-            out.append((_name(sweep_name, key), _fig_strips(sub, xcol, schemes, sweep_name, key)))
-            continue
-        nx = max(len(_sorted_values(sub[xcol].dropna())), 1)
-        ny = max(len(_sorted_values(sub[ycol].dropna())), 1) if ycol else 1
-        with style():
-            # One row per scheme, stacked: a long swept axis stays readable
-            # (side by side, a 19-count sweep made a figure 3400 px wide).
-            fig, axes = plt.subplots(
-                len(schemes),
-                1,
-                figsize=(
-                    max(5.0, 0.42 * nx + 1.6),
-                    ((1.9 if ycol else 1.5) + 0.42 * ny) * len(schemes) + 0.6,
-                ),
-                squeeze=False,
-            )
-            for j, s in enumerate(schemes):
-                ax = axes[j, 0]
-                ss = sub[sub["scheme"] == s]
-                xv = _sorted_values(ss[xcol].dropna())
-                yv = _sorted_values(ss[ycol].dropna()) if ycol else [""]
-                grid = np.full((len(yv), len(xv)), STATUS_ORDER.index("missing"), float)
-                seen = np.zeros(grid.shape, bool)
-                for _, r in ss.iterrows():
-                    if str(r[xcol]) not in xv or (ycol and str(r[ycol]) not in yv):
-                        continue
-                    ix = xv.index(str(r[xcol]))
-                    iy = yv.index(str(r[ycol])) if ycol else 0
-                    code = STATUS_ORDER.index(status_of(r["status"]))
-                    grid[iy, ix] = code if not seen[iy, ix] else max(grid[iy, ix], code)
-                    seen[iy, ix] = True
-                ax.imshow(
-                    grid,
-                    cmap=cmap,
-                    vmin=-0.5,
-                    vmax=len(STATUS_ORDER) - 0.5,
-                    aspect="auto",
-                    origin="lower",
-                    interpolation="nearest",
-                )
-                _cell_grid(ax, len(xv), len(yv))
-                rot = len(xv) > 5
-                ax.set_xticks(range(len(xv)))
-                ax.set_xticklabels(
-                    [short(v) for v in xv],
-                    rotation=45 if rot else 0,
-                    ha="right" if rot else "center",
-                )
-                ax.set_yticks(range(len(yv)) if ycol else [])
-                if ycol:
-                    ax.set_yticklabels([short(v) for v in yv])
-                ax.set_xlabel(xcol)
-                if ycol:
-                    ax.set_ylabel(ycol)
-                ax.set_title(label(s))
-                for sp in ax.spines.values():
-                    sp.set_visible(False)
-            _legend_and_title(fig, sub, sweep_name, key)
+        fig = (_fig_strips(sub, xcol, schemes, sweep_name, key) if ycol is None
+               else _fig_heat_maps(sub, xcol, ycol, schemes, sweep_name, key))
         out.append((_name(sweep_name, key), fig))
     return out
+
+
+#: Status codes (indices into STATUS_ORDER) to their colours.
+STATUS_CMAP = ListedColormap([STATUS_COLOURS[s] for s in STATUS_ORDER])
+
+
+def _fig_heat_maps(sub, xcol: str, ycol: str, schemes: list[str], sweep_name: str,
+                   key) -> Figure:
+    """Two swept values: a heat map per scheme, stacked."""
+    nx = max(len(_sorted_values(sub[xcol].dropna())), 1)
+    ny = max(len(_sorted_values(sub[ycol].dropna())), 1)
+    with style():
+        # One row per scheme, stacked: a long swept axis stays readable
+        # (side by side, a 19-count sweep made a figure 3400 px wide).
+        fig, axes = plt.subplots(len(schemes), 1,
+                                 figsize=(max(5.0, 0.42 * nx + 1.6),
+                                          (1.9 + 0.42 * ny) * len(schemes) + 0.6),
+                                 squeeze=False)
+        for j, s in enumerate(schemes):
+            ax = axes[j, 0]
+            ss = sub[sub["scheme"] == s]
+            xv = _sorted_values(ss[xcol].dropna())
+            yv = _sorted_values(ss[ycol].dropna())
+            grid = np.full((len(yv), len(xv)), STATUS_ORDER.index("missing"), float)
+            seen = np.zeros(grid.shape, bool)
+            for _, r in ss.iterrows():
+                if str(r[xcol]) not in xv or str(r[ycol]) not in yv:
+                    continue
+                ix, iy = xv.index(str(r[xcol])), yv.index(str(r[ycol]))
+                code = STATUS_ORDER.index(status_of(r["status"]))
+                grid[iy, ix] = code if not seen[iy, ix] else max(grid[iy, ix], code)
+                seen[iy, ix] = True
+            ax.imshow(grid, cmap=STATUS_CMAP, vmin=-0.5, vmax=len(STATUS_ORDER) - 0.5,
+                      aspect="auto", origin="lower", interpolation="nearest")
+            _cell_grid(ax, xv, len(yv))
+            ax.set_yticks(range(len(yv)))
+            ax.set_yticklabels([short(v) for v in yv])
+            ax.set_xlabel(xcol)
+            ax.set_ylabel(ycol)
+            ax.set_title(label(s))
+        _legend_and_title(fig, sub, sweep_name, key)
+    return fig
 
 
 #: A cell the row's sweep did not hold (another scheme's or variant's value).
@@ -134,7 +118,6 @@ NOT_SWEPT = "#EEEEEE"
 
 def _fig_strips(sub, xcol: str, schemes: list[str], sweep_name: str, key) -> Figure:
     """One swept value: a row per scheme (and variant), a column per value."""
-    cmap = ListedColormap([STATUS_COLOURS[s] for s in STATUS_ORDER])
     rows = []  # (label, that row's runs)
     for s in schemes:
         ss = sub[sub["scheme"] == s]
@@ -155,32 +138,34 @@ def _fig_strips(sub, xcol: str, schemes: list[str], sweep_name: str, key) -> Fig
     with style():
         fig, ax = plt.subplots(figsize=(max(5.0, 0.42 * len(xv) + 2.4), 0.5 * len(rows) + 2.0))
         ax.set_facecolor(NOT_SWEPT)
-        ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, vmin=-0.5,
+        ax.imshow(np.ma.masked_invalid(grid), cmap=STATUS_CMAP, vmin=-0.5,
                   vmax=len(STATUS_ORDER) - 0.5, aspect="auto", origin="upper",
                   interpolation="nearest")
-        _cell_grid(ax, len(xv), len(rows))
-        rot = len(xv) > 5
-        ax.set_xticks(range(len(xv)))
-        ax.set_xticklabels([short(v) for v in xv], rotation=45 if rot else 0,
-                           ha="right" if rot else "center")
+        _cell_grid(ax, xv, len(rows))
         ax.set_yticks(range(len(rows)))
         ax.set_yticklabels([r[0] for r in rows])
         ax.set_xlabel(xcol)
-        for sp in ax.spines.values():
-            sp.set_visible(False)
         _legend_and_title(fig, sub, sweep_name, key,
                           extra=[Patch(fc=NOT_SWEPT, ec="#333333", label="not in that sweep")]
                           if np.isnan(grid).any() else [])
     return fig
 
 
-def _cell_grid(ax, nx: int, ny: int) -> None:
-    """White lines between the cells, no tick marks."""
+def _cell_grid(ax, xv: list[str], ny: int) -> None:
+    """White lines between the cells, no tick marks or frame, the columns
+    labelled by their values (slanted when there are many)."""
+    nx = len(xv)
     ax.set_xticks(np.arange(nx + 1) - 0.5, minor=True)
     ax.set_yticks(np.arange(ny + 1) - 0.5, minor=True)
     ax.grid(which="minor", color="white", lw=1.5)
     ax.grid(which="major", visible=False)
     ax.tick_params(which="minor", length=0)
+    rot = nx > 5
+    ax.set_xticks(range(nx))
+    ax.set_xticklabels([short(v) for v in xv], rotation=45 if rot else 0,
+                       ha="right" if rot else "center")
+    for sp in ax.spines.values():
+        sp.set_visible(False)
 
 
 def _legend_and_title(fig: Figure, sub, sweep_name: str, key, extra=()) -> None:
