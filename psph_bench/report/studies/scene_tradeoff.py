@@ -58,8 +58,11 @@ class Front:
 
 FRONTS: tuple[Front, ...] = (
     Front("gresho", "l1_vphi", "Gresho–Chan vortex, t = 1", "L1(v_φ), all particles"),
-    Front("sedov", "l1_rho", "Sedov–Taylor blast, t = 0.1", "binned L1(ρ), r < 1.2 r_s"),
-    Front("sedov", "shock_radius_error", "Sedov–Taylor blast, t = 0.1",
+    # The two Sedov panels' titles name their error: the same title twice
+    # left only the axis labels to tell them apart.
+    Front("sedov", "l1_rho", "Sedov–Taylor blast, t = 0.1: density",
+          "binned L1(ρ), r < 1.2 r_s"),
+    Front("sedov", "shock_radius_error", "Sedov–Taylor blast, t = 0.1: shock radius",
           "shock-radius error |r_s − r_exact| / r_exact"),
 )
 METRICS = tuple(dict.fromkeys(f.metric for f in FRONTS))
