@@ -423,14 +423,19 @@ def short(v: str) -> str:
 
 def plain_log_ticks(ax) -> None:
     """Log axes' ticks as plain numbers (0.05, not 5e-2); the minor ticks
-    labelled too where an axis spans less than 1.3 decades."""
-    from matplotlib.ticker import FuncFormatter, NullFormatter
+    labelled too where an axis spans less than 1.3 decades, and placed at
+    1.5 and 2.5 as well below 0.6 (a panel from 0.12 to 0.33 had only 0.2
+    and 0.3 labelled)."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
     fmt = FuncFormatter(lambda v, _pos: f"{v:g}")
     for axis, lim in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
         axis.set_major_formatter(fmt)
-        few = lim[0] > 0 and np.log10(lim[1] / lim[0]) < 1.3
-        axis.set_minor_formatter(fmt if few else NullFormatter())
+        span = np.log10(lim[1] / lim[0]) if lim[0] > 0 else np.inf
+        axis.set_minor_formatter(fmt if span < 1.3 else NullFormatter())
+        if span < 0.6:
+            axis.set_minor_locator(LogLocator(subs=(1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 7.0,
+                                                    8.0, 9.0)))
     ax.tick_params(which="minor", labelsize=8)
 
 

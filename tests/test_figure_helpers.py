@@ -84,3 +84,19 @@ def test_ladder_labels_a_tick_in_the_lower_half_of_a_decade_and_gives_slopes():
     # The fitted slope is in the legend, with a true minus sign.
     assert [t.get_text() for t in ax.get_legend().get_texts()] == ["MPM, slope −1.21"]
     plt.close(fig)
+
+
+def test_plain_log_ticks_label_a_narrow_axis_often_enough():
+    # An axis from 0.12 to 0.33 (under half a decade): 0.15 and 0.25 labelled
+    # beside 0.2 and 0.3, as plain numbers.
+    fig, ax = plt.subplots()
+    ax.loglog([1.0, 10.0], [0.12, 0.33])
+    ax.set_ylim(0.12, 0.33)
+    figures.plain_log_ticks(ax)
+    fig.canvas.draw()
+    lo, hi = ax.get_ylim()
+    labels = {t.get_text() for t, v in zip(ax.yaxis.get_minorticklabels(),
+                                           ax.yaxis.get_minorticklocs(), strict=True)
+              if lo <= v <= hi}
+    assert {"0.15", "0.2", "0.25", "0.3"} <= labels
+    plt.close(fig)
