@@ -21,8 +21,18 @@ from pathlib import Path
 from psph_bench.config import REPO_ROOT
 from psph_bench.kernels import V_D
 from psph_bench.peers.readers import read
+from psph_bench.runner import default_results_root
 
 PEERS_DIR = "peers"
+
+
+def peers_dir(root: str | Path | None) -> Path:
+    """``<root>/peers``; without a root, under the results root of ``psph run``
+    and ``psph report`` (the repository's ``results/`` inside it, ``./results``
+    elsewhere: docs/cli.md)."""
+    return (Path(root) if root is not None else default_results_root()) / PEERS_DIR
+
+
 #: PySPH's examples, by case.
 EXAMPLES = {"sod": "pysph.examples.gas_dynamics.sod_shocktube",
             "blast": "pysph.examples.gas_dynamics.blastwave",

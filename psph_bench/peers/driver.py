@@ -71,6 +71,7 @@ from psph_bench.peers.codes import (
     PeerRun,
     command,
     kernel_factor_setting,
+    peers_dir,
 )
 from psph_bench.peers.paired import (
     KH_SCHEMES,
@@ -355,7 +356,7 @@ def results(root: str | Path | None = None) -> list[dict]:
     ``psph score`` noted about its file), ``score_file`` (path of
     score.json) and ``run_dir``.
     """
-    base = (Path(root) if root is not None else default_results_root()) / PEERS_DIR
+    base = peers_dir(root)
     out = []
     for done in sorted(base.glob("*/*/*/DONE")):
         rd = done.parent

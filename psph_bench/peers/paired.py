@@ -26,13 +26,13 @@ from psph_bench.peers.codes import (
     PEERS_DIR,
     Env,
     PeerRun,
+    peers_dir,
     pysph_final_output,
     pysph_shipped_command,
     pysph_steps_and_n,
     pysph_wall,
 )
 from psph_bench.peers.readers import read
-from psph_bench.runner import default_results_root
 from psph_bench.runner import run_one as suite_run
 
 #: The suite's MPM on PySPH's Sod as PySPH runs it: gamma 1.4, 640 + 80
@@ -53,7 +53,7 @@ def throughput(root: str | Path | None = None) -> dict | None:
     overrides of configs/sod.yaml), ``pysph_command``, ``version``, ``n_particles``,
     ``steps`` {"suite", "pysph"}, ``threads`` (the suite's numba threads).
     """
-    base = (Path(root) if root is not None else default_results_root()) / PEERS_DIR / "throughput"
+    base = peers_dir(root) / "throughput"
     if not (base / "DONE").exists():
         return None
     return json.loads((base / "throughput.json").read_text())
@@ -179,7 +179,7 @@ def throughput_2d(root: str | Path | None = None) -> dict:
     {"pysph", "suite": {variant: ...}} (medians over the pairs). Variants are
     ``KH_VARIANTS[scheme]``; schemes not measured are absent.
     """
-    base = (Path(root) if root is not None else default_results_root()) / PEERS_DIR / "throughput_2d"
+    base = peers_dir(root) / "throughput_2d"
     out = {}
     for scheme in KH_SCHEMES:
         if (base / scheme / "DONE").exists():
