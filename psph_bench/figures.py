@@ -464,8 +464,9 @@ def _obstacles(ax, fig: Figure) -> tuple[np.ndarray, np.ndarray]:
     marks, lines = [], []
 
     def boxes(pix, r):
-        pix = pix[np.isfinite(pix).all(axis=1)]
-        r = np.broadcast_to(np.asarray(r, float), (len(pix),)) if np.ndim(r) else r
+        """Squares of half-side r (a number, or one per point) about the finite points."""
+        keep = np.isfinite(pix).all(axis=1)
+        pix, r = pix[keep], np.broadcast_to(np.asarray(r, float), (len(keep),))[keep]
         return np.column_stack([pix[:, 0] - r, pix[:, 1] - r, pix[:, 0] + r, pix[:, 1] + r])
 
     for line in ax.get_lines():
@@ -491,9 +492,7 @@ def _obstacles(ax, fig: Figure) -> tuple[np.ndarray, np.ndarray]:
             continue
         sizes = np.asarray(coll.get_sizes() if len(coll.get_sizes()) else [36.0], float)
         r = 0.5 * np.sqrt(np.resize(sizes, len(offs))) * px_pt + 1.0
-        pix = ax.transData.transform(offs)
-        ok = np.isfinite(pix).all(axis=1)
-        marks.append(boxes(pix[ok], r[ok]))
+        marks.append(boxes(ax.transData.transform(offs), r))
     empty = np.empty((0, 4))
     return (np.vstack(marks) if marks else empty), (np.vstack(lines) if lines else empty)
 
@@ -524,13 +523,14 @@ def declutter(fig: Figure, tags: list) -> None:
         placed, lines = _obstacles(ax, fig)
         for t in mine:
             spot = None
-            for avoid in (np.vstack([placed, lines]), placed):
+            for with_lines in (True, False):
                 for off in LABEL_OFFSETS:
                     t.xyann = off
                     b = t.get_window_extent(renderer)
                     inside = (b.x0 >= frame.x0 and b.x1 <= frame.x1
                               and b.y0 >= frame.y0 and b.y1 <= frame.y1)
-                    if inside and not overlaps(b, avoid):
+                    if (inside and not overlaps(b, placed)
+                            and not (with_lines and overlaps(b, lines))):
                         spot = (off, b)
                         break
                 if spot:
