@@ -37,7 +37,7 @@ report-full: $(STAMP)
 	$(BIN)/psph report --run-missing --full
 
 clean:
-	rm -rf $(VENV) results/runs results/sweeps .pytest_cache
+	rm -rf $(VENV) results/runs results/sweeps results/glass .pytest_cache
 
 # PySPH 1.0b2 beside the suite (issue 16): its own venv (a Cython build,
 # minutes, once), then its gas-dynamics examples run, timed and scored by

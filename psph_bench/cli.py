@@ -207,9 +207,10 @@ def plot(runs: list[Path] = typer.Argument(..., metavar="RUN_DIR...",
                                   help="figure file (.png, .pdf, .svg)")) -> None:
     """Draw finished runs: a riemann run against its exact solution, a settling
     run's start and settled state, a scene run against its exact answer (Gresho
-    v_phi(r), rho(r), P(r); Sedov rho(r); density maps of the square and of
-    Kelvin-Helmholtz, with its mode amplitude against linear theory); several
-    runs of one problem side by side."""
+    v_phi(r), rho(r), P(r); Sedov rho(r); Noh rho(r); density maps of the
+    square and of Kelvin-Helmholtz, with its mode amplitude against linear
+    theory; the Taylor-Green amplitude's decay); several runs of one problem
+    side by side."""
     from psph_bench import plot as plot_mod
 
     for p in runs:
@@ -313,7 +314,7 @@ def run(config: Path = typer.Argument(..., metavar="CONFIG", help="case config Y
     """Run the case for each scheme it lists (or those named)."""
     from psph_bench import config as config_mod
     from psph_bench.progress import Progress
-    from psph_bench.resources import check_memory
+    from psph_bench.resources import check_memory, check_tree
     from psph_bench.runner import results_root, run_dir_for, run_one
 
     cfg = config_mod.load(config, set_, schemes=scheme or None)
@@ -322,6 +323,7 @@ def run(config: Path = typer.Argument(..., metavar="CONFIG", help="case config Y
     sized = any(o.split("=", 1)[0].strip().startswith(("particles", "neighbours")) for o in set_)
     check_memory(cfg, names, "--set" if sized else str(config))
     root = results_root(_results_dir(results))
+    check_tree(root, dirs=[run_dir_for(cfg, n, root)[0] for n in names])
     finished: list[str] = []
     for name in names:
         try:

@@ -52,9 +52,12 @@ class Run:
 
     def snapshot(self, which: int) -> dict | None:
         names = self.summary.get("snapshots") or []
-        p = self.path / names[which] if names else None
-        if p is None or not p.exists():
+        if not names:  # a run that wrote none (infeasible): the exact curves alone
             return None
+        p = self.path / names[which]
+        if not p.exists():  # listed but gone: drawing the exact curves alone hid it
+            raise ConfigError(str(p), None, "snapshot missing from a finished run directory "
+                                            "(summary.json lists it); rerun with --force")
         try:
             return io.read_snapshot(p)
         except (OSError, KeyError) as exc:  # truncated or not HDF5, a dataset missing

@@ -11,6 +11,12 @@ neighbour list alone holds at least ``n * N_ngb`` entries of an index, a
 distance and a ``dim``-vector (8 bytes each), whatever the scheme and its
 skin add on top (GSPH's sqrt(2) H support doubles it, the skin adds a fifth).
 
+The paths a command will write are checked the same way
+(:func:`check_tree`): a file where the results tree needs a folder (a
+``runs`` file in the results root, say) refuses the command with exit 2
+before it writes anything, where it used to be a traceback at the first
+run directory, or a report half written.
+
 A presentation module (``psph_bench.PRESENTATION``): it refuses runs but
 never changes one's numbers, so it is not part of the run hash.
 """
@@ -18,6 +24,8 @@ never changes one's numbers, so it is not part of the run hash.
 from __future__ import annotations
 
 import os
+from collections.abc import Iterable
+from pathlib import Path
 
 from psph_bench.errors import ConfigError
 
@@ -60,3 +68,33 @@ def check_memory(cfg: dict, schemes, source: str, memory: int | None = None) -> 
                               f"{cfg['particles']['n']} particles at {cfg['neighbours'][s]:g} "
                               f"neighbours ({s}) need at least {_size(need)} for the neighbour "
                               f"list alone, more than this machine's {_size(memory)} of memory")
+
+
+def check_tree(root: Path, dirs: Iterable[Path] = (), files: Iterable[Path] = (),
+               source: str = "--results") -> None:
+    """Refuse (ConfigError: exit 2) writing the folders ``dirs`` and the files
+    ``files`` under ``root`` where one of them, or a folder on the way to it
+    from ``root``, exists as something else: a file where a folder goes, or
+    a folder where a file goes.
+
+    ``runner.results_root`` checks the root itself; this checks what lies
+    below it, each folder once."""
+    root = Path(root)
+    seen: set[Path] = set()
+
+    def folders(path: Path) -> None:
+        for q in (path, *path.parents):
+            if q in seen or q == root or root not in q.parents:
+                return
+            seen.add(q)
+            if q.exists() and not q.is_dir():
+                raise ConfigError(source, None, f"cannot write into '{path}': '{q}' is a "
+                                  "file, not a directory")
+
+    for d in dirs:
+        folders(Path(d))
+    for f in files:
+        f = Path(f)
+        if f.is_dir():
+            raise ConfigError(source, None, f"cannot write '{f}': it is a directory")
+        folders(f.parent)

@@ -329,3 +329,62 @@ def test_scheme_entries_that_are_not_names_are_refused(raw):
     ``schemes=- -``, a list holding a list)."""
     with pytest.raises(config.ConfigError, match="schemes.*each entry must be a scheme name"):
         config.load(SOD, [f"schemes={raw}"])
+
+
+# ---------------------------------------------------------------------------
+# A file where the results tree needs a folder (below the root, which
+# runner.results_root checks): a traceback at the first run directory, exit 1,
+# before resources.check_tree; now exit 2 and nothing written.
+
+TREE_BLOCKS = [
+    ("runs", f"run {SOD} --scheme mpm --results {{root}}", "'{root}/runs' is a file"),
+    ("runs/sod/mpm", f"run {SOD} --scheme mpm --results {{root}}", "runs/sod/mpm' is a file"),
+    ("sweeps/sod_neighbours_4-6-2", f"sweep {SOD} --neighbours 4..6:2 --scheme mpm "
+     "--results {root}", "sweeps/sod_neighbours_4-6-2' is a file"),
+    ("runs", f"sweep {SOD} --neighbours 4..6:2 --scheme mpm --results {{root}}",
+     "'{root}/runs' is a file"),
+]
+
+
+@pytest.mark.parametrize("blocker,line,words", TREE_BLOCKS,
+                         ids=[f"{b}:{line.split()[0]}" for b, line, _ in TREE_BLOCKS])
+def test_a_file_in_the_results_tree_is_refused(cli, tmp_path, monkeypatch, blocker, line, words):
+    root = tmp_path / "root"
+    (root / blocker).parent.mkdir(parents=True, exist_ok=True)
+    (root / blocker).write_text("in the way\n")
+    monkeypatch.chdir(tmp_path)
+    before = _tree(tmp_path)
+    res = cli(*_argv(line, tmp_path / "case.yaml", root, tmp_path / "new"))
+    assert res.exit_code == 2, res.output
+    assert "--results" in res.output and words.format(root=root) in res.output, res.output
+    assert "Traceback" not in res.output
+    assert _tree(tmp_path) == before
+
+
+def test_check_tree(tmp_path):
+    from psph_bench.resources import check_tree
+
+    (tmp_path / "a").mkdir()
+    (tmp_path / "a" / "f").write_text("x")
+    (tmp_path / "d.md").mkdir()
+    check_tree(tmp_path, dirs=[tmp_path / "a" / "b" / "c", tmp_path / "new" / "x"],
+               files=[tmp_path / "a" / "g.csv", tmp_path / "a" / "f"])  # all writable
+    with pytest.raises(ConfigError, match="'.*a/f' is a file, not a directory"):
+        check_tree(tmp_path, dirs=[tmp_path / "a" / "f" / "run"])
+    with pytest.raises(ConfigError, match="a/f' is a file"):
+        check_tree(tmp_path, files=[tmp_path / "a" / "f" / "t.csv"])
+    with pytest.raises(ConfigError, match="d.md': it is a directory"):
+        check_tree(tmp_path, files=[tmp_path / "d.md"])
+    # the root and what lies above it are runner.results_root's to check
+    check_tree(tmp_path / "a" / "f", dirs=[tmp_path / "a" / "f" / "x"])
+
+
+def test_report_writes_nothing_when_a_folder_is_a_file(tmp_path):
+    """write_outputs wrote in sorted order: REPORT.md and figures/ first, then
+    failed at tables/ (a file), leaving a half-updated report."""
+    from psph_bench.report.build import write_outputs
+
+    (tmp_path / "tables").write_text("in the way\n")
+    with pytest.raises(ConfigError, match="tables' is a file"):
+        write_outputs(tmp_path, {"REPORT.md": b"new", "figures/f.png": b"p", "tables/t.csv": b"t"})
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["tables"]

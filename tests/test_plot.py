@@ -71,7 +71,10 @@ def _damaged(run, tmp_path, name, damage):
     ("config.resolved.yaml", lambda p: p.write_text(""), "not a mapping"),
     ("config.resolved.yaml", lambda p: p.write_text("a: [\n"), "unreadable run configuration"),
     ("summary.json", lambda p: p.write_text("[]"), "not a mapping"),
-], ids=["truncated-snapshot", "empty-config", "garbage-config", "list-summary"])
+    # drawn as the exact curves alone, rc 0, before
+    ("snapshot_0001.hdf5", lambda p: p.unlink(), "snapshot missing"),
+], ids=["truncated-snapshot", "empty-config", "garbage-config", "list-summary",
+        "missing-snapshot"])
 def test_a_damaged_finished_run_is_refused_in_one_line(cli, runs, tmp_path, name, damage, words):
     """A finished run (DONE present) with a damaged file was a traceback (an
     h5py OSError, a TypeError in the case's plot) or a five-line YAML error."""

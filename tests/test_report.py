@@ -382,6 +382,26 @@ def test_fallback_needed_only_without_result(tmp_path):
     assert len(g.missing) == 1 and "time.cfl=0.2" in g.missing[0]  # now the stand-in
 
 
+def test_missing_runs_listed_once_and_runnable_from_here(tmp_path, monkeypatch):
+    """Two specs that resolve to one configuration share a run directory: it
+    is listed (and run) once, where the default plan listed 103 commands for
+    97 directories; the command's config path works from the current
+    directory (it was relative to the repository from anywhere)."""
+    cfg = tmp_path / "cfgs" / "sod_tiny.yaml"
+    cfg.parent.mkdir()
+    _write_yaml(cfg, "sod.yaml", particles={"n": 40}, t_end=0.01, schemes=["mpm"])
+    alpha = config_mod.load(cfg)["mpm"]["alpha"]
+    plan = report.Plan((report.RunSpec("sod", str(cfg), "mpm"),
+                        report.RunSpec("sod_alpha", str(cfg), "mpm", (f"mpm.alpha={alpha}",))))
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    for cwd, shown in ((tmp_path, "cfgs/sod_tiny.yaml"), (elsewhere, str(cfg.resolve()))):
+        monkeypatch.chdir(cwd)
+        g = report.gather(plan, tmp_path / "results", False)
+        assert len(g.runs_to_do) == 1 and len(g.missing) == 1, g.missing
+        assert g.missing[0].startswith(f"psph run {shown} --scheme mpm"), g.missing[0]
+
+
 def test_ranking_and_verdict():
     assert report.ranking({"mpm": 0.9, "gsph": 0.95, "psph": 0.99}, "larger") == [
         "psph",

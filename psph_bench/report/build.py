@@ -22,6 +22,7 @@ from psph_bench.report.plan import Plan
 from psph_bench.report.provenance import load_paper
 from psph_bench.report.running import say
 from psph_bench.report.study import Build
+from psph_bench.resources import check_tree
 from psph_bench.runner import results_root
 
 
@@ -83,7 +84,10 @@ def render(g: Gathered) -> tuple[dict[str, bytes], list[str]]:
 
 
 def write_outputs(root: Path, files: dict[str, bytes]) -> None:
-    """Write every output atomically (each file renamed into place)."""
+    """Write every output atomically (each file renamed into place), once all
+    their paths are known writable (a ``tables`` file in the root would stop
+    the writes half way: REPORT.md and the figures new, the tables old)."""
+    check_tree(root, files=[root / rel for rel in files])
     for rel in sorted(files):
         path = root / rel
         path.parent.mkdir(parents=True, exist_ok=True)

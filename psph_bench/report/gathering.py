@@ -48,7 +48,7 @@ class Entry:
 
     def describe(self, root: Path | None = None) -> str:
         """The command that makes this run (with ``--results`` for ``root``) and its directory."""
-        return f"{self.spec.command()}{results_flag(root)}  (-> {self.run_dir})"
+        return f"{self.spec.command(here=True)}{results_flag(root)}  (-> {self.run_dir})"
 
 @dataclass
 class Source:
@@ -177,7 +177,8 @@ def _load_index(spec: SweepSpec, root: Path) -> tuple[SweepData | None, str | No
     path = spec.path()
     flag = results_flag(root)
     if not path.exists():
-        return None, f"{spec.command()}{flag}  (sweep file {rel_config(path)} does not exist)"
+        return None, (f"{spec.command(here=True)}{flag}  (sweep file {rel_config(path)} "
+                      "does not exist)")
     current = io.code_version()
     current_src = io.source_hash()
     sw = sweeps.load_sweep(path)
@@ -188,7 +189,7 @@ def _load_index(spec: SweepSpec, root: Path) -> tuple[SweepData | None, str | No
     undone = [d for d in dirs if not (Path(d) / "DONE").exists()]
     if undone:
         return None, (
-            f"{spec.command()}{flag}  ({len(undone)} of {len(dirs)} runs not done for "
+            f"{spec.command(here=True)}{flag}  ({len(undone)} of {len(dirs)} runs not done for "
             f"code version {current})"
         )
     if any(getattr(p, "refine", None) for p in sw.parts):
@@ -198,7 +199,7 @@ def _load_index(spec: SweepSpec, root: Path) -> tuple[SweepData | None, str | No
         except (OSError, json.JSONDecodeError):
             complete = False
         if not complete:
-            return None, f"{spec.command()}{flag}  (range refinement not complete: {info_path})"
+            return None, f"{spec.command(here=True)}{flag}  (range refinement not complete: {info_path})"
     df = sweeps.collect(sw, root)
     df = df.reset_index(drop=True)
     summaries: list[dict | None] = []
@@ -219,7 +220,7 @@ def _load_index(spec: SweepSpec, root: Path) -> tuple[SweepData | None, str | No
             why.append(f"{undone_n} of {len(df)} indexed runs not done")
         if stale:
             why.append(f"{stale} of {len(df)} runs from another code version than {current}")
-        return None, f"{spec.command()}{flag}  ({'; '.join(why)}; index {index})"
+        return None, f"{spec.command(here=True)}{flag}  ({'; '.join(why)}; index {index})"
     df = df.copy()
     df["_summary"] = summaries
     return SweepData(spec, name, index, df, _swept_columns(list(df.columns))), None
@@ -255,6 +256,12 @@ def gather(plan: Plan, root: Path, full: bool) -> Gathered:
                 to_do.append(e)
         elif _fallback_needed(e, plan, entries) and e.summary is None:
             to_do.append(e)
+    # Specs whose settings resolve to one configuration share a run directory:
+    # it is made (and listed) once.
+    first: dict[Path, Entry] = {}
+    for e in to_do:
+        first.setdefault(e.run_dir, e)
+    to_do = list(first.values())
     missing += [e.describe(root) for e in to_do]
     sweeps: dict[str, SweepData] = {}
     sweeps_to_do: list[SweepSpec] = []

@@ -60,9 +60,12 @@ class RunSpec:
         p = Path(self.config)
         return p if p.is_absolute() else CONFIG_DIR / p
 
-    def command(self) -> str:
+    def command(self, here: bool = False) -> str:
+        """The ``psph run`` line that makes this run: its config relative to the
+        repository (the report's form), or, ``here``, usable as printed from
+        the current directory (the missing-run list's)."""
         sets = "".join(f" --set {o}" for o in self.overrides)
-        return f"psph run {rel_config(self.path())} --scheme {self.scheme}{sets}"
+        return f"psph run {rel_config(self.path(), here)} --scheme {self.scheme}{sets}"
 
 
 @dataclass(frozen=True)
@@ -77,8 +80,8 @@ class SweepSpec:
         p = Path(self.config)
         return p if p.is_absolute() else CONFIG_DIR / p
 
-    def command(self) -> str:
-        return f"psph sweep {rel_config(self.path())}"
+    def command(self, here: bool = False) -> str:
+        return f"psph sweep {rel_config(self.path(), here)}"
 
 @dataclass(frozen=True)
 class Plan:
@@ -86,11 +89,15 @@ class Plan:
     sweeps: tuple[SweepSpec, ...] = ()
     paper: Path = PAPER_VALUES
 
-def rel_config(p: Path) -> str:
+def rel_config(p: Path, here: bool = False) -> str:
+    """``p`` relative to the repository root, or, ``here``, to the current
+    directory (absolute when it lies outside it), so that a printed command
+    runs as printed from where the user is."""
+    base = Path.cwd().resolve() if here else config_mod.REPO_ROOT
     try:
-        return str(p.resolve().relative_to(config_mod.REPO_ROOT))
+        return str(p.resolve().relative_to(base))
     except ValueError:
-        return str(p)
+        return str(p.resolve()) if here else str(p)
 
 
 def suite_runs(case: str) -> list[RunSpec]:

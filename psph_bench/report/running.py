@@ -11,6 +11,7 @@ import sys
 
 from psph_bench.config import ConfigError
 from psph_bench.report.gathering import Gathered
+from psph_bench.resources import check_tree
 from psph_bench.sweeps import RunTask, run_sweep, run_tasks
 
 
@@ -41,6 +42,7 @@ def run_missing(g: Gathered, workers: int | None = None, quiet: bool = False) ->
     """
     tasks = [RunTask(e.cfg, e.spec.scheme, g.root, label=e.spec.id, run_dir=e.run_dir, ref=e)
              for e in g.runs_to_do]
+    check_tree(g.root, dirs=[t.run_dir for t in tasks])  # before any run writes
     if tasks:
         results = run_tasks(tasks, workers=workers, title="report", quiet=quiet)
         errors = [f"{r.task.ref.spec.command()}: {r.error_line}" for r in results if not r.ok]

@@ -25,7 +25,7 @@ import sys
 from pathlib import Path
 
 from psph_bench.config import ConfigError
-from psph_bench.resources import check_memory
+from psph_bench.resources import check_memory, check_tree
 from psph_bench.sweeps.execute import Executor, RunTask, check_workers
 from psph_bench.sweeps.expand import Point, expand, make_point, set_run_dirs
 from psph_bench.sweeps.index import SweepState, frame, rel
@@ -172,6 +172,8 @@ def run_sweep(config: str | Path | None, neighbours: str | None = None,
     if not mine:
         raise ConfigError("--scheme", None, f"sweep {sweep.name} runs none of "
                           f"{', '.join(sweep.selected)}")
+    # a file where the tree needs a folder: refused before a cluster starts
+    check_tree(root, dirs=[root / "sweeps" / sweep.name, *{p.run_dir for p in points}])
     if scheduler is None:  # a cluster's workers have their own memory
         for p in mine:  # every point before any runs: one too big refuses the sweep
             check_memory(p.cfg, (p.scheme,), f"sweep {sweep.name} ({p.label})")
