@@ -172,8 +172,11 @@ def _check_figure_path(path: Path, option: str) -> None:
     if path.suffix.lower().lstrip(".") not in PLOT_FORMATS:
         raise ConfigError(option, None, f"'{path}': the file name must end in "
                           + ", ".join("." + f for f in PLOT_FORMATS))
+    if path.is_dir():
+        raise ConfigError(option, None, f"'{path}' is a directory (give a file name)")
     if not path.parent.is_dir():
-        raise ConfigError(option, None, f"'{path}': directory '{path.parent}' does not exist")
+        what = "is a file, not a directory" if path.parent.exists() else "does not exist"
+        raise ConfigError(option, None, f"'{path}': directory '{path.parent}' {what}")
 
 
 def _write_figure(fig, path: Path, option: str) -> None:

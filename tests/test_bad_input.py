@@ -151,6 +151,9 @@ CORPUS: list[tuple[str | None, str, int, tuple[str, ...]]] = [
     (None, f"exact {SOD} --points 100000000", 2, ("--points", "[2, 1000000]")),
     (None, f"exact {SOD} --plot {{root}}/x.gif", 2, ("--plot", "must end in")),
     (None, "plot {root} --out {root}/x.gif", 2, ("--out",)),
+    # a file where the figure's folder goes was called a folder that "does not exist"
+    (None, f"exact {SOD} --plot {{root}}/file/x.png", 2,
+     ("--plot", "is a file, not a directory")),
     (None, "run", 2, ("CONFIG",)),
     (None, "frobnicate", 2, ("frobnicate",)),
     # --- 2026-12-24 fuzzing: integers past 64 bits crashed writing the first
