@@ -99,7 +99,7 @@ def test_sod_alpha_at_the_shock_and_energy():
     cfg = config.load(CONFIGS / "sod.yaml", ["gamma=1.4", CD])
     sim = Simulation(cfg, SCHEMES["mpm"], riemann.setup(cfg, "mpm"))
     sim.run(cfg["t_end"], [0.0, cfg["t_end"]], lambda s: None)
-    assert abs(sim.energies()["E_tot"] - sim.E0) / sim.E0 < 2e-3
+    assert abs(sim.energies()["E_tot"] - sim.E0) / sim.E0 < 1e-5  # KDK error, measured ~1.5e-6
     x, al = sim.x[:, 0], sim.params.alpha_i
     shock = riemann.exact(cfg).waves[2]
     x_sh = cfg["x0"] + shock.speed_head * cfg["t_end"]

@@ -84,7 +84,7 @@ def test_sod_energy_and_accuracy_with_hbar():
     cfg = config.load(CONFIGS / "sod.yaml", ["gamma=1.4", HBAR])
     sim = Simulation(cfg, SCHEMES["mpm"], riemann.setup(cfg, "mpm"))
     sim.run(cfg["t_end"], [0.0, cfg["t_end"]], lambda s: None)
-    assert abs(sim.energies()["E_tot"] - sim.E0) / sim.E0 < 2e-3
+    assert abs(sim.energies()["E_tot"] - sim.E0) / sim.E0 < 1e-5  # KDK error, measured ~1.5e-6
     x = sim.x[:, 0]
     rho = riemann.exact(cfg).sample(x, cfg["t_end"], cfg["x0"])[0]
     w = (x > -0.4) & (x < 0.4)

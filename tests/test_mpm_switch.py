@@ -114,7 +114,7 @@ def test_sod_energy_and_accuracy_with_switch(sod_switch):
     cfg, sim = sod_switch
     assert sim.t == cfg["t_end"]
     E = sim.energies()["E_tot"]
-    assert abs(E - sim.E0) / sim.E0 < 2e-3
+    assert abs(E - sim.E0) / sim.E0 < 1e-5  # KDK error, measured 1.3-1.7e-6
     x = sim.x[:, 0]
     rho = riemann.exact(cfg).sample(x, cfg["t_end"], cfg["x0"])[0]
     w = (x > -0.4) & (x < 0.4)

@@ -215,7 +215,7 @@ def test_energy_conserved_on_sod():
     sim = Simulation(cfg, SCHEMES["psph"], riemann_case.setup(cfg, "psph"))
     sim.run(cfg["t_end"], [0, cfg["t_end"]], lambda s: None)
     assert sim.t == cfg["t_end"]
-    assert abs(sim.energies()["E_tot"] - sim.E0) < 5e-4 * abs(sim.E0)
+    assert abs(sim.energies()["E_tot"] - sim.E0) < 2.5e-4 * abs(sim.E0)  # measured 5.4e-5
     assert sim.dt_binding["scheme"] > 0  # the stiffness criterion binds on Sod
     d = SCHEMES["psph"].diagnostics(sim, sim.params)
     assert d["hardcore_q_min_seen"] > d["core_q"]

@@ -2,8 +2,9 @@
 
 A scheme added to SCHEMES is tested here automatically: bit-exact pair
 antisymmetry, total momentum conserved to round-off on a perturbed periodic
-lattice (1D and 2D), total energy conserved to the integrator's error on
-Sod, and Sod against the exact solution with a calibrated L1 bound.
+lattice (1D and 2D), the power balance of the forces to round-off, total
+energy conserved to the integrator's error on the paper's tubes, and both
+tubes against their exact solutions with calibrated bounds.
 """
 
 from __future__ import annotations
@@ -94,25 +95,68 @@ def test_momentum_conserved_over_steps(scheme, integrator):
     assert np.all(np.abs(sim.momentum() - p0) <= 1e-12 * scale)
 
 
-# Sod (the paper's gamma = 1.46, 720 particles, t = 0.15): L1(rho) over the
-# window [-0.4, 0.4]; bounds sit about 25 % above what the suite measured,
-# so a regression in accuracy fails.
-SOD_L1_RHO = {"mpm": 3.5e-3, "gsph": 4.0e-3, "psph": 1.5e-2}
+# The paper's two tubes (gamma = 1.46, 720 particles; Sod to t = 0.15, the
+# blast wave to 0.0075), scored by the case's own analysis (the report's
+# metrics, in its window). L1(rho) bounds sit about 15 % above what the suite
+# measured (2026-12-25, source 55feb3290e), and the shock's fitted width
+# w_sw_rho, which follows the dissipation (MPM's Sod: 0.0157 at alpha = 0.5,
+# 0.0203 at 1, 0.0310 at 2), within 10 % of it: with 25-65 % headroom, as
+# before, a factor two in the artificial viscosity passed. Energy: KDK's
+# error, measured 1-2e-6 for MPM and GSPH and 2-6e-5 for P-SPH (its stiff
+# pair potential), bounded at about 5x; the bound was 2e-3, which a 2 %
+# error in MPM's pressure work (drift 9.6e-4) passed.
+TUBES = {  # (case, scheme): (L1(rho) measured, w_sw_rho measured)
+    ("sod", "mpm"): (2.495e-3, 0.02027),
+    ("sod", "gsph"): (2.431e-3, 0.02221),
+    ("sod", "psph"): (9.508e-3, 0.02820),
+    ("blast", "mpm"): (4.725e-2, 0.002464),
+    ("blast", "gsph"): (6.714e-2, 0.004489),
+    ("blast", "psph"): (1.141e-1, 0.004569),
+}
+ENERGY_TOL = {"mpm": 1e-5, "gsph": 1e-5, "psph": 2.5e-4}
 
 
-@pytest.mark.parametrize("scheme", list(SCHEMES))
-def test_sod_against_exact(scheme):
-    cfg = config.load(CONFIGS / "sod.yaml")
+def run_tube(case: str, scheme: str, over=()):
+    """A tube run to t_end and the case's metrics on its final state."""
+    cfg = config.load(CONFIGS / f"{case}.yaml", list(over))
     sim = Simulation(cfg, SCHEMES[scheme], riemann.setup(cfg, scheme))
     sim.run(cfg["t_end"], [0.0, cfg["t_end"]], lambda s: None)
     assert sim.t == cfg["t_end"]
+    final = {"x": sim.x, "rho": sim.rho, "v": sim.v, "P": sim.P, "e": sim.e, "H": sim.H,
+             "m": sim.m}
+    return cfg, sim, riemann.analyse(final, None, cfg, {})
+
+
+@pytest.mark.parametrize("case,scheme", list(TUBES))
+def test_tube_against_exact(case, scheme):
+    cfg, sim, m = run_tube(case, scheme)
+    l1, width = TUBES[case, scheme]
+    # the metric is the mean |rho - exact| over the window's particles
     x = sim.x[:, 0]
-    rho, u, p, e = riemann.exact(cfg).sample(x, cfg["t_end"], cfg["x0"])
-    w = (x > -0.4) & (x < 0.4)
-    l1 = float(np.mean(np.abs(sim.rho[w] - rho[w])))
-    assert l1 < SOD_L1_RHO[scheme], l1
+    lo, hi = riemann.window(cfg)
+    w = (x > lo) & (x < hi)
+    rho = riemann.exact(cfg).sample(x, cfg["t_end"], cfg["x0"])[0]
+    assert m["l1_rho"] == pytest.approx(float(np.mean(np.abs(sim.rho[w] - rho[w]))), rel=1e-12)
+    assert m["l1_rho"] < 1.15 * l1, m["l1_rho"]
+    assert m["w_sw_rho"] == pytest.approx(width, rel=0.10), m["w_sw_rho"]
     E = sim.energies()["E_tot"]
-    assert abs(E - sim.E0) / sim.E0 < 2e-3
+    assert abs(E - sim.E0) / abs(sim.E0) < ENERGY_TOL[scheme], abs(E - sim.E0) / abs(sim.E0)
+
+
+@pytest.mark.parametrize("scheme", list(SCHEMES))
+@pytest.mark.parametrize("dim,n_side", [(1, 64), (2, 16)])
+def test_power_balance_to_round_off(scheme, dim, n_side):
+    """sum_i m_i (v_i . a_i + de_i/dt) = 0: the pair forces' work goes into
+    internal energy and nowhere else (dissipation included), so the total
+    energy changes only by the integrator's error. Measured <= 8e-17 of
+    the terms' scale; a 2 % error in MPM's pressure work gives 2-4e-4."""
+    sim = Simulation(_cfg(dim, scheme), SCHEMES[scheme], _lattice(dim, n_side, seed=3,
+                                                                  periodic=True))
+    kin = sim.m * np.sum(sim.v * sim.a, axis=1)
+    heat = sim.m * sim.dedt
+    scale = np.abs(kin).sum() + np.abs(heat).sum()
+    assert scale > 0
+    assert abs(np.sum(kin + heat)) <= 1e-13 * scale, np.sum(kin + heat) / scale
 
 
 @pytest.mark.parametrize("scheme", list(SCHEMES))
