@@ -199,3 +199,40 @@ def test_sod_against_exact_solution(opts, l1_max):
         assert 1.0 <= d["riemann_iters_mean_last"] <= gsph.MAX_ITER
         fields = gsph.snapshot_fields(sim, sim.params)
         assert fields["DensityGradients"][0].shape == (sim.n, 1)
+
+
+@pytest.mark.parametrize("kernel", ["wendland_c4", "gaussian"])
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_renormalised_gradients_are_exact_for_linear_fields(dim, kernel):
+    """The first pass's gradients (``gsph.gradients``) reproduce a linear
+    field's gradient to round-off at every particle of a jittered set, edges
+    included: S = M grad f exactly when f_j - f_i = grad f . (x_j - x_i).
+    Nothing else tested this pass in 2D or 3D: a sign flipped in its 2D dP/dy
+    moved Gresho's max v_r threefold and passed every test."""
+    from psph_bench import neighbours
+    from psph_bench.kernels import KERNEL_IDS
+    from psph_bench.schemes.gsph.gradients import gradients
+
+    rng = np.random.default_rng(11 + dim)
+    side = {1: 40, 2: 14, 3: 7}[dim]
+    g = (np.arange(side) + 0.5) / side
+    x = np.stack(np.meshgrid(*([g] * dim), indexing="ij"), axis=-1).reshape(-1, dim)
+    x = x + 0.15 / side * rng.standard_normal(x.shape)
+    n = x.shape[0]
+    H = np.full(n, 2.6 / side) * (1.0 + 0.05 * rng.random(n))
+    nl = neighbours.build(x, H, 1.0, np.zeros(dim) - 0.5, np.ones(dim) + 0.5, [False] * dim)
+    a_rho, a_P = rng.normal(size=dim), rng.normal(size=dim)
+    B = rng.normal(size=(dim, dim))  # v = x B: dv_b/dx_a = B[a, b]
+    rho = 3.0 + x @ a_rho
+    P = 2.0 + x @ a_P
+    v = x @ B
+    m = np.full(n, 1.0 / n)
+    g_rho, g_P = np.zeros((n, dim)), np.zeros((n, dim))
+    g_v, div_v = np.zeros((n, dim, dim)), np.zeros(n)
+    work = np.zeros((n, dim, 3 * dim + 2))
+    gradients(v, m, H, rho, P, nl.start, nl.nbr, nl.dx, nl.r, n, dim, KERNEL_IDS[kernel],
+              g_rho, g_P, g_v, div_v, work)
+    np.testing.assert_allclose(g_rho, np.broadcast_to(a_rho, (n, dim)), rtol=0, atol=1e-11)
+    np.testing.assert_allclose(g_P, np.broadcast_to(a_P, (n, dim)), rtol=0, atol=1e-11)
+    np.testing.assert_allclose(g_v, np.broadcast_to(B, (n, dim, dim)), rtol=0, atol=1e-11)
+    np.testing.assert_allclose(div_v, np.trace(B), rtol=0, atol=1e-11)

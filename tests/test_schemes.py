@@ -135,8 +135,12 @@ def test_tube_against_exact(case, scheme):
     x = sim.x[:, 0]
     lo, hi = riemann.window(cfg)
     w = (x > lo) & (x < hi)
-    rho = riemann.exact(cfg).sample(x, cfg["t_end"], cfg["x0"])[0]
-    assert m["l1_rho"] == pytest.approx(float(np.mean(np.abs(sim.rho[w] - rho[w]))), rel=1e-12)
+    exact = dict(zip(("rho", "u", "p", "e"),
+                     riemann.exact(cfg).sample(x, cfg["t_end"], cfg["x0"]), strict=True))
+    got = {"rho": sim.rho, "u": sim.v[:, 0], "p": sim.P, "e": sim.e}
+    for f in got:  # each table's L1 is the mean |f - exact| over the window's particles
+        assert m[f"l1_{f}"] == pytest.approx(float(np.mean(np.abs(got[f][w] - exact[f][w]))),
+                                             rel=1e-12), f
     assert m["l1_rho"] < 1.15 * l1, m["l1_rho"]
     assert m["w_sw_rho"] == pytest.approx(width, rel=0.10), m["w_sw_rho"]
     E = sim.energies()["E_tot"]
