@@ -181,6 +181,9 @@ TINY = ["particles.n=1963", "t_end=0.45", "neighbours.mpm=20", "neighbours.gsph=
         "output.snapshots=2"]
 
 
+TINY_MEASURED = {"mpm": (10.86, 0.1753), "gsph": (10.68, 0.1708)}  # plateau_rho, shock_radius
+
+
 @pytest.mark.parametrize("scheme", list(SCHEMES))
 def test_tiny_run(cli, tmp_path, scheme):
     """MPM and GSPH finish with a shock near r_s; P-SPH's cold gas turns to negative
@@ -200,9 +203,16 @@ def test_tiny_run(cli, tmp_path, scheme):
     assert s["status"] in ("stable", "inaccurate"), s["status_reason"]
     assert s["t_reached"] == pytest.approx(0.45)
     m = s["metrics"]
-    print(m)
     # (r < r_s/4 = 0.025 holds no particle this coarse: centre_min_rho is null)
     for k in ("plateau_rho", "l1_rho_preshock", "shock_radius"):
         assert isinstance(m[k], float) and math.isfinite(m[k]), k
     assert 0.5 * m["shock_radius_exact"] < m["shock_radius"] < 2.0 * m["shock_radius_exact"]
     assert m["plateau_rho"] > 4.0  # compressed well beyond the stream's 4 at the shock
+    # This coarse run is far from the exact 16 and r_s = 0.15, so the bounds
+    # above are the physics'; the measured values (2026-12-25, source
+    # 55feb3290e) are pinned to 5 % as a regression check: the stream at
+    # 0.8 instead of 1 (36 % less kinetic energy) gave 10.2 / 10.0 and
+    # 0.145 / 0.133, inside the bounds above.
+    plateau, radius = TINY_MEASURED[scheme]
+    assert m["plateau_rho"] == pytest.approx(plateau, rel=0.05)
+    assert m["shock_radius"] == pytest.approx(radius, rel=0.05)

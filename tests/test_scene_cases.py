@@ -209,6 +209,30 @@ def test_smoke_run(cli, tmp_path, name):
         _check_record(tmp_path / "runs" / name / "mpm" / s["hash"], s)
 
 
+#: Gresho 32^2 to t = 0.05 (21-22 steps), measured 2026-12-25 at source
+#: 55feb3290e: (l1_vphi, max_vr). The vortex is steady, so both start at 0
+#: and grow with each scheme's error; a gas at rest scores l1_vphi 0.25. Pinned
+#: to 10 % as a regression check of the 2D force passes: a sign flipped in
+#: GSPH's 2D dP/dy gave max_vr 0.0193 here.
+GRESHO_SHORT = {"mpm": (0.01476, 0.01734), "gsph": (0.009188, 0.005966)}
+
+
+@pytest.mark.parametrize("scheme", list(GRESHO_SHORT))
+def test_gresho_short_run_regression(cli, tmp_path, scheme):
+    res = cli("run", CONFIGS / "gresho.yaml", "--scheme", scheme, "--results", tmp_path,
+              "--json", "--quiet", "--set", "particles.n=1024", "--set", "t_end=0.05",
+              "--set", "output.snapshots=2")
+    assert res.exit_code == 0, res.output
+    s = json.loads(res.output.strip().splitlines()[-1])
+    m = s["metrics"]
+    assert s["status"] == "stable", s["status_reason"]
+    assert m["l1_vphi"] < 0.1 * m["l1_vphi_rest"]  # the vortex is all there
+    assert s["momentum_error"] < 1e-12 and s["energy_error"] < 1e-6
+    l1, vr = GRESHO_SHORT[scheme]
+    assert m["l1_vphi"] == pytest.approx(l1, rel=0.10)
+    assert m["max_vr"] == pytest.approx(vr, rel=0.10)
+
+
 def _check_record(d, s):
     """The record hook: M at every 2nd step and the last, in both files."""
     stats = np.genfromtxt(d / "statistics.csv", delimiter=",", names=True)
