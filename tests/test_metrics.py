@@ -172,11 +172,12 @@ def test_precursor_bump_ahead_of_shock(sod, mirror):
     ahead = 1.0 if not mirror else -1.0
     h_max = 0.02
     assert precursor(x, u, sol, T, X0, *DOMAIN, h_max) == 0.0
-    # a 3 % bump 0.06 ahead (above the 1 % threshold) and a 0.5 % one further (below it)
+    # a 1.2 % bump 0.06 ahead (above the 1 % threshold) and a 0.8 % one further
+    # (below it): close on both sides, so the threshold is pinned near 1 %
     i = int(np.argmin(np.abs(x - (xs + ahead * 0.06))))
     j = int(np.argmin(np.abs(x - (xs + ahead * 0.09))))
-    u[i] += 0.03 * abs(sol.u_star)
-    u[j] += 0.005 * abs(sol.u_star)
+    u[i] += 0.012 * abs(sol.u_star)
+    u[j] += 0.008 * abs(sol.u_star)
     assert math.isclose(precursor(x, u, sol, T, X0, *DOMAIN, h_max), abs(x[i] - xs))
     # a disturbance inside the wall strip is ignored
     k = 3 if mirror else x.size - 4

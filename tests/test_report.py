@@ -538,6 +538,15 @@ def test_time_to_accuracy_interpolates_log_log():
     assert df.loc[1e-2, "fastest run (s)"] == 4.0
     assert abs(df.loc[5e-3, "interpolated (s)"] - 16.0) < 1e-9
     assert df.loc[2e-3, "that run"] == "not reached"
+    # A level between two runs: the levels above fall on runs, where any
+    # interpolation gives the run's time. L1 2e-2 -> 8e-3 over 1 s -> 4 s:
+    # 1e-2 at 4^(ln 0.5 / ln 0.4) = 2.854 s log-log (3.27 s with time linear
+    # in log L1, 3.5 s linear), and the fastest run at or below it is the 4 s one.
+    ran = ran.iloc[:2].assign(l1_rho=[2e-2, 8e-3])
+    df = extra_time_to_accuracy(ran).df.set_index("L1 ρ level")
+    assert df.loc[1e-2, "interpolated (s)"] == pytest.approx(4 ** (np.log(0.5) / np.log(0.4)),
+                                                             rel=1e-12)
+    assert df.loc[1e-2, "fastest run (s)"] == 4.0
 
 
 def test_parity_rows_and_pysph_measurements(tmp_path):
