@@ -126,3 +126,29 @@ def test_energy_tol_ends_the_run_unstable(cli, tmp_path):
     assert "total energy off by" in s["status_reason"], s["status_reason"]
     assert "stability.energy_tol 1e-12" in s["status_reason"]
     assert 0 < s["status_time"] < 0.02 and s["t_reached"] < 0.02
+
+
+@pytest.mark.parametrize("case,sets,words", [
+    # the rarefaction's particles expand past 1.5 x their start
+    ("sod.yaml", ["density.h_bound=1.5", "particles.n=240", "t_end=0.05"],
+     ("at the H bound", "density.h_bound = 1.5")),
+    # Sod's CFL step shrinks a little as the flow speeds up
+    ("sod.yaml", ["stability.min_dt_fraction=0.999", "particles.n=240", "t_end=0.05"],
+     ("time step collapsed", "of its initial value")),
+    ("settling.yaml", ["stability.ke_max=1e-9", "particles.n=200", "neighbours.mpm=20"],
+     ("kinetic energy", "above stability.ke_max")),
+])
+def test_runner_guards_end_runs_unstable(cli, tmp_path, case, sets, words):
+    """The solver's and the cases' guards, each pushed past its limit by one
+    key: the run ends ``unstable`` with the reason and the time."""
+    args = ["run", CONFIGS / case, "--scheme", "mpm", "--results", tmp_path, "--json", "--quiet",
+            "--set", "output.snapshots=2"]
+    for s in sets:
+        args += ["--set", s]
+    res = cli(*args)
+    assert res.exit_code == 0, res.output
+    s = json.loads(res.output.strip().splitlines()[-1])
+    assert s["status"] == "unstable", s["status_reason"]
+    for w in words:
+        assert w in s["status_reason"], s["status_reason"]
+    assert s["status_time"] is not None and 0 < s["status_time"] < s["t_end"]
