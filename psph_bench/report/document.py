@@ -104,13 +104,17 @@ def findings(tables: dict[str, Table]) -> list[str]:
                 if v is None or pv is None or r.key == "stable_range":
                     continue
                 v, pv = float(v), float(pv)
+                # a stand-in (another setting run where the planned one could not
+                # be) is named, so its number is not read as the planned run's
+                tag = (f" (from the stand-in run [{c['label']}]; the planned run is "
+                       f"{c.get('primary_status')})" if c.get("label") else "")
                 if r.key == "r2":
                     a, b = 1 - v, 1 - pv
                     if b > 0 and a >= 0 and (a > 2 * b or a < b / 2):
                         out.append(
                             f"{t.name}, {r.label}, {scheme_label(s)}: measured {v:.4f} "
                             f"(1 − r² = {a:.2g}) against the paper's {pv:.4f} "
-                            f"(1 − r² = {b:.2g})."
+                            f"(1 − r² = {b:.2g}){tag}."
                         )
                 elif pv > 0 and v > 0 and (v > 1.5 * pv or v < pv / 1.5):
                     ratio = v / pv
@@ -121,7 +125,7 @@ def findings(tables: dict[str, Table]) -> list[str]:
                     out.append(
                         f"{t.name}, {r.label}, {scheme_label(s)}: measured "
                         f"{fmt_num(v, '.4g')} against the paper's "
-                        f"{fmt_num(pv, '.4g')} ({word})."
+                        f"{fmt_num(pv, '.4g')} ({word}){tag}."
                     )
     return out
 
@@ -206,7 +210,11 @@ def report_markdown(
         L.append(extra_markdown(x, "###", figures.get(x.figure) if x.figure in with_extra
                                 else None))
         L.append(f"File: `tables/extra_{x.name}.md`, `tables/extra_{x.name}.csv`.\n")
-    L += ["## Findings: where the measurement disagrees with the paper", ""]
+    L += ["## Findings: where the measurement disagrees with the paper", "",
+          "Each table's verdict, then every cell where the measurement and the paper's "
+          "value differ by more than a factor of 1.5 either way (widths, ς) or, for r², by "
+          "more than a factor of 2 in 1 − r². Smaller differences, and the stable ranges, "
+          "are in the tables and their verdicts, not listed here.", ""]
     L += [f"* {f}" for f in findings(tables)] + [""]
     L += [
         "## Departures from the paper",

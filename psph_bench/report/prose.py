@@ -50,8 +50,9 @@ METRIC_NOTES = [
     ),
     (
         "status",
-        "stable (ran to t_end, not unstable, passed the case's quality gate: r²(ρ) ≥ 0.9 "
-        "for shock tubes; settled and ordered for settling), inaccurate (ran, failed the gate), "
+        "stable (ran to t_end, or for settling settled before it, not unstable, passed the "
+        "case's quality gate: r²(ρ) ≥ 0.9 for shock tubes; settled and ordered for "
+        "settling), inaccurate (ran, failed the gate), "
         "unstable (non-finite or negative state, hard-core breach, energy error, KE blow-up, H at "
         "its bound, dt collapse), infeasible (cannot be set up), timeout.",
     ),

@@ -68,7 +68,18 @@ def ranking(values: dict[str, float | None], better: str) -> list[str]:
     return sorted(have, key=lambda k: sign * float(have[k]))
 
 def order_text(order: list[str], values: dict[str, float | None], fmt) -> str:
-    return ", then ".join(f"{scheme_label(s)} ({fmt(values[s])})" for s in order)
+    """"A (1), then B (2)"; schemes whose values print alike are one tied
+    group, "A and B (382, tied)", not an order the numbers do not give."""
+    groups: list[tuple[list[str], str]] = []
+    for s in order:
+        text = fmt(values[s])
+        if groups and groups[-1][1] == text:
+            groups[-1][0].append(s)
+        else:
+            groups.append(([s], text))
+    return ", then ".join(
+        f"{' and '.join(scheme_label(s) for s in g)} ({text}{', tied' if len(g) > 1 else ''})"
+        for g, text in groups)
 
 def judge(t: Table, fmts: dict[str, Callable[[Any], str]]) -> None:
     """Per-row and per-table verdicts: does the paper's ranking of the schemes hold?"""

@@ -164,7 +164,8 @@ def extra_dissipation(g: Gathered) -> Extra | None:
         "at its default: " + "; ".join(
             f"{', '.join(st.keys.values())} at {', '.join(map(value_text, st.values))}"
             for st in PARAMETERS)
-        + ". Every metric here is an error (lower is better). mpm.dissipation_kernel: the "
+        + ". Every metric here is an error (lower is better) except r², which is better "
+        "nearer 1. mpm.dissipation_kernel: the "
         "kernel gradient of the viscosity and conductivity terms, mean = ½(F_i(H_i)/Ω_i + "
         "F_j(H_j)/Ω_j) (docs/schemes.md, Phantom), hbar = F(r, (H_i + H_j)/2) without Ω (PySPH).",
     ]

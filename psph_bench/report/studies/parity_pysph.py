@@ -4,6 +4,7 @@ separates it from PySPH's MPM (extra_parity)."""
 
 from __future__ import annotations
 
+import statistics
 from dataclasses import dataclass
 
 import pandas as pd
@@ -234,8 +235,19 @@ def extra_peer_throughput_2d(g: Gathered) -> Extra:
             each = [r["ratio"][k] for r in t["pairs"]]
             lo, hi, cover = median_interval(each, MEDIAN_COVERAGE)
             verdict = speed_verdict(ratio, lo, hi)
+            # The same pairs as wall time to the same simulated time: the two
+            # codes take different numbers of steps for it (their time-step
+            # criteria differ), which the per-update ratio leaves out.
+            solve = [r_["ratio"][k] * t["n_particles"]["pysph"] * r_["pysph_steps"]
+                     / (t["n_particles"]["suite"] * t["steps"]["suite"][k]) for r_ in t["pairs"]]
+            s_med = statistics.median(solve)
+            s_lo, s_hi, _ = median_interval(solve, MEDIAN_COVERAGE)
             if k == "default":
-                glance.append(f"{scheme_label(scheme)} {ratio:.3g}x [{lo:.3g}, {hi:.3g}]: {verdict}")
+                glance.append(
+                    f"{scheme_label(scheme)} {ratio:.3g}x [{lo:.3g}, {hi:.3g}]: {verdict}; "
+                    f"in wall time to the same simulated time, where the suite takes "
+                    f"{t['steps']['suite'][k]} steps to PySPH's {t['steps']['pysph']}, "
+                    f"{s_med:.3g}x [{s_lo:.3g}, {s_hi:.3g}]")
             recs.append({
                 "scheme": scheme_label(scheme), "suite setting": _VARIANT_LABELS.get(k, k),
                 "PySPH us/particle-step": t["us_per_particle_step"]["pysph"],
@@ -245,6 +257,8 @@ def extra_peer_throughput_2d(g: Gathered) -> Extra:
                 "each pair's ratio": ", ".join(f"{r:.3g}" for r in each),
                 "median's interval (coverage)": f"[{lo:.3g}, {hi:.3g}] ({100 * cover:.0f} %)",
                 f"ratio >= {SPEED_BAR:g}": verdict,
+                "wall-time ratio to the same t (median, interval)":
+                    f"{s_med:.3g} [{s_lo:.3g}, {s_hi:.3g}]",
                 "PySPH neighbours (n V H^d)": ngb["pysph"]["volume"],
                 "PySPH neighbours inside H": ngb["pysph"]["within"],
                 "suite neighbours inside H": ngb["suite"][k],
@@ -270,6 +284,11 @@ def extra_peer_throughput_2d(g: Gathered) -> Extra:
         "pair count allows, shown beside it). 'met' when all of it is at or above the bar, "
         "'missed' when all of it is below, 'not resolved' when it spans the bar: more pairs, "
         "or a quieter machine, would then decide.",
+        "The wall-time ratio reads the same pairs as time to the same simulated time: each "
+        "pair's ratio times (PySPH's particles x steps) / (the suite's particles x steps). The "
+        "codes' time-step criteria differ, and where the suite takes more steps for the same "
+        "time (the counts are in the notes above) this ratio is the lower one. Issue #15's "
+        "bar is stated per particle update, and the verdict reads that one.",
         "Each scheme's pairs run the simulated time shown in its command (peers.paired.KH_TF), "
         "long enough for the suite's run to last seconds. The ratio depends on it: both codes' "
         "steps get dearer as the flow leaves its lattice, PySPH's more, so MPM's ratio over the "

@@ -445,8 +445,8 @@ def build_scene(sc: Scene, b: Build) -> None:
     met, tied, missed = tally["met"], tally["tied"], tally["missed"]
     verdict = (f"Against PySPH's quoted anchors: {met} metric(s) as accurate or more, "
                + (f"{tied} the same at the anchor's quoted precision, " if tied else "")
-               + f"{missed} less accurate, judged only where the run's particle count is the "
-               "anchor's."
+               + f"{missed} less accurate, judged only where the run's resolution is the "
+               "anchor's (its particle count, or for Noh's disc its spacing)."
                if met + tied + missed else
                "No PySPH value is quoted for this set-up." if not sc.anchors else
                "No run of this build is at an anchor's particle count: no verdict against "

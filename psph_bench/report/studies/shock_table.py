@@ -57,6 +57,15 @@ def shock_table(g: Gathered, paper: dict, name: str, role: str) -> Table:
         f"inside the evaluation window (docs/metrics.md): W = 2.563 σ of the Gaussian that, convolved "
         f"with the exact {what}, fits the particles."
     ]
+    if role == "blast":
+        # Said here, beside the numbers compared, and not only under Departures.
+        t.notes.append(
+            "The paper states t = 7.5e-4 for these values (with dt = 8e-5, 9.4 steps); the "
+            "suite compares them with its runs at t = 7.5e-3, Puri & Ramachandran's (2014) "
+            "time, from whom the paper takes its set-up, reading 7.5e-4 as a typo (Departures "
+            "from the paper). At the literal time the waves have moved a tenth as far: "
+            "`configs/blast_paper_time.yaml` runs it, outside the report."
+        )
     if fld == "u":
         t.notes.append(
             "The exact velocity is flat across the contact, so the velocity W_cd is "

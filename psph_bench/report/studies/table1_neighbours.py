@@ -166,8 +166,10 @@ def table1(g: Gathered, paper: dict) -> Table:
     t.settings += run_settings(g, "settling")
     t.notes = [
         "The range is the contiguous run of `stable` counts around the best count "
-        "(lowest final ς); `stable` means ran to t_end, not unstable, settled "
-        "(final KE ≤ 1e-3 of its peak) and ordered (ς final < ς initial); docs/metrics.md.",
+        "(lowest final ς); `stable` means settled (a settling run stops once its kinetic "
+        "energy is down to 1e-3 of its peak, t_end being only the cap), not unstable, and "
+        "ordered (ς final < ς initial); `inaccurate` includes a run that reached the cap "
+        "unsettled; docs/metrics.md.",
         "The ranking row compares range widths (max − min count).",
     ]
     return t
