@@ -148,6 +148,9 @@ class Anchor:
     #: The ``make peers`` run (its case/setting) that repeats this measurement
     #: here, if any: its scored values stand beside the quoted ones.
     peer: str = ""
+    #: Where that run's setting is not the quoted one, what it is (the
+    #: verdict lines name it, so the two numbers are not read as one setting's).
+    peer_setting: str = ""
 
 
 @dataclass(frozen=True)

@@ -74,13 +74,8 @@ def peer_rows(sc: Scene, done: dict, root) -> tuple[list[dict], list[str]]:
         pairs = [f"{mt.label} {extra_fmt(value_of(m.get(mt.key)))} (quoted "
                  f"{extra_fmt(a.values[mt.key])})" for mt in sc.metrics if mt.key in a.values]
         notes = _score_notes(r)
-        # The run made here is named by its own row's label where it has one:
-        # it may not be the quoted anchor's setting (Sedov's example ships
-        # alpha >= 10, the anchor is quoted as alpha >= 1).
-        own = next((p.label for p in sc.peers if p.run == a.peer), None)
-        own = own.removesuffix(", make peers") if own else None
-        who = f"{a.setting}," if own in (None, a.setting) else f"{own}, for the quoted {a.setting},"
-        lines.append(f"{who} run here by `make peers` and scored by "
+        as_run = f" as {a.peer_setting}" if a.peer_setting else ""
+        lines.append(f"{a.setting}, run here{as_run} by `make peers` and scored by "
                      f"`psph score` ({path_under(r['score_file'], root)}): " + "; ".join(pairs)
                      + ". The verdicts above are against the quoted values, as issue #15 "
                      "states them." + (" The score notes: " + "; ".join(notes) + "."

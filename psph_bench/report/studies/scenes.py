@@ -264,7 +264,9 @@ SCENES: dict[str, Scene] = {s.name: s for s in (
         anchors=(
             Anchor("PySPH MPM (α ≥ 1; its ndspmhd start)", ("mpm",), 10816,
                    {"shock_radius": 0.355, "peak_rho_ratio": 2.85 / 4.0, "l1_rho": 0.26},
-                   "peak 2.85 at r = 0.355, L1 0.26", peer="sedov/mpm"),
+                   "peak 2.85 at r = 0.355, L1 0.26", peer="sedov/mpm",
+                   peer_setting="the example ships, with α ≥ 10 and α_u ≥ 1 (not the "
+                                "quoted α ≥ 1)"),
         ),
         peers=(PeerRow("sedov/mpm", "PySPH MPM (as it ships: α ≥ 10, α_u ≥ 1; ndspmhd's "
                                     "start), make peers"),),

@@ -171,8 +171,31 @@ def table1(g: Gathered, paper: dict) -> Table:
         "ordered (ς final < ς initial); `inaccurate` includes a run that reached the cap "
         "unsettled; docs/metrics.md.",
         "The ranking row compares range widths (max − min count).",
+        *_fine_sweep_notes(g, ranges),
     ]
     return t
+
+
+def _fine_sweep_notes(g: Gathered, ranges: dict) -> list[str]:
+    """Where the fine sweep (``neighbours_fine``, where this build has it)
+    gives another range or best count than the table's sweep: the
+    contiguous-range rule follows the counts each sweep ran, so a count the
+    coarse sweep skipped (P-SPH's 18) can move both."""
+    if "fine" not in g.sweeps:
+        return []
+    out = []
+    for (scheme, variant), fine in sweep_ranges(g, "fine").items():
+        coarse = ranges.get(scheme, {}).get(variant)
+        if coarse is None or tuple(coarse) == tuple(fine):
+            continue
+        name = scheme_label(scheme) + (f" ({variant})" if variant else "")
+        best = lambda r: fmt_num(r[2]) if r[2] is not None else "none"  # noqa: E731
+        out.append(f"The fine sweep (`{g.sweeps['fine'].spec.command()}`) gives {name} "
+                   f"{_range_text(fine)} (best {best(fine)}) where this table's sweep gives "
+                   f"{_range_text(coarse)} (best {best(coarse)}): each range is the contiguous "
+                   "run of stable counts among the counts that sweep ran, and the two run "
+                   "different counts.")
+    return out
 
 
 def sweep_ranges(g: Gathered, role: str) -> dict[tuple[str, str], tuple]:
