@@ -68,6 +68,10 @@ def test_2d_throughput_table_from_the_pairs_or_says_how_to_get_it(tmp_path):
     assert list(x.df["each pair's ratio"]) == ["6", "4.5"]
     assert list(x.df["median's interval (coverage)"]) == ["[6, 6] (0 %)", "[4.5, 4.5] (0 %)"]
     assert "MPM 6x [6, 6]: met" in x.verdict
+    # the same pair as time to the same simulated time: 6 x (12 PySPH steps / 14 suite steps)
+    assert list(x.df["wall-time ratio to the same t (median, interval)"]) == [
+        "5.14 [5.14, 5.14]", "3.86 [3.86, 3.86]"]
+    assert "where the suite takes 14 steps to PySPH's 12, 5.14x [5.14, 5.14]" in x.verdict
     (base / "DONE").unlink()  # unfinished: not shown
     empty = parity_pysph.extra_peer_throughput_2d(SimpleNamespace(root=root))
     assert "make peers" in empty.notes[0] and empty.df.iloc[0].isna().all()

@@ -238,7 +238,8 @@ def extra_peer_throughput_2d(g: Gathered) -> Extra:
             # The same pairs as wall time to the same simulated time: the two
             # codes take different numbers of steps for it (their time-step
             # criteria differ), which the per-update ratio leaves out.
-            solve = [r_["ratio"][k] * t["n_particles"]["pysph"] * r_["pysph_steps"]
+            solve = [r_["ratio"][k] * t["n_particles"]["pysph"]
+                     * r_.get("pysph_steps", t["steps"]["pysph"])
                      / (t["n_particles"]["suite"] * t["steps"]["suite"][k]) for r_ in t["pairs"]]
             s_med = statistics.median(solve)
             s_lo, s_hi, _ = median_interval(solve, MEDIAN_COVERAGE)
