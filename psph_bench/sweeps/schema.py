@@ -109,8 +109,15 @@ def _unknown(source: str, key: str, name: Any, valid: frozenset, hint: str = "")
 
 def check_scheme(name: Any, schemes: set[str], source: str, key: str | None) -> None:
     if name not in schemes:
-        raise ConfigError(source, key, f"unknown scheme '{name}' "
+        raise ConfigError(source, key, f"unknown scheme '{name}'{scheme_hint(name, schemes)} "
                           f"(known: {', '.join(sorted(schemes))})")
+
+
+def scheme_hint(name: Any, schemes) -> str:
+    """"; did you mean 'psph'?" for a near miss (as config.py says it of a
+    ``schemes:`` entry in a file), else ""."""
+    near = difflib.get_close_matches(str(name), list(schemes), n=1)
+    return f"; did you mean '{near[0]}'?" if near else ""
 
 
 def schemes_registry() -> dict:
