@@ -291,3 +291,30 @@ def test_neighbour_count_from_the_density_solve(dim, n_side, periodic):
     for _ in range(3):
         assert sim.neighbour_count() == neighbours.count_inside(sim.nl, sim.He, sim.n)
         sim.step(1.0)
+
+
+@pytest.mark.parametrize("dim,n_side", [(1, 64), (2, 16)])
+def test_grad_h_omega_is_the_density_sums_derivative(dim, n_side):
+    """Omega_i = 1 + H_i / (d rho_i) d rho_i / dH_i (Price 2012's grad-h term,
+    in the support radius): the solve's Omega against a central difference of
+    the density sum itself, at the solved H, positions fixed. The forces of
+    MPM and the energy equation use it; halving its correction passed every
+    scheme test and was caught only by an energy-drift bound."""
+    from psph_bench import neighbours
+    from psph_bench.density import _sums
+
+    cfg = _cfg(dim, "mpm")
+    sim = Simulation(cfg, SCHEMES["mpm"], _lattice(dim, n_side, seed=3, periodic=True))
+    n = sim.n
+    nl = neighbours.build(sim.x, sim.H * 1.1, 1.0, np.zeros(dim), sim.box_hi, [True] * dim)
+    for i in range(0, n, max(1, n // 40)):
+        H = float(sim.H[i])
+        rho, _, _ = _sums(i, H, sim.m, nl.start, nl.nbr, nl.r, dim, sim.kid)
+        assert rho == pytest.approx(sim.rho[i], rel=1e-12)
+        dH = 1e-5 * H
+        rp = _sums(i, H + dH, sim.m, nl.start, nl.nbr, nl.r, dim, sim.kid)[0]
+        rm = _sums(i, H - dH, sim.m, nl.start, nl.nbr, nl.r, dim, sim.kid)[0]
+        omega = 1.0 + H / (dim * rho) * (rp - rm) / (2 * dH)
+        assert sim.omega[i] == pytest.approx(omega, rel=1e-7, abs=1e-8), i
+        # a correction the check resolves (10^-4 on this near-lattice), not 1 by default
+        assert abs(sim.omega[i] - 1.0) > 1e-5
