@@ -116,6 +116,10 @@ def test_energy_error_is_the_statistics_series_last_drift(cli, tmp_path):
     drift = abs(st["E_tot"][-1] - st["E_tot"][0]) / abs(st["E_tot"][0])
     assert s["energy_error"] == pytest.approx(drift, rel=1e-6, abs=1e-15)
     assert 0 < s["energy_error"] < 1e-5
+    # docs/metrics.md: N x steps / wall_s, the loop's own time (compile apart)
+    assert s["particle_updates_per_s"] == pytest.approx(
+        s["n_particles"] * s["steps"] / s["wall_s"], rel=1e-9)
+    assert s["steps"] == len(st) - 1 and s["compile_s"] >= 0
 
 
 def test_energy_tol_ends_the_run_unstable(cli, tmp_path):
