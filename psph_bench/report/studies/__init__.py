@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from psph_bench.report.plan import Plan
 from psph_bench.report.studies import (
+    blast_paper_time,
     cost,
     dissipation,
     figure1_potential,
@@ -45,6 +46,7 @@ STUDIES: list[Study] = [
     table2_settling.STUDY,  # Table 2, Figure 2, g(r), extra_settling
     tables3_4_sod.STUDY,  # Tables 3-4, Figure 3
     tables5_6_blast.STUDY,  # Tables 5-6, Figure 4
+    blast_paper_time.STUDY,  # extra_blast_paper_time: the blast at the paper's literal t
     table1_neighbours.STUDY,  # Table 1 and its sweep's figure
     neighbours_fine.STUDY,  # the fine neighbour sweep (--full)
     scenes.study("gresho"),  # extra_scene_gresho, its ladder (--full), the scene figures
