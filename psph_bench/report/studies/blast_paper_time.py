@@ -30,6 +30,11 @@ CONFIG = "blast_paper_time.yaml"
 #: The paper suite's blast config: the time the tables are compared at.
 COMPARED = "blast.yaml"
 WIDTHS = (("w_rt", "W_rt"), ("w_cd", "W_cd"), ("w_sw", "W_sw"))
+#: Widths not shown as measured at this time: the rarefaction tail's fit has
+#: a handful of particles between the fan's tail and the contact, and its
+#: sigma reaches the fit's cap (a quarter of its interval) for every scheme
+#: (W_rt = 0.0138 for all three), so it would measure the interval.
+UNMEASURED = ("w_rt",)
 
 
 def study_runs() -> list[RunSpec]:
@@ -58,7 +63,8 @@ def extra(b: Build) -> Extra | None:
         m = (summ or {}).get("metrics") or {}
         rec = {"scheme": scheme_label(s), "status": (summ or {}).get("status", "not run")}
         for key, label in WIDTHS:
-            rec[f"{label} ρ measured"] = m.get(f"{key}_rho")
+            if key not in UNMEASURED:
+                rec[f"{label} ρ measured"] = m.get(f"{key}_rho")
             rec[f"{label} ρ paper"] = paper[key].get(s)
         rec["r² ρ measured"] = m.get("r2_rho")
         rec["summary"] = summary_relpath(summ) if summ else None
@@ -77,8 +83,11 @@ def extra(b: Build) -> Extra | None:
     notes = [
         f"Each scheme's default run at t = {t:g} (`configs/{CONFIG}`, the paper's time and "
         "states, 400 particles as Tables 5-6's runs); the widths are fitted as in Tables 5-6 "
-        "(docs/metrics.md). The statuses are mostly `inaccurate`: at the literal time the "
-        "waves are a few smoothing lengths apart, and the r² gate is not met.",
+        "(docs/metrics.md). A run below the r² gate is `inaccurate`: at the literal time the "
+        "waves are a few smoothing lengths apart. W_rt is not shown as measured: the fan's "
+        "tail has a handful of particles before the contact at this time, and its fit's σ "
+        "sits at the fit's cap (a quarter of its interval) for every scheme, so it would "
+        "measure the interval, not the scheme.",
         "The extent is max − min over the exact waves' positions (the rarefaction's head and "
         "tail, the contact, the shock) at t_end; a fitted width is the smearing of one wave, "
         "so the paper's widths larger than the whole pattern's extent rule that time out.",

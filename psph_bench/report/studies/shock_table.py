@@ -64,7 +64,8 @@ def shock_table(g: Gathered, paper: dict, name: str, role: str) -> Table:
             "suite compares them with its runs at t = 7.5e-3, Puri & Ramachandran's (2014) "
             "time, from whom the paper takes its set-up, reading 7.5e-4 as a typo (Departures "
             "from the paper). At the literal time the waves have moved a tenth as far: "
-            "`configs/blast_paper_time.yaml` runs it, outside the report."
+            "'Extra: the blast wave at the paper's literal time' runs it "
+            "(`configs/blast_paper_time.yaml`) and shows why its widths cannot be from then."
         )
     if fld == "u":
         t.notes.append(
