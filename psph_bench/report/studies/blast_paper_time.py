@@ -38,7 +38,9 @@ UNMEASURED = ("w_rt",)
 
 
 def study_runs() -> list[RunSpec]:
-    return [RunSpec(ROLE, CONFIG, s) for s in SCHEME_ORDER]
+    # a side study's runs (side set): not the paper suite's, whose tables
+    # (extra_l1, extra_parity, ...) read every run with no side
+    return [RunSpec(ROLE, CONFIG, s, side=ROLE) for s in SCHEME_ORDER]
 
 
 def _waves(config: str) -> tuple[float, float, float]:
