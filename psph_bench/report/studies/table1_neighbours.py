@@ -171,9 +171,27 @@ def table1(g: Gathered, paper: dict) -> Table:
         "ordered (ς final < ς initial); `inaccurate` includes a run that reached the cap "
         "unsettled; docs/metrics.md.",
         "The ranking row compares range widths (max − min count).",
+        *_edge_notes(g, ranges),
         *_fine_sweep_notes(g, ranges),
     ]
     return t
+
+
+def _edge_notes(g: Gathered, ranges: dict) -> list[str]:
+    """A range that reaches an end of the counts swept is bounded by the
+    sweep, not by the scheme: its width is a lower bound."""
+    if "table1" not in g.sweeps or "neighbours" not in g.sweeps["table1"].rows:
+        return []
+    counts = [float(v) for v in g.sweeps["table1"].rows["neighbours"]]
+    lo_sw, hi_sw = min(counts), max(counts)
+    at = [scheme_label(s) + (f" ({v})" if len(vs) > 1 else "")
+          for s, vs in ranges.items() for v, r in vs.items()
+          if r[0] is not None and (float(r[1]) >= hi_sw or float(r[0]) <= lo_sw)]
+    if not at:
+        return []
+    return [f"{', '.join(at)}: the range reaches an end of the counts swept "
+            f"({fmt_num(lo_sw)}–{fmt_num(hi_sw)}), so it and its width are lower bounds "
+            "(the scheme may be stable beyond it)."]
 
 
 def _fine_sweep_notes(g: Gathered, ranges: dict) -> list[str]:
