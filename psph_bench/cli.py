@@ -231,14 +231,12 @@ def plot(runs: list[Path] = typer.Argument(..., metavar="RUN_DIR...",
 
 def _schemes_for(cfg: dict, names: list[str], source: str) -> list[str]:
     from psph_bench.schemes import SCHEMES
-    from psph_bench.sweeps.schema import scheme_hint
+    from psph_bench.sweeps.schema import check_scheme
 
     if not names:
         return list(cfg["schemes"])
     for n in names:
-        if n not in SCHEMES:
-            raise ConfigError("--scheme", None, f"unknown scheme '{n}'{scheme_hint(n, SCHEMES)} "
-                                                f"(known: {', '.join(SCHEMES)})")
+        check_scheme(n, set(SCHEMES), "--scheme", None)
         if n not in cfg["neighbours"]:
             raise ConfigError(source, "neighbours", f"no target neighbour count for '{n}'")
     return names

@@ -283,17 +283,18 @@ def fig_ladder(points: dict, ladder, title: str, ylabel: str,
     from matplotlib.ticker import LogLocator, NullFormatter, StrMethodFormatter
 
     slopes = slopes or {}
+    suffix = {"pysph": " (quoted)", "pysph_run": " (measured)"}
 
-    def slope(lab: str) -> str:
+    def legend(lab: str, kind: str) -> str:
+        """The line's legend entry: PySPH's kind, then the fitted slope."""
         v = slopes.get(lab)
-        return f", slope {v:.2f}".replace("-", "−") if v is not None and np.isfinite(v) else ""
+        sl = f", slope {v:.2f}".replace("-", "−") if v is not None and np.isfinite(v) else ""
+        return lab + suffix.get(kind, "") + sl
 
     # The legend goes below the axes, in two columns while every label fits
     # half the width, else one (a long variant label in two columns ran off
     # both edges); the figure grows by its rows, so the axes keep their size.
-    suffix = {"pysph": " (quoted)", "pysph_run": " (measured)"}
-    labels = [lab + suffix.get(kind, "") + slope(lab) for lab, (kind, pts) in points.items()
-              if pts]
+    labels = [legend(lab, kind) for lab, (kind, pts) in points.items() if pts]
     ncol = 2 if max(map(len, labels), default=0) <= 48 else 1
     rows = -(-len(labels) // ncol)
     with style():
@@ -318,14 +319,14 @@ def fig_ladder(points: dict, ladder, title: str, ylabel: str,
             y = np.asarray([pts[n] for n in ns], float)
             if scheme == "pysph":
                 ax.loglog(x, y, ls="--", marker=marker("pysph"), mfc="white", ms=7,
-                          mew=1.2, color=EXACT_COLOUR, lw=0.9, label=f"{lab} (quoted){slope(lab)}")
+                          mew=1.2, color=EXACT_COLOUR, lw=0.9, label=legend(lab, scheme))
             elif scheme == "pysph_run":  # PySPH run by make peers: measured
                 ax.loglog(x, y, ls=":", marker=marker("pysph"), ms=8,
-                          color=EXACT_COLOUR, lw=0.9, label=f"{lab} (measured){slope(lab)}")
+                          color=EXACT_COLOUR, lw=0.9, label=legend(lab, scheme))
             else:
                 nth = seen[scheme] = seen.get(scheme, -1) + 1  # a scheme's variants: own dashes
                 ax.loglog(x, y, ls=("-", ":", "-.")[nth % 3], marker=marker("suite"),
-                          ms=6, color=colour(scheme), lw=1.2, label=lab + slope(lab))
+                          ms=6, color=colour(scheme), lw=1.2, label=legend(lab, scheme))
         if not ax.lines:
             # Linear axes then: a log locator on an empty axis has no positive
             # value to place ticks at.

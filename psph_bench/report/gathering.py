@@ -175,10 +175,9 @@ def _load_index(spec: SweepSpec, root: Path) -> tuple[SweepData | None, str | No
     (what ``run_sweep`` writes to index.csv).
     """
     path = spec.path()
-    flag = results_flag(root)
+    cmd = f"{spec.command(here=True)}{results_flag(root)}"  # what makes it, from here
     if not path.exists():
-        return None, (f"{spec.command(here=True)}{flag}  (sweep file {rel_config(path)} "
-                      "does not exist)")
+        return None, f"{cmd}  (sweep file {rel_config(path)} does not exist)"
     current = io.code_version()
     current_src = io.source_hash()
     sw = sweeps.load_sweep(path)
@@ -189,7 +188,7 @@ def _load_index(spec: SweepSpec, root: Path) -> tuple[SweepData | None, str | No
     undone = [d for d in dirs if not (Path(d) / "DONE").exists()]
     if undone:
         return None, (
-            f"{spec.command(here=True)}{flag}  ({len(undone)} of {len(dirs)} runs not done for "
+            f"{cmd}  ({len(undone)} of {len(dirs)} runs not done for "
             f"code version {current})"
         )
     if any(getattr(p, "refine", None) for p in sw.parts):
@@ -199,7 +198,7 @@ def _load_index(spec: SweepSpec, root: Path) -> tuple[SweepData | None, str | No
         except (OSError, json.JSONDecodeError):
             complete = False
         if not complete:
-            return None, f"{spec.command(here=True)}{flag}  (range refinement not complete: {info_path})"
+            return None, f"{cmd}  (range refinement not complete: {info_path})"
     df = sweeps.collect(sw, root)
     df = df.reset_index(drop=True)
     summaries: list[dict | None] = []
@@ -220,7 +219,7 @@ def _load_index(spec: SweepSpec, root: Path) -> tuple[SweepData | None, str | No
             why.append(f"{undone_n} of {len(df)} indexed runs not done")
         if stale:
             why.append(f"{stale} of {len(df)} runs from another code version than {current}")
-        return None, f"{spec.command(here=True)}{flag}  ({'; '.join(why)}; index {index})"
+        return None, f"{cmd}  ({'; '.join(why)}; index {index})"
     df = df.copy()
     df["_summary"] = summaries
     return SweepData(spec, name, index, df, _swept_columns(list(df.columns))), None

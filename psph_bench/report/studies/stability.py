@@ -91,15 +91,11 @@ def _fig_heat_maps(sub, xcol: str, ycol: str, schemes: list[str], sweep_name: st
             ss = sub[sub["scheme"] == s]
             xv = _sorted_values(ss[xcol].dropna())
             yv = _sorted_values(ss[ycol].dropna())
-            grid = np.full((len(yv), len(xv)), STATUS_ORDER.index("missing"), float)
-            seen = np.zeros(grid.shape, bool)
+            grid = np.full((len(yv), len(xv)), np.nan)
             for _, r in ss.iterrows():
-                if str(r[xcol]) not in xv or str(r[ycol]) not in yv:
-                    continue
-                ix, iy = xv.index(str(r[xcol])), yv.index(str(r[ycol]))
-                code = STATUS_ORDER.index(status_of(r["status"]))
-                grid[iy, ix] = code if not seen[iy, ix] else max(grid[iy, ix], code)
-                seen[iy, ix] = True
+                if str(r[xcol]) in xv and str(r[ycol]) in yv:
+                    _worst(grid, yv.index(str(r[ycol])), xv.index(str(r[xcol])), r["status"])
+            grid[np.isnan(grid)] = STATUS_ORDER.index("missing")  # a cell no run reached
             ax.imshow(grid, cmap=STATUS_CMAP, vmin=-0.5, vmax=len(STATUS_ORDER) - 0.5,
                       aspect="auto", origin="lower", interpolation="nearest")
             _cell_grid(ax, xv, len(yv))
@@ -132,9 +128,7 @@ def _fig_strips(sub, xcol: str, schemes: list[str], sweep_name: str, key) -> Fig
     for iy, (_, rs) in enumerate(rows):
         for _, r in rs.iterrows():
             if str(r[xcol]) in xv:
-                ix = xv.index(str(r[xcol]))
-                code = STATUS_ORDER.index(status_of(r["status"]))
-                grid[iy, ix] = code if np.isnan(grid[iy, ix]) else max(grid[iy, ix], code)
+                _worst(grid, iy, xv.index(str(r[xcol])), r["status"])
     with style():
         fig, ax = plt.subplots(figsize=(max(5.0, 0.42 * len(xv) + 2.4), 0.5 * len(rows) + 2.0))
         ax.set_facecolor(NOT_SWEPT)
@@ -149,6 +143,13 @@ def _fig_strips(sub, xcol: str, schemes: list[str], sweep_name: str, key) -> Fig
                           extra=[Patch(fc=NOT_SWEPT, ec="#333333", label="not in that sweep")]
                           if np.isnan(grid).any() else [])
     return fig
+
+
+def _worst(grid: np.ndarray, iy: int, ix: int, status: str) -> None:
+    """Cell (iy, ix) takes a run's status code, or keeps the worse of it and
+    what an earlier run there gave (NaN: no run yet)."""
+    code = STATUS_ORDER.index(status_of(status))
+    grid[iy, ix] = code if np.isnan(grid[iy, ix]) else max(grid[iy, ix], code)
 
 
 def _cell_grid(ax, xv: list[str], ny: int) -> None:

@@ -29,6 +29,10 @@ def _table1_sweep_cells(g: Gathered, schemes: list[str]) -> tuple[dict, dict]:
         refs[s][variant] = rows
     return out, refs
 
+def _best_text(r: tuple) -> str:
+    return fmt_num(r[2]) if r[2] is not None else "none"
+
+
 def _range_text(r: tuple) -> str:
     lo, hi, _ = r
     if lo is None:
@@ -207,12 +211,11 @@ def _fine_sweep_notes(g: Gathered, ranges: dict) -> list[str]:
         if coarse is None or tuple(coarse) == tuple(fine):
             continue
         name = scheme_label(scheme) + (f" ({variant})" if variant else "")
-        best = lambda r: fmt_num(r[2]) if r[2] is not None else "none"  # noqa: E731
         out.append(f"The fine sweep (`{g.sweeps['fine'].spec.command()}`) gives {name} "
-                   f"{_range_text(fine)} (best {best(fine)}) where this table's sweep gives "
-                   f"{_range_text(coarse)} (best {best(coarse)}): each range is the contiguous "
-                   "run of stable counts among the counts that sweep ran, and the two run "
-                   "different counts.")
+                   f"{_range_text(fine)} (best {_best_text(fine)}) where this table's sweep "
+                   f"gives {_range_text(coarse)} (best {_best_text(coarse)}): each range is "
+                   "the contiguous run of stable counts among the counts that sweep ran, "
+                   "and the two run different counts.")
     return out
 
 
